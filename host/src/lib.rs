@@ -1,0 +1,5 @@
+//! navlab host library: the simulator, ground truth, metrics and everything the
+//! `navlab` binary glues together.
+
+pub mod scene;
+pub mod truth;

@@ -1,0 +1,307 @@
+//! The house file format (one TOML file per house; see `scenes/README.md`).
+//!
+//! World frame: x east, y north, z up, metres; the floor is z = 0. Angles in files
+//! are degrees, counter-clockwise from +x.
+
+use std::collections::HashMap;
+use std::path::{Path, PathBuf};
+
+use serde::{Deserialize, Serialize};
+
+use super::classes::{ClassId, ClassTable, Group};
+use super::error::{read, SceneError};
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Split {
+    Train,
+    Test,
+    /// Hand-written or freshly generated houses outside the paper's split.
+    Other,
+}
+
+impl Split {
+    pub fn name(self) -> &'static str {
+        match self {
+            Split::Train => "train",
+            Split::Test => "test",
+            Split::Other => "other",
+        }
+    }
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum RoomKind {
+    Kitchen,
+    DiningRoom,
+    LivingRoom,
+    Bedroom,
+    Bathroom,
+    Study,
+    Hallway,
+}
+
+impl RoomKind {
+    pub fn name(self) -> &'static str {
+        match self {
+            RoomKind::Kitchen => "kitchen",
+            RoomKind::DiningRoom => "dining_room",
+            RoomKind::LivingRoom => "living_room",
+            RoomKind::Bedroom => "bedroom",
+            RoomKind::Bathroom => "bathroom",
+            RoomKind::Study => "study",
+            RoomKind::Hallway => "hallway",
+        }
+    }
+}
+
+fn default_wall_height() -> f64 {
+    2.5
+}
+fn default_wall_thickness() -> f64 {
+    0.1
+}
+fn default_door_height() -> f64 {
+    2.0
+}
+
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct House {
+    pub name: String,
+    pub split: Split,
+    /// The generator seed this house came from, if generated.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub seed: Option<u64>,
+    #[serde(default = "default_wall_height")]
+    pub wall_height: f64,
+    #[serde(default = "default_wall_thickness")]
+    pub wall_thickness: f64,
+    #[serde(default, rename = "room")]
+    pub rooms: Vec<Room>,
+    #[serde(default, rename = "wall")]
+    pub walls: Vec<Wall>,
+    #[serde(default, rename = "object")]
+    pub objects: Vec<Object>,
+}
+
+/// A room: its type and its floor outline, a simple polygon (counter-clockwise or
+/// clockwise) in world metres. The union of the outlines is the inside of the house.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Room {
+    pub id: String,
+    #[serde(rename = "type")]
+    pub kind: RoomKind,
+    pub outline: Vec<[f64; 2]>,
+}
+
+/// A straight wall from `from` to `to` (the centre line), `house.wall_thickness`
+/// thick and `house.wall_height` tall, with openings.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Wall {
+    pub from: [f64; 2],
+    pub to: [f64; 2],
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub doorways: Vec<Doorway>,
+}
+
+/// An opening in a wall: centred `at` metres from the wall's `from` end, `width` wide,
+/// open from the floor up to `height` (a lintel closes it above).
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Doorway {
+    pub at: f64,
+    pub width: f64,
+    #[serde(default = "default_door_height")]
+    pub height: f64,
+}
+
+/// One object: a box of `size` = [x, y, z] metres in its own frame, whose footprint
+/// centre is `position[0..2]` and whose bottom face is at `position[2]`, rotated by
+/// `rotation` degrees about the vertical axis.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Object {
+    pub id: String,
+    pub class: String,
+    pub size: [f64; 3],
+    pub position: [f64; 3],
+    #[serde(default)]
+    pub rotation: f64,
+    /// The receptacle (object id) a small object stands on; required for small goals.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub on: Option<String>,
+}
+
+impl House {
+    /// Reads and parses a house file and checks what can be checked without geometry:
+    /// classes, ids, receptacles, finite numbers. Geometric checks (overlaps, bounds,
+    /// reachability) are in `scene::validate`.
+    pub fn load(path: &Path, classes: &ClassTable) -> Result<Self, SceneError> {
+        let text = read(path)?;
+        Self::parse(path, &text, classes)
+    }
+
+    pub fn parse(path: &Path, text: &str, classes: &ClassTable) -> Result<Self, SceneError> {
+        let house: House =
+            toml::from_str(text).map_err(|e| SceneError::from_toml(path, text, e))?;
+        house.check(path, classes)?;
+        Ok(house)
+    }
+
+    pub fn to_toml(&self) -> String {
+        toml::to_string(self).expect("a house always serialises")
+    }
+
+    /// The class of each object, in object order (valid after [`House::load`]).
+    pub fn object_classes(&self, classes: &ClassTable) -> Vec<ClassId> {
+        self.objects
+            .iter()
+            .map(|o| classes.id(&o.class).expect("checked at load"))
+            .collect()
+    }
+
+    pub fn object_index(&self, id: &str) -> Option<usize> {
+        self.objects.iter().position(|o| o.id == id)
+    }
+
+    fn check(&self, path: &Path, classes: &ClassTable) -> Result<(), SceneError> {
+        let bad = |what: String| SceneError::invalid(PathBuf::from(path), what);
+        let positive = |v: f64| v.is_finite() && v > 0.0;
+        if !positive(self.wall_height) || !positive(self.wall_thickness) {
+            return Err(bad(format!(
+                "wall_height and wall_thickness must be positive, got {} and {}",
+                self.wall_height, self.wall_thickness
+            )));
+        }
+        if self.rooms.is_empty() {
+            return Err(bad("a house needs at least one [[room]]".into()));
+        }
+        let mut ids: HashMap<&str, &str> = HashMap::new();
+        for r in &self.rooms {
+            if ids.insert(&r.id, "room").is_some() {
+                return Err(bad(format!("id `{}` is used twice", r.id)));
+            }
+            if r.outline.len() < 3 || r.outline.iter().flatten().any(|v| !v.is_finite()) {
+                return Err(bad(format!(
+                    "room `{}`: outline needs at least 3 finite [x, y] points",
+                    r.id
+                )));
+            }
+            if polygon_area(&r.outline).abs() < 1e-6 {
+                return Err(bad(format!("room `{}`: outline has zero area", r.id)));
+            }
+        }
+        for (i, w) in self.walls.iter().enumerate() {
+            let len = dist(w.from, w.to);
+            if w.from.iter().chain(&w.to).any(|v| !v.is_finite()) || len < 1e-6 {
+                return Err(bad(format!(
+                    "wall {i} (from {:?} to {:?}): needs two distinct finite end points",
+                    w.from, w.to
+                )));
+            }
+            for d in &w.doorways {
+                let ok = positive(d.width)
+                    && positive(d.height)
+                    && d.at.is_finite()
+                    && d.at - d.width / 2.0 >= -1e-9
+                    && d.at + d.width / 2.0 <= len + 1e-9;
+                if !ok {
+                    return Err(bad(format!(
+                        "wall {i} (from {:?} to {:?}, {len:.2} m long): doorway at {} width {} height {} must lie within the wall with positive width and height",
+                        w.from, w.to, d.at, d.width, d.height
+                    )));
+                }
+            }
+        }
+        for o in &self.objects {
+            if ids.insert(&o.id, "object").is_some() {
+                return Err(bad(format!("id `{}` is used twice", o.id)));
+            }
+            let Some(cid) = classes.id(&o.class) else {
+                return Err(SceneError::UnknownClass {
+                    path: path.to_path_buf(),
+                    object: o.id.clone(),
+                    class: o.class.clone(),
+                    known: classes.known_names(),
+                });
+            };
+            if !o.size.iter().all(|&v| positive(v)) {
+                return Err(bad(format!(
+                    "object `{}`: size must be three positive numbers, got {:?}",
+                    o.id, o.size
+                )));
+            }
+            if !o.position.iter().all(|v| v.is_finite()) || o.position[2] < 0.0 {
+                return Err(bad(format!(
+                    "object `{}`: position must be finite with z >= 0, got {:?}",
+                    o.id, o.position
+                )));
+            }
+            if !o.rotation.is_finite() {
+                return Err(bad(format!("object `{}`: rotation must be finite", o.id)));
+            }
+            if classes.group(cid) == Group::Small && o.on.is_none() {
+                return Err(bad(format!(
+                    "object `{}` ({}) is a small goal and needs `on = \"<receptacle id>\"`",
+                    o.id, o.class
+                )));
+            }
+        }
+        for o in &self.objects {
+            if let Some(rec) = &o.on {
+                let Some(r) = self.objects.iter().find(|r| &r.id == rec) else {
+                    return Err(bad(format!(
+                        "object `{}` stands on `{rec}`, which is not an object of this house",
+                        o.id
+                    )));
+                };
+                let top = r.position[2] + r.size[2];
+                if (o.position[2] - top).abs() > 0.01 {
+                    return Err(bad(format!(
+                        "object `{}` stands on `{rec}` whose top is at z = {top:.3}, but its bottom is at z = {:.3}",
+                        o.id, o.position[2]
+                    )));
+                }
+            }
+        }
+        Ok(())
+    }
+}
+
+pub fn dist(a: [f64; 2], b: [f64; 2]) -> f64 {
+    ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2)).sqrt()
+}
+
+/// Signed area (shoelace); positive for counter-clockwise outlines.
+pub fn polygon_area(p: &[[f64; 2]]) -> f64 {
+    let n = p.len();
+    (0..n)
+        .map(|i| {
+            let (a, b) = (p[i], p[(i + 1) % n]);
+            a[0] * b[1] - b[0] * a[1]
+        })
+        .sum::<f64>()
+        / 2.0
+}
+
+/// Even-odd point-in-polygon test.
+pub fn point_in_polygon(p: [f64; 2], poly: &[[f64; 2]]) -> bool {
+    let mut inside = false;
+    let n = poly.len();
+    let mut j = n - 1;
+    for i in 0..n {
+        let (a, b) = (poly[i], poly[j]);
+        if (a[1] > p[1]) != (b[1] > p[1]) {
+            let x = a[0] + (p[1] - a[1]) * (b[0] - a[0]) / (b[1] - a[1]);
+            if p[0] < x {
+                inside = !inside;
+            }
+        }
+        j = i;
+    }
+    inside
+}

@@ -1,0 +1,21 @@
+//! Houses: the data model, its TOML format, the class list and the affinity table.
+//!
+//! * [`classes`] — `scenes/classes.toml`: every class, its group (big / small /
+//!   context), colour and size range. [`ClassId`] indexes it.
+//! * [`affinity`] — `scenes/affinity.toml`: which receptacles each small class sits on.
+//! * [`house`] — the house file format ([`House`]) and its loader.
+//! * [`solids`] — a house compiled into oriented boxes ([`Solid`]): what the renderer,
+//!   the traversability grid and validation all work on.
+//! * [`error`] — [`SceneError`], every way a scene file can be wrong.
+
+pub mod affinity;
+pub mod classes;
+pub mod error;
+pub mod house;
+pub mod solids;
+
+pub use affinity::AffinityTable;
+pub use classes::{ClassDef, ClassId, ClassTable, Group};
+pub use error::SceneError;
+pub use house::{Doorway, House, Object, Room, RoomKind, Split, Wall};
+pub use solids::{Solid, SolidKind, Solids};

@@ -1,0 +1,1 @@
+//! navlab plugin ABI (see issue 3).
