@@ -1,0 +1,304 @@
+//! The data that crosses the plugin boundary. Everything is `#[repr(C)]` and
+//! [`StableAbi`]; images and maps are borrowed [`RSlice`]s with their shapes.
+//!
+//! Frames and units: poses are in the **episode frame** (GPS + compass: origin at
+//! the start position, x along the start heading, y to its left, yaw radians
+//! counter-clockwise), metres. Map cell (i, j) covers x ∈ [ox + i·res, ox + (i+1)·res),
+//! y likewise; map arrays are row-major with j the row: `index = j·width + i`.
+
+use abi_stable::std_types::{RSlice, RStr, RString, RVec};
+use abi_stable::StableAbi;
+
+/// A planar pose in the episode frame.
+#[repr(C)]
+#[derive(StableAbi, Debug, Clone, Copy, PartialEq, Default)]
+pub struct Pose2 {
+    pub x: f32,
+    pub y: f32,
+    /// Radians, counter-clockwise from the episode's x axis.
+    pub yaw: f32,
+}
+
+/// The camera, as a mapper needs it to project depth.
+#[repr(C)]
+#[derive(StableAbi, Debug, Clone, Copy, PartialEq)]
+pub struct CameraInfo {
+    pub width: u32,
+    pub height: u32,
+    pub hfov_deg: f32,
+    /// Camera height above the floor, metres.
+    pub height_m: f32,
+    pub min_depth: f32,
+    pub max_depth: f32,
+}
+
+impl CameraInfo {
+    /// Focal length in pixels (square pixels, principal point at the image centre).
+    pub fn focal(&self) -> f32 {
+        (self.width as f32 / 2.0) / (self.hfov_deg.to_radians() / 2.0).tan()
+    }
+}
+
+/// What a component learns at the start of each episode.
+#[repr(C)]
+#[derive(StableAbi, Debug, Clone)]
+pub struct EpisodeInfo {
+    /// Class names in channel order (`labels` store index + 1).
+    pub classes: RVec<RString>,
+    /// Goal group of each class: 0 big, 1 small, 2 context.
+    pub class_groups: RVec<u8>,
+    pub goal_class: u16,
+    pub camera: CameraInfo,
+    /// Forward step and turn angle of the agent's actions.
+    pub forward_step: f32,
+    pub turn_deg: f32,
+    pub agent_radius: f32,
+    pub max_steps: u32,
+    /// Seed for any randomness in the component (episodes are reproducible).
+    pub seed: u64,
+}
+
+/// One detection of the simulated detector.
+#[repr(C)]
+#[derive(StableAbi, Debug, Clone, Copy, PartialEq)]
+pub struct Detection {
+    pub class: u16,
+    pub confidence: f32,
+    pub pixels: u32,
+    /// [u_min, v_min, u_max, v_max], inclusive.
+    pub bbox: [u16; 4],
+}
+
+/// One step's sensors. `rgb` is `height × width × 3`, `depth` (metres, clipped to
+/// the camera range) and `labels` (detector class index + 1, 0 = none) are
+/// `height × width`, row-major from the top-left pixel.
+#[repr(C)]
+#[derive(StableAbi, Debug, Clone, Copy)]
+pub struct Observation<'a> {
+    pub width: u32,
+    pub height: u32,
+    pub rgb: RSlice<'a, u8>,
+    pub depth: RSlice<'a, f32>,
+    pub labels: RSlice<'a, u16>,
+    pub detections: RSlice<'a, Detection>,
+    /// GPS + compass reading (episode frame).
+    pub pose: Pose2,
+    pub goal_class: u16,
+    pub step: u32,
+}
+
+/// A mapper's maps, borrowed from the mapper. `obstacle` and `explored` are
+/// `height × width` in [0, 1]; `semantic` is `channels × height × width`: detector
+/// counts or probabilities, by mapper (see its manifest).
+#[repr(C)]
+#[derive(StableAbi, Debug, Clone, Copy)]
+pub struct MapView<'a> {
+    pub width: u32,
+    pub height: u32,
+    pub channels: u32,
+    /// Cell edge, metres.
+    pub resolution: f32,
+    /// Episode-frame coordinates of the corner of cell (0, 0).
+    pub origin: [f32; 2],
+    pub obstacle: RSlice<'a, f32>,
+    pub explored: RSlice<'a, f32>,
+    pub semantic: RSlice<'a, f32>,
+}
+
+impl<'a> MapView<'a> {
+    pub fn index(&self, i: u32, j: u32) -> usize {
+        j as usize * self.width as usize + i as usize
+    }
+    /// The cell holding an episode-frame point, if inside the map.
+    pub fn cell(&self, x: f32, y: f32) -> Option<[u32; 2]> {
+        let i = ((x - self.origin[0]) / self.resolution).floor();
+        let j = ((y - self.origin[1]) / self.resolution).floor();
+        (i >= 0.0 && j >= 0.0 && i < self.width as f32 && j < self.height as f32)
+            .then(|| [i as u32, j as u32])
+    }
+    /// Centre of a cell in the episode frame.
+    pub fn center(&self, c: [u32; 2]) -> [f32; 2] {
+        [
+            self.origin[0] + (c[0] as f32 + 0.5) * self.resolution,
+            self.origin[1] + (c[1] as f32 + 0.5) * self.resolution,
+        ]
+    }
+    /// Channel `c` of the semantic map.
+    pub fn channel(&self, c: u32) -> &'a [f32] {
+        let n = self.width as usize * self.height as usize;
+        let s = self.semantic.as_slice();
+        &s[c as usize * n..(c as usize + 1) * n]
+    }
+}
+
+/// The agent as components see it.
+#[repr(C)]
+#[derive(StableAbi, Debug, Clone, Copy, PartialEq)]
+pub struct AgentState {
+    pub pose: Pose2,
+    pub step: u32,
+    /// Whether the last forward step was blocked.
+    pub collided: bool,
+    pub last_action: Action,
+}
+
+/// A discrete action.
+#[repr(u8)]
+#[derive(StableAbi, Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum Action {
+    Stop = 0,
+    MoveForward = 1,
+    TurnLeft = 2,
+    TurnRight = 3,
+}
+
+/// An exploration target proposed by an exploration policy.
+#[repr(C)]
+#[derive(StableAbi, Debug, Clone, Copy, PartialEq)]
+pub struct Frontier {
+    /// Episode-frame centroid, metres.
+    pub centroid: [f32; 2],
+    /// The cell of the group nearest to the agent (the one to drive to).
+    pub target: [u32; 2],
+    /// Cells in the group.
+    pub size: u32,
+    /// Geodesic distance from the agent to `target` over the map, metres.
+    pub distance: f32,
+}
+
+/// What the planner is asked to reach.
+#[repr(C)]
+#[derive(StableAbi, Debug, Clone, PartialEq)]
+pub struct Goal {
+    /// Goal cells (map coordinates); reaching any one of them is arrival.
+    pub cells: RVec<[u32; 2]>,
+    /// Call STOP on arrival (a target goal) rather than reporting it (a frontier).
+    pub stop_on_arrival: bool,
+}
+
+/// The planner's answer.
+#[repr(u8)]
+#[derive(StableAbi, Debug, Clone, Copy, PartialEq, Eq)]
+pub enum PlanStatus {
+    /// Moving toward the goal.
+    Planning = 0,
+    /// Within reach of the goal.
+    Reached = 1,
+    /// No path to any goal cell on the current map.
+    Unreachable = 2,
+}
+
+#[repr(C)]
+#[derive(StableAbi, Debug, Clone, Copy, PartialEq)]
+pub struct Plan {
+    pub action: Action,
+    pub status: PlanStatus,
+}
+
+/// Which roles a library provides.
+#[derive(StableAbi, Debug, Clone, Copy, PartialEq, Eq, Hash)]
+#[repr(u8)]
+pub enum Role {
+    Mapper = 0,
+    Exploration = 1,
+    Planner = 2,
+}
+
+impl Role {
+    pub fn name(self) -> &'static str {
+        match self {
+            Role::Mapper => "mapper",
+            Role::Exploration => "exploration",
+            Role::Planner => "planner",
+        }
+    }
+}
+
+/// One documented parameter of a component.
+#[repr(C)]
+#[derive(StableAbi, Debug, Clone, PartialEq)]
+pub struct ParamDoc {
+    pub name: RString,
+    /// The TOML type: "integer", "float", "bool", "string", …
+    pub kind: RString,
+    /// The default, as TOML.
+    pub default: RString,
+    pub doc: RString,
+}
+
+/// One component of a library: a role implemented by a named type.
+#[repr(C)]
+#[derive(StableAbi, Debug, Clone, PartialEq)]
+pub struct ComponentInfo {
+    pub name: RString,
+    pub role: Role,
+    pub description: RString,
+    pub params: RVec<ParamDoc>,
+}
+
+/// What a plugin library says about itself.
+#[repr(C)]
+#[derive(StableAbi, Debug, Clone, PartialEq)]
+pub struct Manifest {
+    /// The library's name (its crate name).
+    pub name: RString,
+    /// The library's own version.
+    pub version: RString,
+    pub description: RString,
+    pub components: RVec<ComponentInfo>,
+}
+
+/// An error from a plugin: its kind and a message that says what went wrong.
+#[repr(C)]
+#[derive(StableAbi, Debug, Clone, PartialEq)]
+pub struct PluginError {
+    pub kind: ErrorKind,
+    pub message: RString,
+}
+
+#[repr(u8)]
+#[derive(StableAbi, Debug, Clone, Copy, PartialEq, Eq)]
+pub enum ErrorKind {
+    /// Parameters were rejected (unknown field, wrong type, out of range).
+    BadParams = 0,
+    /// The component failed while working.
+    Failed = 1,
+    /// The component panicked; the panic was caught at the boundary.
+    Panicked = 2,
+    /// No component of that name and role in the library.
+    UnknownComponent = 3,
+}
+
+impl PluginError {
+    pub fn new(kind: ErrorKind, message: impl Into<String>) -> Self {
+        PluginError {
+            kind,
+            message: RString::from(message.into()),
+        }
+    }
+    pub fn failed(message: impl Into<String>) -> Self {
+        Self::new(ErrorKind::Failed, message)
+    }
+    pub fn bad_params(message: impl Into<String>) -> Self {
+        Self::new(ErrorKind::BadParams, message)
+    }
+}
+
+impl std::fmt::Display for PluginError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let kind = match self.kind {
+            ErrorKind::BadParams => "bad parameters",
+            ErrorKind::Failed => "failed",
+            ErrorKind::Panicked => "panicked",
+            ErrorKind::UnknownComponent => "unknown component",
+        };
+        write!(f, "{kind}: {}", self.message)
+    }
+}
+
+impl std::error::Error for PluginError {}
+
+/// Borrowed string helper for manifests.
+pub fn rstr(s: &str) -> RStr<'_> {
+    RStr::from_str(s)
+}
