@@ -1,0 +1,319 @@
+//! Depth frame → point cloud → height-binned top-down maps, the way Neural SLAM /
+//! SemExp build their geometric maps.
+//!
+//! Each valid depth pixel becomes a point in the episode frame. Points whose height
+//! above the floor lies in [`ProjectionConfig::obstacle_min_h`,
+//! `obstacle_max_h`] vote for an obstacle in their cell; every point votes for
+//! "explored". A cell becomes obstacle (or explored) in this frame once its votes reach
+//! the threshold, and the global maps keep the maximum over frames (SemExp's
+//! `max(old, new)` update). Depth at the far clip means "nothing seen" and is
+//! dropped, as in SemExp.
+
+/// Camera and thresholds of the projection.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ProjectionConfig {
+    pub width: usize,
+    pub height: usize,
+    pub hfov_deg: f32,
+    pub camera_height: f32,
+    pub min_depth: f32,
+    pub max_depth: f32,
+    /// Obstacle height band above the floor, metres (SemExp: 0.25 m to agent height + 1 m).
+    pub obstacle_min_h: f32,
+    pub obstacle_max_h: f32,
+    /// Points per cell needed to mark it obstacle / explored in one frame.
+    pub obstacle_votes: u16,
+    pub explored_votes: u16,
+}
+
+/// A top-down grid in the episode frame: `width × height` cells of `res` metres,
+/// cell (0, 0)'s corner at `origin`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct MapGeom {
+    pub width: usize,
+    pub height: usize,
+    pub res: f32,
+    pub origin: [f32; 2],
+}
+
+impl MapGeom {
+    /// A square map of `size` cells centred on the episode origin.
+    pub fn centered(size: usize, res: f32) -> Self {
+        let half = size as f32 * res / 2.0;
+        MapGeom {
+            width: size,
+            height: size,
+            res,
+            origin: [-half, -half],
+        }
+    }
+
+    pub fn len(&self) -> usize {
+        self.width * self.height
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+
+    /// Cell index of an episode-frame point, if inside.
+    #[inline]
+    pub fn index_of(&self, x: f32, y: f32) -> Option<usize> {
+        let fi = (x - self.origin[0]) / self.res;
+        let fj = (y - self.origin[1]) / self.res;
+        if fi >= 0.0 && fj >= 0.0 && fi < self.width as f32 && fj < self.height as f32 {
+            Some(fj as usize * self.width + fi as usize)
+        } else {
+            None
+        }
+    }
+
+    pub fn cell_of(&self, x: f32, y: f32) -> Option<[u32; 2]> {
+        self.index_of(x, y).map(|k| [(k % self.width) as u32, (k / self.width) as u32])
+    }
+
+    pub fn center(&self, c: [u32; 2]) -> [f32; 2] {
+        [
+            self.origin[0] + (c[0] as f32 + 0.5) * self.res,
+            self.origin[1] + (c[1] as f32 + 0.5) * self.res,
+        ]
+    }
+}
+
+/// Precomputed per-pixel ray slopes for one camera.
+#[derive(Debug, Clone)]
+pub struct Projector {
+    pub cfg: ProjectionConfig,
+    /// Lateral offset per metre of depth for each column (positive to the right).
+    lateral: Vec<f32>,
+    /// Height offset per metre of depth for each row (positive up).
+    rise: Vec<f32>,
+}
+
+/// Where the points of one frame fell: the cells of this frame's points and their
+/// votes, reused across frames without clearing whole maps.
+#[derive(Debug, Clone, Default)]
+pub struct FrameVotes {
+    pub obstacle: Vec<u16>,
+    pub explored: Vec<u16>,
+    /// Cells touched this frame (each once).
+    pub touched: Vec<u32>,
+}
+
+impl Projector {
+    pub fn new(cfg: ProjectionConfig) -> Self {
+        let f = (cfg.width as f32 / 2.0) / (cfg.hfov_deg.to_radians() / 2.0).tan();
+        let (cx, cy) = (cfg.width as f32 / 2.0, cfg.height as f32 / 2.0);
+        Projector {
+            lateral: (0..cfg.width).map(|u| (u as f32 + 0.5 - cx) / f).collect(),
+            rise: (0..cfg.height).map(|v| (cy - v as f32 - 0.5) / f).collect(),
+            cfg,
+        }
+    }
+
+    /// Whether a depth reading is a point (strictly inside the range: the far clip
+    /// means nothing was hit within range).
+    #[inline]
+    pub fn valid(&self, d: f32) -> bool {
+        d.is_finite() && d >= self.cfg.min_depth && d < self.cfg.max_depth - 1e-3
+    }
+
+    /// Calls `f(u, v, x, y, h)` for every valid pixel with its episode-frame point
+    /// and height above the floor. `pose` = (x, y, yaw) in the episode frame.
+    #[inline]
+    pub fn for_each_point(&self, depth: &[f32], pose: [f32; 3], mut f: impl FnMut(usize, usize, f32, f32, f32)) {
+        let (s, c) = pose[2].sin_cos();
+        let (w, h) = (self.cfg.width, self.cfg.height);
+        for v in 0..h {
+            let rise = self.rise[v];
+            let row = &depth[v * w..(v + 1) * w];
+            for (u, &d) in row.iter().enumerate() {
+                if !self.valid(d) {
+                    continue;
+                }
+                let lat = self.lateral[u] * d;
+                // forward = (c, s), right = (s, -c)
+                let x = pose[0] + c * d + s * lat;
+                let y = pose[1] + s * d - c * lat;
+                f(u, v, x, y, self.cfg.camera_height + rise * d);
+            }
+        }
+    }
+
+    /// Votes of one frame into `votes` (sized to the map on first use).
+    pub fn vote(&self, depth: &[f32], pose: [f32; 3], geom: &MapGeom, votes: &mut FrameVotes) {
+        if votes.obstacle.len() != geom.len() {
+            votes.obstacle = vec![0; geom.len()];
+            votes.explored = vec![0; geom.len()];
+            votes.touched.clear();
+        }
+        for &k in &votes.touched {
+            votes.obstacle[k as usize] = 0;
+            votes.explored[k as usize] = 0;
+        }
+        votes.touched.clear();
+        let (lo, hi) = (self.cfg.obstacle_min_h, self.cfg.obstacle_max_h);
+        let FrameVotes {
+            obstacle,
+            explored,
+            touched,
+        } = votes;
+        self.for_each_point(depth, pose, |_, _, x, y, h| {
+            if let Some(k) = geom.index_of(x, y) {
+                if explored[k] == 0 {
+                    touched.push(k as u32);
+                }
+                explored[k] = explored[k].saturating_add(1);
+                if h >= lo && h <= hi {
+                    obstacle[k] = obstacle[k].saturating_add(1);
+                }
+            }
+        });
+    }
+}
+
+/// The obstacle and explored maps of Neural SLAM / SemExp, built from depth.
+#[derive(Debug, Clone)]
+pub struct GeometricMap {
+    pub geom: MapGeom,
+    pub projector: Projector,
+    /// 1.0 where an obstacle was seen, else 0.0.
+    pub obstacle: Vec<f32>,
+    /// 1.0 where anything was seen, else 0.0.
+    pub explored: Vec<f32>,
+    pub votes: FrameVotes,
+}
+
+impl GeometricMap {
+    pub fn new(geom: MapGeom, cfg: ProjectionConfig) -> Self {
+        GeometricMap {
+            geom,
+            projector: Projector::new(cfg),
+            obstacle: vec![0.0; geom.len()],
+            explored: vec![0.0; geom.len()],
+            votes: FrameVotes::default(),
+        }
+    }
+
+    pub fn reset(&mut self) {
+        self.obstacle.fill(0.0);
+        self.explored.fill(0.0);
+        self.votes = FrameVotes::default();
+    }
+
+    /// Integrates one depth frame taken at `pose` (episode frame). Also marks the
+    /// agent's own footprint explored and free (it is standing there).
+    pub fn update(&mut self, depth: &[f32], pose: [f32; 3], agent_radius: f32) {
+        self.projector.vote(depth, pose, &self.geom, &mut self.votes);
+        let cfg = &self.projector.cfg;
+        for &k in &self.votes.touched {
+            let k = k as usize;
+            if self.votes.explored[k] >= cfg.explored_votes {
+                self.explored[k] = 1.0;
+            }
+            if self.votes.obstacle[k] >= cfg.obstacle_votes {
+                self.obstacle[k] = 1.0;
+            }
+        }
+        let r = (agent_radius / self.geom.res).ceil() as i64;
+        if let Some(c) = self.geom.cell_of(pose[0], pose[1]) {
+            for dj in -r..=r {
+                for di in -r..=r {
+                    if di * di + dj * dj > r * r {
+                        continue;
+                    }
+                    let (i, j) = (c[0] as i64 + di, c[1] as i64 + dj);
+                    if i >= 0 && j >= 0 && (i as usize) < self.geom.width && (j as usize) < self.geom.height {
+                        let k = j as usize * self.geom.width + i as usize;
+                        self.explored[k] = 1.0;
+                        self.obstacle[k] = 0.0;
+                    }
+                }
+            }
+        }
+    }
+
+    /// Marks the cells just ahead of the agent as obstacle: called after a blocked
+    /// forward step, so the planner stops trying to drive through an obstacle the
+    /// depth camera did not see (too low, too close).
+    pub fn mark_collision(&mut self, pose: [f32; 3], agent_radius: f32, step: f32) {
+        let (s, c) = pose[2].sin_cos();
+        let ahead = agent_radius + step * 0.5;
+        let n = (2.0 * agent_radius / self.geom.res).ceil() as i32;
+        for k in -n..=n {
+            let lat = k as f32 * self.geom.res * 0.5;
+            let x = pose[0] + c * ahead + s * lat;
+            let y = pose[1] + s * ahead - c * lat;
+            if let Some(idx) = self.geom.index_of(x, y) {
+                self.obstacle[idx] = 1.0;
+                self.explored[idx] = 1.0;
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn cfg() -> ProjectionConfig {
+        ProjectionConfig {
+            width: 160,
+            height: 120,
+            hfov_deg: 79.0,
+            camera_height: 0.88,
+            min_depth: 0.5,
+            max_depth: 5.0,
+            obstacle_min_h: 0.25,
+            obstacle_max_h: 1.88,
+            obstacle_votes: 1,
+            explored_votes: 1,
+        }
+    }
+
+    /// A synthetic frame of a wall 2 m ahead (z-depth 2 everywhere above the floor
+    /// horizon, floor below): obstacle cells appear 2 m ahead along the heading.
+    #[test]
+    fn wall_ahead_projects_to_a_line_of_obstacles() {
+        let c = cfg();
+        let f = (c.width as f32 / 2.0) / (c.hfov_deg.to_radians() / 2.0).tan();
+        let mut depth = vec![0f32; c.width * c.height];
+        for v in 0..c.height {
+            let rise = (c.height as f32 / 2.0 - v as f32 - 0.5) / f;
+            let floor = if rise < 0.0 { c.camera_height / -rise } else { f32::INFINITY };
+            for u in 0..c.width {
+                depth[v * c.width + u] = floor.min(2.0).clamp(c.min_depth, c.max_depth);
+            }
+        }
+        let geom = MapGeom::centered(200, 0.05);
+        let mut map = GeometricMap::new(geom, c);
+        // Facing +y from the origin: the wall is the line y = 2.
+        map.update(&depth, [0.0, 0.0, std::f32::consts::FRAC_PI_2], 0.18);
+        // Points at y = 2 land on either side of the cell boundary at y = 2.
+        let wall = [geom.index_of(0.0, 2.01).unwrap(), geom.index_of(0.0, 1.99).unwrap()];
+        assert!(wall.iter().any(|&k| map.obstacle[k] == 1.0));
+        // The floor is in view from about 1.43 m (0.88 m / tan(half the vertical FOV)).
+        let floor_cell = geom.index_of(0.0, 1.7).unwrap();
+        assert_eq!(map.obstacle[floor_cell], 0.0);
+        assert_eq!(map.explored[floor_cell], 1.0);
+        let behind = geom.index_of(0.0, -1.0).unwrap();
+        assert_eq!(map.explored[behind], 0.0);
+        // Every obstacle cell lies on the wall line.
+        for (k, &o) in map.obstacle.iter().enumerate() {
+            if o > 0.0 {
+                let y = geom.origin[1] + ((k / geom.width) as f32 + 0.5) * geom.res;
+                assert!((y - 2.0).abs() < 0.06, "obstacle at y = {y}");
+            }
+        }
+    }
+
+    #[test]
+    fn far_clip_is_not_a_point() {
+        let c = cfg();
+        let p = Projector::new(c);
+        let depth = vec![c.max_depth; c.width * c.height];
+        let mut n = 0;
+        p.for_each_point(&depth, [0.0, 0.0, 0.0], |_, _, _, _, _| n += 1);
+        assert_eq!(n, 0);
+    }
+}
