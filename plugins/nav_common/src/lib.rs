@@ -2,12 +2,17 @@
 //! projection into top-down maps, frontier extraction, fast marching.
 //!
 //! * [`grid`] — [`GridGeom`], a grid over the floor plane (host ground truth).
+//! * [`fmm`] — fast-marching geodesic distance fields ([`Fmm`]).
 //! * [`projection`] — depth → point cloud → height-binned obstacle / explored maps
 //!   ([`projection::GeometricMap`]), as Neural SLAM and SemExp build them.
 //! * [`frontier`] — frontier regions (Yamauchi 1997).
+//! * [`morph`] — disc dilation, bounding boxes and windows on grids.
 
+pub mod fmm;
 pub mod frontier;
 pub mod grid;
+pub mod morph;
 pub mod projection;
 
+pub use fmm::{distance_field, Fmm, FmmError, Order};
 pub use grid::GridGeom;
