@@ -1,0 +1,306 @@
+//! `fmm_planner` — SemExp's planner: a geodesic distance map to the goal cells by
+//! fast marching over the dilated obstacle map, a short-term goal a little way along
+//! it, and the discrete action toward that.
+//!
+//! * Passable cells: not within `obstacle_dilation` cells of an obstacle (unknown
+//!   counts as free, as in SemExp), plus the cells around the agent (it is standing
+//!   there), plus the goal region: for a stop goal, every cell within `goal_radius`
+//!   of a goal cell (goal objects stand on or inside furniture that is obstacle);
+//!   for an explore goal, the goal cells themselves.
+//! * The distance field is solved only in the window spanning the explored area,
+//!   the agent and the goal, plus a margin: nothing outside can shorten a path.
+//! * Arrival: the field at the agent is within `stop_distance` (stop goals) or
+//!   `arrive_distance` (explore goals). A stop goal then returns STOP.
+//! * Short-term goal: the cell of least distance within `lookahead` metres; the
+//!   agent turns toward it when it is more than half a turn off its heading, else
+//!   moves forward.
+//! * A blocked forward step marks the cells just ahead as obstacles in the planner's
+//!   own collision layer for the rest of the episode.
+
+use navlab_plugin_api::{
+    export_plugin, Action, AgentState, Component, EpisodeInfo, Goal, MapView, Params, Plan, PlanStatus,
+    PluginError, Planner,
+};
+use nav_common::fmm::Fmm;
+use nav_common::morph::{bbox, dilate_into, disc_offsets, grow_window};
+use serde::{Deserialize, Serialize};
+
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct PlannerParams {
+    /// Obstacle dilation, cells.
+    pub obstacle_dilation: u32,
+    /// Radius around stop-goal cells that counts as goal region, metres.
+    pub goal_radius: f64,
+    /// Stop goals are reached within this geodesic distance, metres.
+    pub stop_distance: f64,
+    /// Explore goals are reached within this geodesic distance, metres.
+    pub arrive_distance: f64,
+    /// Short-term goal distance, metres.
+    pub lookahead: f64,
+    /// Extra cells around the planning window.
+    pub window_margin: u32,
+}
+
+impl Default for PlannerParams {
+    fn default() -> Self {
+        PlannerParams {
+            obstacle_dilation: 3,
+            goal_radius: 0.6,
+            stop_distance: 0.3,
+            arrive_distance: 0.4,
+            lookahead: 0.5,
+            window_margin: 20,
+        }
+    }
+}
+
+impl Params for PlannerParams {
+    const DOCS: &'static [(&'static str, &'static str, &'static str)] = &[
+        ("obstacle_dilation", "integer", "obstacle dilation in cells (SemExp: disk(3))"),
+        ("goal_radius", "float", "metres around stop-goal cells that count as the goal region"),
+        ("stop_distance", "float", "stop goals are reached within this geodesic distance, metres"),
+        ("arrive_distance", "float", "explore goals are reached within this geodesic distance, metres"),
+        ("lookahead", "float", "short-term goal distance, metres"),
+        ("window_margin", "integer", "cells of margin around the planning window"),
+    ];
+    fn check(&self) -> Result<(), String> {
+        let nonneg = |n: &str, v: f64| {
+            if v.is_finite() && v >= 0.0 {
+                Ok(())
+            } else {
+                Err(format!("{n} must be a number >= 0, got {v}"))
+            }
+        };
+        nonneg("goal_radius", self.goal_radius)?;
+        nonneg("stop_distance", self.stop_distance)?;
+        nonneg("arrive_distance", self.arrive_distance)?;
+        if !(self.lookahead.is_finite() && self.lookahead > 0.0) {
+            return Err(format!("lookahead must be > 0, got {}", self.lookahead));
+        }
+        if self.obstacle_dilation > 20 {
+            return Err(format!("obstacle_dilation must be at most 20 cells, got {}", self.obstacle_dilation));
+        }
+        Ok(())
+    }
+}
+
+pub struct FmmPlanner {
+    params: PlannerParams,
+    turn: f32,
+    fmm: Fmm,
+    offsets: Vec<(i32, i32)>,
+    /// Collision marks of this episode, map-sized.
+    collisions: Vec<bool>,
+    raw: Vec<bool>,
+    blocked: Vec<bool>,
+    passable: Vec<bool>,
+    seeds: Vec<(usize, f32)>,
+    agent_radius: f32,
+    /// Width of the map of the current call.
+    map_width: usize,
+}
+
+impl Component for FmmPlanner {
+    type Params = PlannerParams;
+    const NAME: &'static str = "fmm_planner";
+    const DESCRIPTION: &'static str = "fast-marching planner over the dilated obstacle map (SemExp)";
+    fn new(params: PlannerParams) -> Result<Self, PluginError> {
+        Ok(FmmPlanner {
+            offsets: disc_offsets(params.obstacle_dilation as i32),
+            params,
+            turn: 30f32.to_radians(),
+            fmm: Fmm::new(),
+            collisions: Vec::new(),
+            raw: Vec::new(),
+            blocked: Vec::new(),
+            passable: Vec::new(),
+            seeds: Vec::new(),
+            agent_radius: 0.18,
+            map_width: 0,
+        })
+    }
+}
+
+impl Planner for FmmPlanner {
+    fn reset(&mut self, ep: &EpisodeInfo) -> Result<(), PluginError> {
+        self.turn = ep.turn_deg.to_radians();
+        self.agent_radius = ep.agent_radius;
+        self.collisions.clear();
+        Ok(())
+    }
+
+    fn plan(&mut self, map: &MapView<'_>, agent: &AgentState, goal: &Goal) -> Result<Plan, PluginError> {
+        let (w, h) = (map.width as usize, map.height as usize);
+        let n = w * h;
+        if map.obstacle.len() != n || map.explored.len() != n {
+            return Err(PluginError::failed(format!(
+                "map is {w}x{h} but has {} obstacle and {} explored cells",
+                map.obstacle.len(),
+                map.explored.len()
+            )));
+        }
+        self.map_width = w;
+        if self.collisions.len() != n {
+            self.collisions = vec![false; n];
+        }
+        let Some(ac) = map.cell(agent.pose.x, agent.pose.y) else {
+            return Ok(Plan { action: Action::Stop, status: PlanStatus::Unreachable });
+        };
+        if agent.collided {
+            self.mark_collision(map, agent);
+        }
+        let goals: Vec<[u32; 2]> = goal
+            .cells
+            .iter()
+            .copied()
+            .filter(|c| (c[0] as usize) < w && (c[1] as usize) < h)
+            .collect();
+        if goals.is_empty() {
+            return Ok(Plan { action: Action::Stop, status: PlanStatus::Unreachable });
+        }
+        let res = map.resolution;
+        let explored = map.explored.as_slice();
+        let obstacle = map.obstacle.as_slice();
+        let known = bbox(w, h, |k| explored[k] >= 0.5).unwrap_or([ac[0] as usize, ac[1] as usize, ac[0] as usize + 1, ac[1] as usize + 1]);
+        let mut extra = goals.clone();
+        extra.push(ac);
+        let win = grow_window(known, self.params.window_margin as usize, &extra, w, h);
+
+        // Obstacles (map + collision marks), dilated, within the window.
+        self.raw.clear();
+        self.raw.resize(n, false);
+        self.blocked.clear();
+        self.blocked.resize(n, false);
+        for j in win[1]..win[3] {
+            for i in win[0]..win[2] {
+                let k = j * w + i;
+                self.raw[k] = obstacle[k] >= 0.5 || self.collisions[k];
+            }
+        }
+        dilate_into(&self.raw, w, win, &self.offsets, &mut self.blocked);
+        self.passable.clear();
+        self.passable.resize(n, false);
+        for j in win[1]..win[3] {
+            for i in win[0]..win[2] {
+                let k = j * w + i;
+                self.passable[k] = !self.blocked[k];
+            }
+        }
+        // The agent's own disc is passable unless an obstacle is really there.
+        let ar = (self.agent_radius / res).ceil() as i64;
+        self.for_disc(ac, ar, win, |k, s| {
+            if !s.raw[k] {
+                s.passable[k] = true;
+            }
+        });
+        self.seeds.clear();
+        if goal.stop_on_arrival {
+            let gr = (self.params.goal_radius as f32 / res).round() as i64;
+            for &g in &goals {
+                self.for_disc(g, gr, win, |k, s| s.passable[k] = true);
+            }
+        } else {
+            for &g in &goals {
+                let k = g[1] as usize * w + g[0] as usize;
+                self.passable[k] = true;
+            }
+        }
+        for &g in &goals {
+            self.seeds.push((g[1] as usize * w + g[0] as usize, 0.0));
+        }
+        let field = self
+            .fmm
+            .solve(&self.passable, w, h, res, &self.seeds)
+            .map_err(|e| PluginError::failed(e.to_string()))?;
+        let a = ac[1] as usize * w + ac[0] as usize;
+        let d_agent = field[a];
+        if !d_agent.is_finite() {
+            return Ok(Plan { action: Action::Stop, status: PlanStatus::Unreachable });
+        }
+        let reach = if goal.stop_on_arrival { self.params.stop_distance } else { self.params.arrive_distance };
+        if d_agent <= reach as f32 {
+            return Ok(Plan { action: Action::Stop, status: PlanStatus::Reached });
+        }
+        // Short-term goal: least distance within the lookahead disc.
+        let lr = (self.params.lookahead as f32 / res).round().max(1.0) as i64;
+        let mut best = (d_agent, a);
+        for dj in -lr..=lr {
+            for di in -lr..=lr {
+                if di * di + dj * dj > lr * lr {
+                    continue;
+                }
+                let (i, j) = (ac[0] as i64 + di, ac[1] as i64 + dj);
+                if i < 0 || j < 0 || i as usize >= w || j as usize >= h {
+                    continue;
+                }
+                let k = j as usize * w + i as usize;
+                if field[k] < best.0 {
+                    best = (field[k], k);
+                }
+            }
+        }
+        let target = map.center([(best.1 % w) as u32, (best.1 / w) as u32]);
+        let heading = (target[1] - agent.pose.y).atan2(target[0] - agent.pose.x);
+        let rel = wrap(heading - agent.pose.yaw);
+        let action = if rel > self.turn / 2.0 {
+            Action::TurnLeft
+        } else if rel < -self.turn / 2.0 {
+            Action::TurnRight
+        } else {
+            Action::MoveForward
+        };
+        Ok(Plan { action, status: PlanStatus::Planning })
+    }
+}
+
+impl FmmPlanner {
+    fn for_disc(&mut self, c: [u32; 2], r: i64, win: [usize; 4], mut f: impl FnMut(usize, &mut Self)) {
+        for dj in -r..=r {
+            for di in -r..=r {
+                if di * di + dj * dj > r * r {
+                    continue;
+                }
+                let (i, j) = (c[0] as i64 + di, c[1] as i64 + dj);
+                if i < win[0] as i64 || j < win[1] as i64 || i >= win[2] as i64 || j >= win[3] as i64 {
+                    continue;
+                }
+                let k = j as usize * self.map_width + i as usize;
+                f(k, self);
+            }
+        }
+    }
+
+    fn mark_collision(&mut self, map: &MapView<'_>, agent: &AgentState) {
+        let (s, c) = agent.pose.yaw.sin_cos();
+        let ahead = self.agent_radius + map.resolution;
+        let half = self.agent_radius;
+        let steps = (2.0 * half / map.resolution).ceil() as i32;
+        for k in -steps..=steps {
+            let lat = k as f32 * map.resolution * 0.5;
+            let x = agent.pose.x + c * ahead + s * lat;
+            let y = agent.pose.y + s * ahead - c * lat;
+            if let Some(cell) = map.cell(x, y) {
+                self.collisions[map.index(cell[0], cell[1])] = true;
+            }
+        }
+    }
+}
+
+fn wrap(a: f32) -> f32 {
+    let t = std::f32::consts::TAU;
+    let mut a = a % t;
+    if a > std::f32::consts::PI {
+        a -= t;
+    } else if a <= -std::f32::consts::PI {
+        a += t;
+    }
+    a
+}
+
+export_plugin! {
+    description: "Fast-marching planner (SemExp)",
+    mappers: [],
+    explorations: [],
+    planners: [FmmPlanner],
+}
