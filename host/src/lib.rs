@@ -2,4 +2,5 @@
 //! `navlab` binary glues together.
 
 pub mod scene;
+pub mod sim;
 pub mod truth;

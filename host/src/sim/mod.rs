@@ -1,0 +1,19 @@
+//! The embedded simulator: agent pose, camera and the RGB-D renderer.
+//!
+//! * [`pose`] — [`Pose`]: position on the floor plane and yaw (radians, CCW from +x;
+//!   the camera looks along it).
+//! * [`camera`] — [`CameraConfig`]: image size, field of view, camera height and depth
+//!   range, their valid ranges and the pinhole intrinsics.
+//! * [`render`] — [`Renderer`] and [`Frame`]: RGB8, z-depth (clipped to the sensor
+//!   range) and instance images of a house's [`crate::scene::Solids`].
+//!
+//! World frame: x east, y north, z up, metres; the floor is z = 0 and the ceiling is
+//! at the house's wall height.
+
+pub mod camera;
+pub mod pose;
+pub mod render;
+
+pub use camera::{CameraConfig, CameraError};
+pub use pose::{wrap_angle, Pose};
+pub use render::{Frame, Renderer};
