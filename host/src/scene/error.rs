@@ -11,14 +11,15 @@ pub enum SceneError {
         #[source]
         source: std::io::Error,
     },
-    /// A TOML syntax or shape error; `message` carries toml's own text, which names the
-    /// line and column and the field that was expected.
-    #[error("{path}:{line}:{column}: {message}")]
+    /// A TOML syntax or shape error: toml's own message (what was expected), where it
+    /// is, and the text of that line (which shows the field).
+    #[error("{path}:{line}:{column}: {message}{}", if source_line.is_empty() { String::new() } else { format!("\n    {line} | {source_line}") })]
     Parse {
         path: PathBuf,
         line: usize,
         column: usize,
         message: String,
+        source_line: String,
     },
     #[error("{path}: object `{object}` has unknown class `{class}`; known classes: {known}")]
     UnknownClass {
@@ -39,11 +40,17 @@ impl SceneError {
             Some(span) => line_col(text, span.start),
             None => (0, 0),
         };
+        let source_line = if line > 0 {
+            text.lines().nth(line - 1).unwrap_or("").trim_end().chars().take(160).collect()
+        } else {
+            String::new()
+        };
         SceneError::Parse {
             path: path.into(),
             line,
             column,
-            message: err.message().to_string(),
+            message: err.message().trim_end().to_string(),
+            source_line,
         }
     }
 

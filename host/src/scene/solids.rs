@@ -74,6 +74,12 @@ impl Solid {
         (dx * dx + dy * dy).sqrt()
     }
 
+    /// Distance from a point inside the footprint to its boundary (0 outside).
+    pub fn footprint_distance_inside(&self, p: [f64; 2]) -> f64 {
+        let [lx, ly] = self.to_local(p);
+        (self.half[0] - lx.abs()).min(self.half[1] - ly.abs()).max(0.0)
+    }
+
     /// Axis-aligned bounds of the footprint: [min_x, min_y, max_x, max_y].
     pub fn bounds(&self) -> [f64; 4] {
         let ex = self.half[0] * self.cos.abs() + self.half[1] * self.sin.abs();

@@ -1,4 +1,5 @@
-//! The embedded simulator: agent pose, camera and the RGB-D renderer.
+//! The embedded simulator: agent pose, camera, the RGB-D renderer, the simulated
+//! detector, the agent's actions and a running episode.
 //!
 //! * [`pose`] — [`Pose`]: position on the floor plane and yaw (radians, CCW from +x;
 //!   the camera looks along it).
@@ -6,11 +7,16 @@
 //!   range, their valid ranges and the pinhole intrinsics.
 //! * [`render`] — [`Renderer`] and [`Frame`]: RGB8, z-depth (clipped to the sensor
 //!   range) and instance images of a house's [`crate::scene::Solids`].
+//! * [`detector`] — [`detector::Detector`]: the Mask R-CNN stand-in over the instance
+//!   image (rates in `scenes/detector.toml`).
+//! * [`agent`] — actions, collision (no sliding) and GPS + compass.
 //!
 //! World frame: x east, y north, z up, metres; the floor is z = 0 and the ceiling is
 //! at the house's wall height.
 
+pub mod agent;
 pub mod camera;
+pub mod detector;
 pub mod pose;
 pub mod render;
 

@@ -1,0 +1,434 @@
+//! The simulated object detector: a Mask R-CNN stand-in over the ground-truth
+//! instance image.
+//!
+//! Each visible instance is detected with a probability that rises with its visible
+//! pixel area ([`DetectorConfig::detect_probability`]), so small objects are missed
+//! from afar; detections may carry a confusable class, and false positives appear at
+//! random. The output is a per-pixel class label image (class index + 1, 0 = nothing)
+//! and one [`Detection`] per detected instance. All rates live in
+//! `scenes/detector.toml`; draws come from a generator seeded by (seed, step), so the
+//! same observation always gives the same detections.
+
+use std::collections::BTreeMap;
+use std::path::Path;
+
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use rand_distr::{Distribution, Normal, Poisson};
+use serde::{Deserialize, Serialize};
+
+use crate::scene::error::{read, SceneError};
+use crate::scene::{ClassId, ClassTable};
+
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct DetectorConfig {
+    pub reference_width: u32,
+    pub reference_height: u32,
+    /// Visible pixels (at the reference resolution) where p = p_max / 2.
+    pub area_50: f64,
+    pub slope: f64,
+    pub p_max: f64,
+    /// Instances with fewer visible reference pixels are never detected.
+    pub min_pixels: f64,
+    pub confusion: ConfusionConfig,
+    pub false_positives: FalsePositiveConfig,
+    pub confidence: ConfidenceConfig,
+}
+
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct ConfusionConfig {
+    pub rate: f64,
+    #[serde(default)]
+    pub classes: BTreeMap<String, Vec<String>>,
+}
+
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct FalsePositiveConfig {
+    pub per_frame: f64,
+    pub side_px: [u32; 2],
+    pub confidence: [f64; 2],
+}
+
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct ConfidenceConfig {
+    pub noise_std: f64,
+}
+
+impl DetectorConfig {
+    /// p(detect) for an instance with `area` visible pixels at the reference resolution.
+    pub fn detect_probability(&self, area: f64) -> f64 {
+        if area < self.min_pixels || area <= 0.0 {
+            return 0.0;
+        }
+        self.p_max / (1.0 + (self.area_50 / area).powf(self.slope))
+    }
+
+    pub fn load(path: &Path) -> Result<Self, SceneError> {
+        let text = read(path)?;
+        Self::parse(path, &text)
+    }
+
+    pub fn parse(path: &Path, text: &str) -> Result<Self, SceneError> {
+        let cfg: DetectorConfig =
+            toml::from_str(text).map_err(|e| SceneError::from_toml(path, text, e))?;
+        cfg.check().map_err(|what| SceneError::invalid(path, what))?;
+        Ok(cfg)
+    }
+
+    fn check(&self) -> Result<(), String> {
+        let prob = |name: &str, v: f64| {
+            if (0.0..=1.0).contains(&v) {
+                Ok(())
+            } else {
+                Err(format!("`{name}` must be in [0, 1], got {v}"))
+            }
+        };
+        prob("p_max", self.p_max)?;
+        prob("confusion.rate", self.confusion.rate)?;
+        let [c0, c1] = self.false_positives.confidence;
+        prob("false_positives.confidence[0]", c0)?;
+        prob("false_positives.confidence[1]", c1)?;
+        if c0 > c1 {
+            return Err("`false_positives.confidence` must be [low, high] with low <= high".into());
+        }
+        let positive = |name: &str, v: f64| {
+            if v.is_finite() && v > 0.0 {
+                Ok(())
+            } else {
+                Err(format!("`{name}` must be a positive number, got {v}"))
+            }
+        };
+        positive("area_50", self.area_50)?;
+        positive("slope", self.slope)?;
+        if self.reference_width == 0 || self.reference_height == 0 {
+            return Err("`reference_width` and `reference_height` must be positive".into());
+        }
+        if !(self.min_pixels.is_finite() && self.min_pixels >= 0.0) {
+            return Err(format!("`min_pixels` must be >= 0, got {}", self.min_pixels));
+        }
+        if !(self.false_positives.per_frame.is_finite() && self.false_positives.per_frame >= 0.0) {
+            return Err(format!(
+                "`false_positives.per_frame` must be >= 0, got {}",
+                self.false_positives.per_frame
+            ));
+        }
+        let [s0, s1] = self.false_positives.side_px;
+        if s0 == 0 || s0 > s1 {
+            return Err(format!(
+                "`false_positives.side_px` must be [low, high] with 1 <= low <= high, got [{s0}, {s1}]"
+            ));
+        }
+        if !(self.confidence.noise_std.is_finite() && self.confidence.noise_std >= 0.0) {
+            return Err(format!(
+                "`confidence.noise_std` must be >= 0, got {}",
+                self.confidence.noise_std
+            ));
+        }
+        Ok(())
+    }
+}
+
+/// One detection in a frame.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Detection {
+    /// The ground-truth instance (object index + 1), or 0 for a false positive.
+    pub instance: u32,
+    /// The class the detector reports (may differ from the truth).
+    pub class: ClassId,
+    pub confidence: f32,
+    /// Labelled pixels of this detection in the frame.
+    pub pixels: u32,
+    /// [u_min, v_min, u_max, v_max], inclusive.
+    pub bbox: [u16; 4],
+}
+
+/// The detector bound to a class list: class names resolved once.
+#[derive(Debug, Clone)]
+pub struct Detector {
+    pub config: DetectorConfig,
+    confusable: Vec<Vec<ClassId>>,
+    goal_classes: Vec<ClassId>,
+}
+
+/// What the detector saw in one frame.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Detections {
+    /// Per-pixel class label (class index + 1, 0 = nothing), row-major.
+    pub labels: Vec<u16>,
+    pub detections: Vec<Detection>,
+}
+
+impl Detector {
+    pub fn new(config: DetectorConfig, classes: &ClassTable) -> Result<Self, String> {
+        let mut confusable = vec![Vec::new(); classes.len()];
+        for (name, others) in &config.confusion.classes {
+            let id = classes.id(name).ok_or_else(|| {
+                format!(
+                    "confusion.classes: unknown class `{name}`; known classes: {}",
+                    classes.known_names()
+                )
+            })?;
+            for o in others {
+                let oid = classes.id(o).ok_or_else(|| {
+                    format!(
+                        "confusion.classes.{name}: unknown class `{o}`; known classes: {}",
+                        classes.known_names()
+                    )
+                })?;
+                confusable[id.index()].push(oid);
+            }
+        }
+        Ok(Detector {
+            config,
+            confusable,
+            goal_classes: classes.goal_classes().collect(),
+        })
+    }
+
+    /// Runs the detector over an instance image. `instance_class[k]` is the class of
+    /// instance k + 1. `rng_seed` should be derived from (episode seed, step).
+    pub fn detect(
+        &self,
+        width: usize,
+        height: usize,
+        instance: &[u32],
+        instance_class: &[ClassId],
+        rng_seed: u64,
+        out: &mut Detections,
+    ) {
+        let cfg = &self.config;
+        let mut rng = ChaCha8Rng::seed_from_u64(rng_seed);
+        out.labels.clear();
+        out.labels.resize(width * height, 0);
+        out.detections.clear();
+        let scale =
+            (cfg.reference_width as f64 * cfg.reference_height as f64) / (width * height).max(1) as f64;
+
+        // Visible pixels and bounding box per instance, in instance order (so the
+        // random draws happen in a fixed order).
+        let mut stats: BTreeMap<u32, (u32, [u16; 4])> = BTreeMap::new();
+        for v in 0..height {
+            for u in 0..width {
+                let id = instance[v * width + u];
+                if id == 0 || id as usize > instance_class.len() {
+                    continue;
+                }
+                let e = stats
+                    .entry(id)
+                    .or_insert((0, [u as u16, v as u16, u as u16, v as u16]));
+                e.0 += 1;
+                e.1 = [e.1[0].min(u as u16), e.1[1].min(v as u16), e.1[2].max(u as u16), e.1[3].max(v as u16)];
+            }
+        }
+        let noise = Normal::new(0.0, cfg.confidence.noise_std.max(1e-12)).expect("std checked");
+        let mut assigned: BTreeMap<u32, ClassId> = BTreeMap::new();
+        for (&id, &(pixels, bbox)) in &stats {
+            let p = cfg.detect_probability(pixels as f64 * scale);
+            // Always draw the same number of values per instance so that one
+            // instance's outcome does not shift the others' draws.
+            let (u_det, u_conf, u_pick): (f64, f64, f64) = (rng.random(), rng.random(), rng.random());
+            let conf_noise = noise.sample(&mut rng);
+            if u_det >= p {
+                continue;
+            }
+            let truth = instance_class[id as usize - 1];
+            let options = &self.confusable[truth.index()];
+            let class = if !options.is_empty() && u_conf < cfg.confusion.rate {
+                options[((u_pick * options.len() as f64) as usize).min(options.len() - 1)]
+            } else {
+                truth
+            };
+            assigned.insert(id, class);
+            out.detections.push(Detection {
+                instance: id,
+                class,
+                confidence: (p + conf_noise).clamp(0.05, 1.0) as f32,
+                pixels,
+                bbox,
+            });
+        }
+        if !assigned.is_empty() {
+            for (k, &id) in instance.iter().enumerate() {
+                if let Some(c) = assigned.get(&id) {
+                    out.labels[k] = c.label();
+                }
+            }
+        }
+        self.false_positives(width, height, scale, &mut rng, out);
+    }
+
+    fn false_positives(
+        &self,
+        width: usize,
+        height: usize,
+        scale: f64,
+        rng: &mut ChaCha8Rng,
+        out: &mut Detections,
+    ) {
+        let fp = &self.config.false_positives;
+        if fp.per_frame <= 0.0 || self.goal_classes.is_empty() || width == 0 || height == 0 {
+            return;
+        }
+        let n = Poisson::new(fp.per_frame).expect("rate checked").sample(rng) as usize;
+        let px_per_ref = (1.0 / scale).sqrt();
+        for _ in 0..n {
+            let side_ref = rng.random_range(fp.side_px[0]..=fp.side_px[1]) as f64;
+            let side = ((side_ref * px_per_ref).round() as usize).clamp(1, width.min(height));
+            let u0 = rng.random_range(0..=width - side);
+            let v0 = rng.random_range(0..=height - side);
+            let class = self.goal_classes[rng.random_range(0..self.goal_classes.len())];
+            let confidence = rng.random_range(fp.confidence[0]..=fp.confidence[1]) as f32;
+            for v in v0..v0 + side {
+                out.labels[v * width + u0..v * width + u0 + side].fill(class.label());
+            }
+            out.detections.push(Detection {
+                instance: 0,
+                class,
+                confidence,
+                pixels: (side * side) as u32,
+                bbox: [u0 as u16, v0 as u16, (u0 + side - 1) as u16, (v0 + side - 1) as u16],
+            });
+        }
+    }
+}
+
+/// The generator seed of the detector for one step of one episode.
+pub fn step_seed(episode_seed: u64, step: u32) -> u64 {
+    // SplitMix64 finaliser over the pair: cheap, and neighbouring steps get unrelated
+    // streams.
+    let mut z = episode_seed ^ (u64::from(step).wrapping_mul(0x9E37_79B9_7F4A_7C15));
+    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+    z ^ (z >> 31)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn root() -> std::path::PathBuf {
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("..")
+    }
+
+    fn setup() -> (ClassTable, Detector) {
+        let classes = ClassTable::load(&root().join("scenes/classes.toml")).unwrap();
+        let cfg = DetectorConfig::load(&root().join("scenes/detector.toml")).unwrap();
+        let det = Detector::new(cfg, &classes).unwrap();
+        (classes, det)
+    }
+
+    #[test]
+    fn probability_rises_with_area() {
+        let (_, det) = setup();
+        let c = &det.config;
+        assert_eq!(c.detect_probability(0.0), 0.0);
+        let ps: Vec<f64> = [5.0, 10.0, 20.0, 40.0, 80.0, 400.0]
+            .iter()
+            .map(|&a| c.detect_probability(a))
+            .collect();
+        assert!(ps.windows(2).all(|w| w[0] < w[1]), "{ps:?}");
+        assert!((c.detect_probability(c.area_50) - c.p_max / 2.0).abs() < 1e-12);
+        // A mug at 1 m (~80 px) is found most of the time, at 3 m (~9 px) rarely.
+        assert!(c.detect_probability(80.0) > 0.8);
+        assert!(c.detect_probability(9.0) < 0.05);
+    }
+
+    /// Detection frequency over many seeds matches p(A) for a big and a tiny blob.
+    #[test]
+    fn detection_rate_matches_probability() {
+        let (classes, mut det) = setup();
+        det.config.false_positives.per_frame = 0.0;
+        let (w, h) = (160, 120);
+        let mut inst = vec![0u32; w * h];
+        // instance 1: 10x10 = 100 px; instance 2: 3x4 = 12 px
+        for v in 10..20 {
+            for u in 10..20 {
+                inst[v * w + u] = 1;
+            }
+        }
+        for v in 50..54 {
+            for u in 50..53 {
+                inst[v * w + u] = 2;
+            }
+        }
+        let mug = classes.id("mug").unwrap();
+        let cls = vec![mug, mug];
+        let mut out = Detections::default();
+        let (mut n1, mut n2) = (0, 0);
+        let trials = 4000;
+        for s in 0..trials {
+            det.detect(w, h, &inst, &cls, step_seed(7, s), &mut out);
+            n1 += out.detections.iter().filter(|d| d.instance == 1).count();
+            n2 += out.detections.iter().filter(|d| d.instance == 2).count();
+        }
+        let (p1, p2) = (det.config.detect_probability(100.0), det.config.detect_probability(12.0));
+        let tol = |p: f64| 4.0 * (p * (1.0 - p) / trials as f64).sqrt() + 1e-3;
+        assert!((n1 as f64 / trials as f64 - p1).abs() < tol(p1), "{n1} vs {p1}");
+        assert!((n2 as f64 / trials as f64 - p2).abs() < tol(p2), "{n2} vs {p2}");
+    }
+
+    #[test]
+    fn labels_cover_detected_instances_and_are_seeded() {
+        let (classes, mut det) = setup();
+        det.config.false_positives.per_frame = 0.0;
+        det.config.confusion.rate = 0.0;
+        let (w, h) = (32, 24);
+        let mut inst = vec![0u32; w * h];
+        inst[..w * 12].fill(1); // half the image: always detected
+        let chair = classes.id("chair").unwrap();
+        let mut a = Detections::default();
+        det.detect(w, h, &inst, &[chair], 1, &mut a);
+        assert_eq!(a.detections.len(), 1);
+        assert_eq!(a.detections[0].class, chair);
+        assert_eq!(a.detections[0].pixels, (w * 12) as u32);
+        assert!(a.labels[..w * 12].iter().all(|&l| l == chair.label()));
+        assert!(a.labels[w * 12..].iter().all(|&l| l == 0));
+        let mut b = Detections::default();
+        det.detect(w, h, &inst, &[chair], 1, &mut b);
+        assert_eq!(a, b);
+    }
+
+    #[test]
+    fn confusions_and_false_positives_happen_at_their_rates() {
+        let (classes, mut det) = setup();
+        det.config.confusion.rate = 0.5;
+        det.config.false_positives.per_frame = 1.0;
+        let (w, h) = (160, 120);
+        let mut inst = vec![0u32; w * h];
+        inst[..w * 60].fill(1);
+        let mug = classes.id("mug").unwrap();
+        let bowl = classes.id("bowl").unwrap();
+        let mut out = Detections::default();
+        let (mut confused, mut fps) = (0, 0);
+        let n = 2000;
+        for s in 0..n {
+            det.detect(w, h, &inst, &[mug], s, &mut out);
+            confused += out.detections.iter().filter(|d| d.instance == 1 && d.class == bowl).count();
+            fps += out.detections.iter().filter(|d| d.instance == 0).count();
+        }
+        let c = confused as f64 / n as f64;
+        let f = fps as f64 / n as f64;
+        assert!((c - 0.5 * det.config.p_max).abs() < 0.05, "confusion {c}");
+        assert!((f - 1.0).abs() < 0.1, "false positives per frame {f}");
+    }
+
+    #[test]
+    fn bad_config_names_the_field() {
+        let text = std::fs::read_to_string(root().join("scenes/detector.toml")).unwrap();
+        let bad = text.replace("p_max = 0.97", "p_max = 1.7");
+        let err = DetectorConfig::parse(Path::new("d.toml"), &bad).unwrap_err().to_string();
+        assert!(err.contains("p_max") && err.contains("[0, 1]"), "{err}");
+        let bad = text.replace("slope = 2.5", "slope = \"steep\"");
+        let err = DetectorConfig::parse(Path::new("d.toml"), &bad).unwrap_err().to_string();
+        assert!(err.starts_with("d.toml:16:9:") && err.contains("slope = \"steep\""), "{err}");
+        let classes = ClassTable::load(&root().join("scenes/classes.toml")).unwrap();
+        let mut cfg = DetectorConfig::parse(Path::new("d.toml"), &text).unwrap();
+        cfg.confusion.classes.insert("cup".into(), vec!["mug".into()]);
+        let err = Detector::new(cfg, &classes).unwrap_err();
+        assert!(err.contains("unknown class `cup`") && err.contains("mug"), "{err}");
+    }
+}
