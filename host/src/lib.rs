@@ -2,6 +2,8 @@
 //! `navlab` binary glues together.
 
 pub mod imaging;
+pub mod plugins;
 pub mod scene;
+pub mod script;
 pub mod sim;
 pub mod truth;

@@ -1,0 +1,447 @@
+//! Goal policies: `scripts/goal_policies/*.rhai`.
+//!
+//! A goal policy defines `fn decide(state)`. The runner calls it every k steps
+//! (default 25) and whenever the current goal is reached or found unreachable. It
+//! returns one of
+//!
+//! * `go_to(cells, stop)` — drive to any of `cells` (an array of `[i, j]` map cells,
+//!   or of regions from `state.regions_of`), calling STOP on arrival if `stop`;
+//! * `explore(frontier)` — drive to one of `state.frontiers`;
+//! * `stop()` — end the episode here.
+//!
+//! `state` offers: `goal` (class name), `goal_class`, `step`, `x`, `y`, `yaw`
+//! (episode frame), `reason` ("start", "periodic", "reached", "unreachable"),
+//! `current` (the kind of the current goal: "none", "go_to", "explore"),
+//! `explored_fraction`, `frontiers` (array of `#{index, x, y, size, distance}`, nearest
+//! first), `detections` (recent detections `#{class, confidence, pixels, step}`),
+//! `params` (the baseline's `goal_params` map), and the map queries
+//! `cells_of(class, threshold)`, `regions_of(class, threshold)`,
+//! `prob_at(class, x, y)`, `max_prob(class)`.
+
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+
+use rhai::{Array, Dynamic, Engine, Map, Scope, AST};
+
+use super::error::ScriptError;
+use super::sandbox::{self, Limits};
+
+/// What `decide` returned.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Decision {
+    GoTo { cells: Vec<[u32; 2]>, stop: bool },
+    Explore { frontier: usize },
+    Stop,
+}
+
+/// The semantic channels of a map at decision time, stored sparsely (only cells
+/// above zero) so that a snapshot costs what the map holds, not its size.
+#[derive(Debug, Clone, Default)]
+pub struct MapSnapshot {
+    pub width: u32,
+    pub height: u32,
+    pub resolution: f32,
+    pub origin: [f32; 2],
+    /// Per channel: (row-major cell index, value), ascending index.
+    pub channels: Vec<Vec<(u32, f32)>>,
+}
+
+impl MapSnapshot {
+    /// Snapshots `semantic` (`channels × height × width`).
+    pub fn sparse(width: u32, height: u32, resolution: f32, origin: [f32; 2], channels: usize, semantic: &[f32]) -> Self {
+        let n = width as usize * height as usize;
+        let channels = (0..channels)
+            .map(|c| {
+                semantic
+                    .get(c * n..(c + 1) * n)
+                    .unwrap_or(&[])
+                    .iter()
+                    .enumerate()
+                    .filter(|(_, &v)| v > 0.0)
+                    .map(|(k, &v)| (k as u32, v))
+                    .collect()
+            })
+            .collect();
+        MapSnapshot {
+            width,
+            height,
+            resolution,
+            origin,
+            channels,
+        }
+    }
+
+    fn value(&self, c: usize, k: u32) -> f32 {
+        let ch = &self.channels[c];
+        ch.binary_search_by_key(&k, |e| e.0).map_or(0.0, |i| ch[i].1)
+    }
+}
+
+/// The data behind `state` (shared, so cloning the rhai value is cheap).
+#[derive(Debug, Clone, Default)]
+pub struct DecisionState {
+    pub goal: String,
+    pub goal_class: i64,
+    pub step: i64,
+    pub pose: [f64; 3],
+    pub reason: String,
+    pub current: String,
+    pub explored_fraction: f64,
+    /// (centroid x, centroid y, size, distance) of each proposed frontier.
+    pub frontiers: Vec<([f32; 2], u32, f32)>,
+    /// (class, confidence, pixels, step).
+    pub detections: Vec<(u16, f32, u32, u32)>,
+    pub class_names: Arc<Vec<String>>,
+    pub map: Arc<MapSnapshot>,
+    pub params: Map,
+}
+
+#[derive(Debug, Clone)]
+struct State(Arc<DecisionState>);
+
+impl State {
+    fn class(&self, name: &str) -> Result<usize, Box<rhai::EvalAltResult>> {
+        self.0
+            .class_names
+            .iter()
+            .position(|c| c == name)
+            .filter(|&c| c < self.0.map.channels.len())
+            .ok_or_else(|| {
+                format!(
+                    "unknown class `{name}` (or not in the map); known classes: {}",
+                    self.0.class_names.join(", ")
+                )
+                .into()
+            })
+    }
+
+    fn cells_of(&mut self, class: &str, threshold: f64) -> Result<Array, Box<rhai::EvalAltResult>> {
+        let c = self.class(class)?;
+        let w = self.0.map.width;
+        Ok(self.0.map.channels[c]
+            .iter()
+            .filter(|e| e.1 as f64 >= threshold)
+            .map(|&(k, _)| cell_value([k % w, k / w]))
+            .collect())
+    }
+
+    /// 8-connected regions of cells at or above `threshold`, most probable first.
+    fn regions_of(&mut self, class: &str, threshold: f64) -> Result<Array, Box<rhai::EvalAltResult>> {
+        let c = self.class(class)?;
+        let m = &self.0.map;
+        let (w, h) = (m.width as i64, m.height as i64);
+        let cells: Vec<(u32, f32)> = m.channels[c].iter().copied().filter(|e| e.1 as f64 >= threshold).collect();
+        let set: std::collections::HashMap<u32, f32> = cells.iter().copied().collect();
+        let mut seen = std::collections::HashSet::new();
+        let mut regions: Vec<(f32, Map)> = Vec::new();
+        for &(start, _) in &cells {
+            if !seen.insert(start) {
+                continue;
+            }
+            let mut stack = vec![start];
+            let mut members = Vec::new();
+            while let Some(k) = stack.pop() {
+                members.push(k);
+                let (i, j) = ((k as i64) % w, (k as i64) / w);
+                for dj in -1..=1 {
+                    for di in -1..=1 {
+                        let (ni, nj) = (i + di, j + dj);
+                        if ni < 0 || nj < 0 || ni >= w || nj >= h {
+                            continue;
+                        }
+                        let nk = (nj * w + ni) as u32;
+                        if set.contains_key(&nk) && seen.insert(nk) {
+                            stack.push(nk);
+                        }
+                    }
+                }
+            }
+            members.sort_unstable();
+            let vals: Vec<f32> = members.iter().map(|k| set[k]).collect();
+            let max = vals.iter().copied().fold(0.0f32, f32::max);
+            let mean = vals.iter().sum::<f32>() / vals.len() as f32;
+            let (mut sx, mut sy) = (0.0f64, 0.0f64);
+            for &k in &members {
+                sx += (k % m.width) as f64;
+                sy += (k / m.width) as f64;
+            }
+            let n = members.len() as f64;
+            let mut r = Map::new();
+            r.insert("cells".into(), Dynamic::from_array(members.iter().map(|&k| cell_value([k % m.width, k / m.width])).collect()));
+            r.insert("size".into(), Dynamic::from_int(members.len() as i64));
+            r.insert("max".into(), Dynamic::from_float(max as f64));
+            r.insert("mean".into(), Dynamic::from_float(mean as f64));
+            r.insert("x".into(), Dynamic::from_float(m.origin[0] as f64 + (sx / n + 0.5) * m.resolution as f64));
+            r.insert("y".into(), Dynamic::from_float(m.origin[1] as f64 + (sy / n + 0.5) * m.resolution as f64));
+            regions.push((max, r));
+        }
+        regions.sort_by(|a, b| b.0.total_cmp(&a.0));
+        Ok(regions.into_iter().map(|(_, r)| Dynamic::from_map(r)).collect())
+    }
+
+    fn prob_at(&mut self, class: &str, x: f64, y: f64) -> Result<f64, Box<rhai::EvalAltResult>> {
+        let c = self.class(class)?;
+        let m = &self.0.map;
+        let i = ((x as f32 - m.origin[0]) / m.resolution).floor();
+        let j = ((y as f32 - m.origin[1]) / m.resolution).floor();
+        if i < 0.0 || j < 0.0 || i >= m.width as f32 || j >= m.height as f32 {
+            return Ok(0.0);
+        }
+        Ok(m.value(c, j as u32 * m.width + i as u32) as f64)
+    }
+
+    fn max_prob(&mut self, class: &str) -> Result<f64, Box<rhai::EvalAltResult>> {
+        let c = self.class(class)?;
+        Ok(self.0.map.channels[c].iter().map(|e| e.1).fold(0.0f32, f32::max) as f64)
+    }
+}
+
+fn cell_value(c: [u32; 2]) -> Dynamic {
+    Dynamic::from_array(vec![Dynamic::from_int(c[0] as i64), Dynamic::from_int(c[1] as i64)])
+}
+
+fn frontier_maps(s: &DecisionState) -> Array {
+    s.frontiers
+        .iter()
+        .enumerate()
+        .map(|(i, (c, size, dist))| {
+            let mut m = Map::new();
+            m.insert("index".into(), Dynamic::from_int(i as i64));
+            m.insert("x".into(), Dynamic::from_float(c[0] as f64));
+            m.insert("y".into(), Dynamic::from_float(c[1] as f64));
+            m.insert("size".into(), Dynamic::from_int(*size as i64));
+            m.insert("distance".into(), Dynamic::from_float(*dist as f64));
+            Dynamic::from_map(m)
+        })
+        .collect()
+}
+
+fn detection_maps(s: &DecisionState) -> Array {
+    s.detections
+        .iter()
+        .map(|&(class, conf, pixels, step)| {
+            let mut m = Map::new();
+            let name = s.class_names.get(class as usize).cloned().unwrap_or_default();
+            m.insert("class".into(), Dynamic::from(name));
+            m.insert("confidence".into(), Dynamic::from_float(conf as f64));
+            m.insert("pixels".into(), Dynamic::from_int(pixels as i64));
+            m.insert("step".into(), Dynamic::from_int(step as i64));
+            Dynamic::from_map(m)
+        })
+        .collect()
+}
+
+/// Parses one goal cell: `[i, j]` or `#{i, j}`.
+fn parse_cell(d: &Dynamic) -> Option<[u32; 2]> {
+    if let Some(a) = d.read_lock::<Array>() {
+        if a.len() == 2 {
+            let i = a[0].as_int().ok()?;
+            let j = a[1].as_int().ok()?;
+            return (i >= 0 && j >= 0 && i <= u32::MAX as i64 && j <= u32::MAX as i64).then_some([i as u32, j as u32]);
+        }
+        return None;
+    }
+    None
+}
+
+fn go_to(cells: Array, stop: bool) -> Result<Decision, Box<rhai::EvalAltResult>> {
+    let mut out = Vec::new();
+    for d in &cells {
+        if let Some(c) = parse_cell(d) {
+            out.push(c);
+        } else if let Some(m) = d.read_lock::<Map>() {
+            // A region from regions_of: take its cells.
+            let inner = m.get("cells").and_then(|c| c.read_lock::<Array>().map(|a| a.clone()));
+            match inner {
+                Some(a) => {
+                    for c in &a {
+                        out.push(parse_cell(c).ok_or("go_to: a region's cells must be [i, j] pairs")?);
+                    }
+                }
+                None => return Err("go_to: a map argument must be a region with `cells`".into()),
+            }
+        } else {
+            return Err(format!("go_to: cells must be [i, j] pairs or regions, got a {}", d.type_name()).into());
+        }
+    }
+    if out.is_empty() {
+        return Err("go_to: no cells given".into());
+    }
+    Ok(Decision::GoTo { cells: out, stop })
+}
+
+fn explore(f: Map) -> Result<Decision, Box<rhai::EvalAltResult>> {
+    let idx = f
+        .get("index")
+        .and_then(|v| v.as_int().ok())
+        .ok_or("explore: the argument must be one of state.frontiers")?;
+    if idx < 0 {
+        return Err("explore: bad frontier index".into());
+    }
+    Ok(Decision::Explore { frontier: idx as usize })
+}
+
+/// Registers `State`, its getters and queries, and the decision constructors.
+pub fn register(engine: &mut Engine) {
+    engine
+        .register_type_with_name::<State>("State")
+        .register_type_with_name::<Decision>("Decision")
+        .register_get("goal", |s: &mut State| s.0.goal.clone())
+        .register_get("goal_class", |s: &mut State| s.0.goal_class)
+        .register_get("step", |s: &mut State| s.0.step)
+        .register_get("x", |s: &mut State| s.0.pose[0])
+        .register_get("y", |s: &mut State| s.0.pose[1])
+        .register_get("yaw", |s: &mut State| s.0.pose[2])
+        .register_get("reason", |s: &mut State| s.0.reason.clone())
+        .register_get("current", |s: &mut State| s.0.current.clone())
+        .register_get("explored_fraction", |s: &mut State| s.0.explored_fraction)
+        .register_get("frontiers", |s: &mut State| frontier_maps(&s.0))
+        .register_get("detections", |s: &mut State| detection_maps(&s.0))
+        .register_get("params", |s: &mut State| s.0.params.clone())
+        .register_fn("cells_of", State::cells_of)
+        .register_fn("regions_of", State::regions_of)
+        .register_fn("prob_at", State::prob_at)
+        .register_fn("max_prob", State::max_prob)
+        .register_fn("go_to", go_to)
+        .register_fn("go_to", |cells: Array| go_to(cells, true))
+        .register_fn("explore", explore)
+        .register_fn("stop", || Decision::Stop);
+}
+
+/// A compiled goal policy.
+pub struct GoalPolicy {
+    pub path: PathBuf,
+    engine: Engine,
+    ast: AST,
+}
+
+impl std::fmt::Debug for GoalPolicy {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "GoalPolicy({})", self.path.display())
+    }
+}
+
+impl GoalPolicy {
+    pub fn load(path: &Path) -> Result<Self, ScriptError> {
+        let text = std::fs::read_to_string(path).map_err(|e| ScriptError {
+            script: path.to_path_buf(),
+            line: 0,
+            column: 0,
+            message: format!("cannot read the script: {e}"),
+        })?;
+        Self::compile(path, &text)
+    }
+
+    pub fn compile(path: &Path, text: &str) -> Result<Self, ScriptError> {
+        Self::compile_with(path, text, Limits::default())
+    }
+
+    pub fn compile_with(path: &Path, text: &str, limits: Limits) -> Result<Self, ScriptError> {
+        let mut engine = sandbox::engine(limits);
+        register(&mut engine);
+        let ast = engine.compile(text).map_err(|e| ScriptError::parse(path, &e))?;
+        if !ast.iter_functions().any(|f| f.name == "decide" && f.params.len() == 1) {
+            return Err(ScriptError {
+                script: path.to_path_buf(),
+                line: 0,
+                column: 0,
+                message: "a goal policy must define `fn decide(state)`".into(),
+            });
+        }
+        Ok(GoalPolicy {
+            path: path.to_path_buf(),
+            engine,
+            ast,
+        })
+    }
+
+    /// Calls `decide(state)`.
+    pub fn decide(&self, state: DecisionState) -> Result<Decision, ScriptError> {
+        let mut scope = Scope::new();
+        let out: Dynamic = self
+            .engine
+            .call_fn(&mut scope, &self.ast, "decide", (State(Arc::new(state)),))
+            .map_err(|e| ScriptError::eval(&self.path, &e))?;
+        let type_name = out.type_name().to_string();
+        out.try_cast::<Decision>().ok_or_else(|| ScriptError {
+            script: self.path.clone(),
+            line: 0,
+            column: 0,
+            message: format!("decide returned a {type_name}; it must return go_to(cells, stop), explore(frontier) or stop()"),
+        })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn state() -> DecisionState {
+        let names: Vec<String> = ["chair", "mug"].iter().map(|s| s.to_string()).collect();
+        // 10×10 map; mug channel: a 2-cell region (0.9, 0.8) and a 1-cell one (0.4).
+        let mut sem = vec![0f32; 2 * 100];
+        sem[100 + 5 * 10 + 5] = 0.9;
+        sem[100 + 5 * 10 + 6] = 0.8;
+        sem[100 + 1 * 10 + 1] = 0.4;
+        DecisionState {
+            goal: "mug".into(),
+            goal_class: 1,
+            step: 25,
+            pose: [0.0, 0.0, 0.0],
+            reason: "periodic".into(),
+            current: "explore".into(),
+            explored_fraction: 0.3,
+            frontiers: vec![([1.0, 2.0], 12, 3.5), ([-1.0, 0.5], 40, 5.0)],
+            detections: vec![],
+            class_names: Arc::new(names),
+            map: Arc::new(MapSnapshot::sparse(10, 10, 0.5, [-2.5, -2.5], 2, &sem)),
+            params: Map::new(),
+        }
+    }
+
+    fn run(src: &str) -> Result<Decision, ScriptError> {
+        GoalPolicy::compile(Path::new("t.rhai"), src)?.decide(state())
+    }
+
+    #[test]
+    fn queries_and_decisions() {
+        let d = run("fn decide(s) { let r = s.regions_of(s.goal, 0.5); go_to(r[0].cells, true) }").unwrap();
+        assert_eq!(d, Decision::GoTo { cells: vec![[5, 5], [6, 5]], stop: true });
+        let d = run("fn decide(s) { explore(s.frontiers[1]) }").unwrap();
+        assert_eq!(d, Decision::Explore { frontier: 1 });
+        let d = run("fn decide(s) { if s.prob_at(\"mug\", 0.3, 0.3) > 0.85 { stop() } else { go_to([[0, 0]], false) } }").unwrap();
+        assert_eq!(d, Decision::Stop);
+        let d = run("fn decide(s) { let c = s.cells_of(\"mug\", 0.3); go_to(c, false) }").unwrap();
+        assert_eq!(d, Decision::GoTo { cells: vec![[1, 1], [5, 5], [6, 5]], stop: false });
+    }
+
+    #[test]
+    fn errors_name_script_line_and_column() {
+        let e = GoalPolicy::compile(Path::new("p.rhai"), "fn decide(s) {\n  let x = ;\n}").unwrap_err();
+        assert_eq!((e.line, e.script.to_str().unwrap()), (2, "p.rhai"));
+        let e = GoalPolicy::compile(Path::new("p.rhai"), "fn choose(s) { stop() }").unwrap_err();
+        assert!(e.message.contains("fn decide(state)"), "{e}");
+        let e = run("fn decide(s) {\n  let r = s.regions_of(\"cup\", 0.5);\n  stop()\n}").unwrap_err();
+        assert_eq!(e.line, 2, "{e}");
+        assert!(e.message.contains("unknown class `cup`") && e.message.contains("mug"), "{e}");
+        let e = run("fn decide(s) { 42 }").unwrap_err();
+        assert!(e.message.contains("returned a i64"), "{e}");
+    }
+
+    #[test]
+    fn sandbox_stops_loops_eval_and_imports() {
+        // Small limits keep this test fast in debug builds; the mechanism is the same.
+        let limits = Limits { max_operations: 50_000, max_array_size: 1_000, ..Limits::default() };
+        let run = |src: &str| GoalPolicy::compile_with(Path::new("t.rhai"), src, limits)?.decide(state());
+        let e = run("fn decide(s) {\n  loop { }\n}").unwrap_err();
+        assert!(e.message.contains("too many operations"), "{e}");
+        assert!(e.to_string().starts_with("t.rhai:"), "{e}");
+        let e = run("fn decide(s) { eval(\"stop()\") }").unwrap_err();
+        assert!(e.to_string().contains("eval"), "{e}");
+        assert!(run("import \"x\" as y;\nfn decide(s) { stop() }").is_err());
+        let e = run("fn f(n) { f(n + 1) }\nfn decide(s) { f(0) }").unwrap_err();
+        assert!(e.message.contains("recursed too deeply") || e.message.contains("call"), "{e}");
+        let e = run("fn decide(s) { let a = []; loop { a.push(1); } }").unwrap_err();
+        assert!(e.message.contains("size limit") || e.message.contains("operations"), "{e}");
+    }
+}

@@ -1,0 +1,14 @@
+//! rhai scripting: sandboxed engines, goal policies and experiment declarations.
+//!
+//! * [`sandbox`] — the one way an [`rhai::Engine`] is made here: no modules or
+//!   files, `eval` off, bounded operations, call depth and data sizes.
+//! * [`goal_policy`] — `scripts/goal_policies/*.rhai`: `decide(state)` every k steps
+//!   returns `go_to(cells, stop)`, `explore(frontier)` or `stop()`.
+//! * [`error`] — [`ScriptError`]: script, line and column of any failure.
+
+pub mod error;
+pub mod goal_policy;
+pub mod sandbox;
+
+pub use error::ScriptError;
+pub use goal_policy::{Decision, DecisionState, GoalPolicy, MapSnapshot};
