@@ -66,8 +66,14 @@ impl GridGeom {
     /// Range of cells whose centres may lie in the box [min_x, min_y, max_x, max_y],
     /// clamped to the grid: (i0..i1, j0..j1).
     pub fn cells_in(&self, b: [f64; 4]) -> (std::ops::Range<usize>, std::ops::Range<usize>) {
-        let lo = |v: f64, o: f64, n: usize| (((v - o) / self.res - 0.5).floor().max(0.0) as usize).min(n);
-        let hi = |v: f64, o: f64, n: usize| (((v - o) / self.res - 0.5).ceil() + 1.0).max(0.0).min(n as f64) as usize;
+        let lo = |v: f64, o: f64, n: usize| {
+            (((v - o) / self.res - 0.5).floor().max(0.0) as usize).min(n)
+        };
+        let hi = |v: f64, o: f64, n: usize| {
+            (((v - o) / self.res - 0.5).ceil() + 1.0)
+                .max(0.0)
+                .min(n as f64) as usize
+        };
         (
             lo(b[0], self.origin[0], self.width)..hi(b[2], self.origin[0], self.width),
             lo(b[1], self.origin[1], self.height)..hi(b[3], self.origin[1], self.height),

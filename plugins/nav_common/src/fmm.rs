@@ -1,0 +1,526 @@
+//! Fast marching: geodesic distance fields on a grid.
+//!
+//! Solves the Eikonal equation |∇T| = 1 over the passable cells of a row-major grid
+//! (`index = j * width + i`, cells `cell_size` metres wide) with the fast marching
+//! method (Sethian 1996): cells are accepted in increasing order of T from a binary
+//! heap, and each tentative value is the upwind solution of the discretised equation
+//! using only already-accepted 4-neighbours.
+//!
+//! # Definition of the output
+//!
+//! * Seeds `(index, value)` fix `T = value` at their cell (several seeds = multiple
+//!   sources with offsets, so the result approximates `min_s geo(p, s) + value_s`). A
+//!   seed may end up lower than its given value when another seed plus the path
+//!   between them is cheaper. Seeds on blocked or out-of-range cells and seeds whose
+//!   value is not finite are ignored; duplicate seeds keep the smallest value.
+//! * Passable cells not reachable from a seed through 4-connected passable cells, and
+//!   every blocked cell, are `f32::INFINITY`. Fronts do not pass between two cells
+//!   that only touch at a corner.
+//!
+//! # Accuracy
+//!
+//! [`Order::First`] is the classic first-order upwind scheme. Along a grid axis it is
+//! exact; elsewhere it overestimates, worst near 45°, and the error accumulates with
+//! range roughly like `0.3·h·ln(r/h)`. Measured from a single seed cell on an open
+//! grid (h = cell size): at 45° the excess is 0.8 h at r = 10 h (5.8 %), 1.3 h at
+//! 50 h (1.9 %), 1.8 h at 200 h (0.6 %), 2.0 h at 400 h. On a 5 cm grid that is
+//! 4–10 cm over a house-sized distance.
+//!
+//! [`Order::Second`] uses the second-order one-sided difference `(3T − 4T₁ + T₂)/2h`
+//! wherever two accepted cells line up upwind (and falls back to first order
+//! elsewhere) — the scheme of scikit-fmm's `order=2`. Its error does not accumulate:
+//! from a single seed cell the excess stays between 0.21 h and 0.31 h at every range
+//! and angle from r = 5 h out (it is the first-order start near the seed).
+//!
+//! Dense seeds carrying exact Euclidean offsets (as the ground truth uses) start the
+//! front with the right shape and remove most of the start-up error.
+//!
+//! Both are monotone in the sense that matters here: values only grow away from the
+//! seeds, and a longer detour never gives a smaller value.
+//!
+//! # Cost
+//!
+//! `O(n log n)` for `n` passable cells. A [`Fmm`] keeps its buffers between calls,
+//! so repeated solves on same-sized grids allocate nothing.
+
+use std::cmp::Reverse;
+use std::collections::BinaryHeap;
+
+/// The difference scheme (see the module documentation for the error of each).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Order {
+    First,
+    #[default]
+    Second,
+}
+
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum FmmError {
+    #[error("passable mask has {len} cells but the grid is {width}x{height}")]
+    SizeMismatch {
+        len: usize,
+        width: usize,
+        height: usize,
+    },
+    #[error("grid {width}x{height} is too large for the solver (at most 2^32 cells with padding)")]
+    TooLarge { width: usize, height: usize },
+    #[error("cell size must be finite and positive, got {0}")]
+    BadCellSize(f32),
+}
+
+// Cell states in the padded grid. `BLOCKED` also marks the padding ring, which lets
+// the inner loop read neighbours without bounds checks.
+const FAR: u8 = 0;
+const TRIAL: u8 = 1;
+const KNOWN: u8 = 2;
+const BLOCKED: u8 = 3;
+/// Padding cells on each side: the second-order stencil looks two cells away.
+const PAD: usize = 2;
+
+/// A reusable fast-marching workspace. Buffers grow to the largest grid solved and
+/// are reused afterwards.
+#[derive(Debug, Clone, Default)]
+pub struct Fmm {
+    order: Order,
+    /// Padded `(width + 2·PAD) × (height + 2·PAD)` distances.
+    dist: Vec<f32>,
+    /// Padded cell states.
+    state: Vec<u8>,
+    /// Min-heap of `(ordered value bits << 32) | padded index`; stale entries (cells
+    /// already accepted) are skipped when popped rather than removed.
+    heap: BinaryHeap<Reverse<u64>>,
+    /// Unpadded result, what [`Fmm::solve`] returns.
+    out: Vec<f32>,
+}
+
+impl Fmm {
+    /// A workspace using [`Order::Second`].
+    pub fn new() -> Self {
+        Self::with_order(Order::Second)
+    }
+
+    pub fn with_order(order: Order) -> Self {
+        Fmm {
+            order,
+            ..Default::default()
+        }
+    }
+
+    pub fn order(&self) -> Order {
+        self.order
+    }
+
+    pub fn set_order(&mut self, order: Order) {
+        self.order = order;
+    }
+
+    /// Solves on a `width × height` grid and returns the row-major distance field
+    /// (metres, same units as `cell_size` and the seed values). `seeds` are
+    /// `(row-major index, initial value)`. See the module documentation for the exact
+    /// semantics.
+    pub fn solve(
+        &mut self,
+        passable: &[bool],
+        width: usize,
+        height: usize,
+        cell_size: f32,
+        seeds: &[(usize, f32)],
+    ) -> Result<&[f32], FmmError> {
+        let n = width
+            .checked_mul(height)
+            .ok_or(FmmError::TooLarge { width, height })?;
+        if passable.len() != n {
+            return Err(FmmError::SizeMismatch {
+                len: passable.len(),
+                width,
+                height,
+            });
+        }
+        if !(cell_size.is_finite() && cell_size > 0.0) {
+            return Err(FmmError::BadCellSize(cell_size));
+        }
+        let pw = width + 2 * PAD;
+        let ph = height + 2 * PAD;
+        let pn = pw
+            .checked_mul(ph)
+            .filter(|&v| v <= u32::MAX as usize)
+            .ok_or(FmmError::TooLarge { width, height })?;
+
+        self.out.clear();
+        self.out.resize(n, f32::INFINITY);
+        if n == 0 {
+            return Ok(&self.out);
+        }
+
+        // Reset the padded buffers: padding and blocked cells BLOCKED, others FAR.
+        self.dist.clear();
+        self.dist.resize(pn, f32::INFINITY);
+        self.state.clear();
+        self.state.resize(pn, BLOCKED);
+        for j in 0..height {
+            let row = &passable[j * width..(j + 1) * width];
+            let base = (j + PAD) * pw + PAD;
+            for (s, &p) in self.state[base..base + width].iter_mut().zip(row) {
+                *s = if p { FAR } else { BLOCKED };
+            }
+        }
+        self.heap.clear();
+
+        for &(k, v) in seeds {
+            if k >= n || !v.is_finite() {
+                continue;
+            }
+            let pk = (k / width + PAD) * pw + (k % width + PAD);
+            if self.state[pk] == BLOCKED {
+                continue;
+            }
+            if v < self.dist[pk] {
+                self.dist[pk] = v;
+                self.state[pk] = TRIAL;
+                self.heap.push(Reverse(key(v, pk)));
+            }
+        }
+
+        let h = cell_size as f64;
+        let second = self.order == Order::Second;
+        while let Some(Reverse(item)) = self.heap.pop() {
+            let k = (item & 0xffff_ffff) as usize;
+            if self.state[k] == KNOWN {
+                continue;
+            }
+            self.state[k] = KNOWN;
+            for nk in [k - 1, k + 1, k - pw, k + pw] {
+                let s = self.state[nk];
+                if s == KNOWN || s == BLOCKED {
+                    continue;
+                }
+                let t = update(&self.dist, &self.state, nk, pw, h, second);
+                if t < self.dist[nk] {
+                    self.dist[nk] = t;
+                    self.state[nk] = TRIAL;
+                    self.heap.push(Reverse(key(t, nk)));
+                }
+            }
+        }
+
+        for j in 0..height {
+            let base = (j + PAD) * pw + PAD;
+            self.out[j * width..(j + 1) * width].copy_from_slice(&self.dist[base..base + width]);
+        }
+        Ok(&self.out)
+    }
+
+    /// The result of the last successful [`Fmm::solve`].
+    pub fn field(&self) -> &[f32] {
+        &self.out
+    }
+}
+
+/// One-shot convenience wrapper around [`Fmm::solve`] with [`Order::Second`].
+pub fn distance_field(
+    passable: &[bool],
+    width: usize,
+    height: usize,
+    cell_size: f32,
+    seeds: &[(usize, f32)],
+) -> Result<Vec<f32>, FmmError> {
+    let mut fmm = Fmm::new();
+    fmm.solve(passable, width, height, cell_size, seeds)?;
+    Ok(std::mem::take(&mut fmm.out))
+}
+
+/// Heap key: f32 mapped to u32 so that integer order is numeric order (for every
+/// finite value, negative ones included), with the index in the low bits.
+#[inline]
+fn key(v: f32, idx: usize) -> u64 {
+    let b = v.to_bits();
+    let ord = if b >> 31 == 1 { !b } else { b | 0x8000_0000 };
+    ((ord as u64) << 32) | idx as u64
+}
+
+/// The upwind value along one axis: `(coefficient, value)` such that the axis term
+/// of the discretised equation is `coef · (T − value)²`, or `None` if no accepted
+/// neighbour lies on this axis.
+#[inline]
+fn axis(dist: &[f32], state: &[u8], k: usize, step: usize, second: bool) -> Option<(f64, f64)> {
+    let known = |i: usize| {
+        if state[i] == KNOWN {
+            dist[i] as f64
+        } else {
+            f64::INFINITY
+        }
+    };
+    let (a, b) = (known(k - step), known(k + step));
+    let (t1, far) = if a <= b {
+        (a, k - 2 * step)
+    } else {
+        (b, k + 2 * step)
+    };
+    if !t1.is_finite() {
+        return None;
+    }
+    if second {
+        // Second-order one-sided difference (3T − 4T₁ + T₂) / 2h, valid when the cell
+        // two steps upwind is accepted and no larger than T₁ (monotone along the ray).
+        let t2 = known(far);
+        if t2 <= t1 {
+            return Some((2.25, (4.0 * t1 - t2) / 3.0));
+        }
+    }
+    Some((1.0, t1))
+}
+
+/// Tentative value of cell `k` from its accepted neighbours.
+#[inline]
+fn update(dist: &[f32], state: &[u8], k: usize, pw: usize, h: f64, second: bool) -> f32 {
+    let x = axis(dist, state, k, 1, second);
+    let y = axis(dist, state, k, pw, second);
+    let t = match (x, y) {
+        (Some(a), Some(b)) => solve2(a, b, h).unwrap_or_else(|| {
+            // The second-order quadratic can lose its root near fronts that meet at
+            // a sharp angle; first order (or one axis) is always well defined.
+            let a1 = axis(dist, state, k, 1, false).unwrap_or(a);
+            let b1 = axis(dist, state, k, pw, false).unwrap_or(b);
+            solve2(a1, b1, h).unwrap_or_else(|| solve1(a1, h).min(solve1(b1, h)))
+        }),
+        (Some(a), None) | (None, Some(a)) => solve1(a, h),
+        (None, None) => f64::INFINITY,
+    };
+    t as f32
+}
+
+#[inline]
+fn solve1((c, v): (f64, f64), h: f64) -> f64 {
+    v + h / c.sqrt()
+}
+
+/// Solves `ca·(T − va)² + cb·(T − vb)² = h²` for the root with `T ≥ max(va, vb)`
+/// (upwind: both neighbours must be accepted earlier than the cell itself), or
+/// `None` when there is none — then the one-axis update is the right one.
+#[inline]
+fn solve2((ca, va): (f64, f64), (cb, vb): (f64, f64), h: f64) -> Option<f64> {
+    // Shift by the smaller value to keep the numbers small (no cancellation).
+    let m = va.min(vb);
+    let (ua, ub) = (va - m, vb - m);
+    let qa = ca + cb;
+    let qb = -2.0 * (ca * ua + cb * ub);
+    let qc = ca * ua * ua + cb * ub * ub - h * h;
+    let disc = qb * qb - 4.0 * qa * qc;
+    if disc < 0.0 {
+        return None;
+    }
+    let s = (-qb + disc.sqrt()) / (2.0 * qa);
+    if s >= ua.max(ub) {
+        Some(m + s)
+    } else {
+        None
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn open(w: usize, h: usize) -> Vec<bool> {
+        vec![true; w * h]
+    }
+
+    fn euclid(a: (usize, usize), b: (usize, usize), h: f32) -> f32 {
+        let dx = a.0 as f32 - b.0 as f32;
+        let dy = a.1 as f32 - b.1 as f32;
+        (dx * dx + dy * dy).sqrt() * h
+    }
+
+    #[test]
+    fn axis_distances_are_exact() {
+        let (w, hh) = (101, 101);
+        for order in [Order::First, Order::Second] {
+            let mut f = Fmm::with_order(order);
+            let d = f
+                .solve(&open(w, hh), w, hh, 0.05, &[(50 * w + 50, 0.0)])
+                .unwrap();
+            for k in 1..=50 {
+                let want = k as f32 * 0.05;
+                assert!((d[50 * w + 50 + k] - want).abs() < 1e-4, "{order:?} +x {k}");
+                assert!(
+                    (d[(50 - k) * w + 50] - want).abs() < 1e-4,
+                    "{order:?} -y {k}"
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn diagonal_error_is_as_documented() {
+        let (w, hh) = (201, 201);
+        let seeds = [(0, 0.0)];
+        let d1 = distance_with(Order::First, w, hh, &seeds);
+        let d2 = distance_with(Order::Second, w, hh, &seeds);
+        // The figures quoted in the module documentation, at 45°.
+        for (r, lo, hi) in [(10usize, 0.7, 0.9), (50, 1.2, 1.4), (200, 1.7, 1.9)] {
+            let e = euclid((0, 0), (r, r), 1.0);
+            let excess = d1[r * w + r] - e;
+            assert!(excess >= lo && excess <= hi, "first r {r}: {excess}");
+        }
+        // Everywhere in the quadrant beyond 5 cells: both orders overestimate, first
+        // order by at most ~0.35·ln(r) + 0.2 cells, second order by at most 0.31 cells.
+        for j in 0..hh {
+            for i in 0..w {
+                let e = euclid((0, 0), (i, j), 1.0);
+                if e < 5.0 {
+                    continue;
+                }
+                let k = j * w + i;
+                let (x1, x2) = (d1[k] - e, d2[k] - e);
+                assert!(
+                    x1 >= -1e-3 && x1 <= 0.35 * e.ln() + 0.2,
+                    "first ({i},{j}): {x1}"
+                );
+                assert!((-1e-3..=0.31).contains(&x2), "second ({i},{j}): {x2}");
+            }
+        }
+    }
+
+    fn distance_with(order: Order, w: usize, h: usize, seeds: &[(usize, f32)]) -> Vec<f32> {
+        let mut f = Fmm::with_order(order);
+        f.solve(&open(w, h), w, h, 1.0, seeds).unwrap().to_vec()
+    }
+
+    #[test]
+    fn wall_with_gap_goes_round_the_gap_end() {
+        // 100 x 100 cells of 1 m; a wall at column 50 spanning rows 0..=79, gap at
+        // rows 80..=99. Seed at (20, 20), target (80, 20): the path bends round the
+        // wall end, the corner the front sees being near cell (50, 80).
+        let (w, h) = (100, 100);
+        let mut pass = open(w, h);
+        for j in 0..80 {
+            pass[j * w + 50] = false;
+        }
+        for order in [Order::First, Order::Second] {
+            let mut f = Fmm::with_order(order);
+            let d = f.solve(&pass, w, h, 1.0, &[(20 * w + 20, 0.0)]).unwrap();
+            // Taut string round the wall's end: the free cells hugging the end are
+            // (49, 80) and (51, 80); the string runs through both.
+            let want = euclid((20, 20), (49, 80), 1.0) + 2.0 + euclid((51, 80), (80, 20), 1.0);
+            let got = d[20 * w + 80];
+            assert!(
+                (got - want).abs() <= 0.03 * want,
+                "{order:?}: {got} vs {want}"
+            );
+            assert!(got >= euclid((20, 20), (80, 20), 1.0) + 10.0);
+            assert!(d[50].is_infinite(), "blocked cells are infinite");
+        }
+    }
+
+    #[test]
+    fn multi_source_offsets_take_the_minimum() {
+        let (w, h) = (60, 1);
+        let d = distance_field(&open(w, h), w, h, 1.0, &[(0, 5.0), (59, 0.0), (0, 7.0)]).unwrap();
+        // From the right seed: 59 − i; from the left: 5 + i. Equal at i = 27.
+        for (i, &v) in d.iter().enumerate() {
+            let want = (5.0 + i as f32).min(59.0 - i as f32);
+            assert!((v - want).abs() < 1e-4, "{i}: {v} vs {want}");
+        }
+        // A seed whose offset exceeds the path from another seed is lowered.
+        let d = distance_field(&open(w, h), w, h, 1.0, &[(0, 0.0), (10, 100.0)]).unwrap();
+        assert!((d[10] - 10.0).abs() < 1e-4);
+    }
+
+    #[test]
+    fn enclosed_region_stays_infinite() {
+        let (w, h) = (30, 30);
+        let mut pass = open(w, h);
+        // A closed ring of blocked cells around (20..25, 20..25).
+        for j in 19..=25 {
+            for i in 19..=25 {
+                if i == 19 || i == 25 || j == 19 || j == 25 {
+                    pass[j * w + i] = false;
+                }
+            }
+        }
+        let d = distance_field(&pass, w, h, 0.05, &[(0, 0.0)]).unwrap();
+        for j in 20..25 {
+            for i in 20..25 {
+                assert!(d[j * w + i].is_infinite());
+            }
+        }
+        assert!(d[w * h - 1].is_finite());
+    }
+
+    #[test]
+    fn diagonal_only_contact_does_not_leak() {
+        // Two cells touching at a corner only.
+        let pass = vec![true, false, false, true];
+        let d = distance_field(&pass, 2, 2, 1.0, &[(0, 0.0)]).unwrap();
+        assert_eq!(d[0], 0.0);
+        assert!(d[3].is_infinite());
+    }
+
+    #[test]
+    fn odd_input_does_not_panic() {
+        let mut f = Fmm::new();
+        assert!(f.solve(&[], 0, 0, 1.0, &[(0, 0.0)]).unwrap().is_empty());
+        assert!(f.solve(&[], 0, 7, 1.0, &[]).unwrap().is_empty());
+        let d = f.solve(&open(4, 3), 4, 3, 1.0, &[]).unwrap();
+        assert!(d.iter().all(|v| v.is_infinite()));
+        // Out-of-range, blocked and non-finite seeds are ignored.
+        let mut pass = open(4, 3);
+        pass[1] = false;
+        let d = f
+            .solve(
+                &pass,
+                4,
+                3,
+                1.0,
+                &[(99, 0.0), (1, 0.0), (2, f32::NAN), (3, f32::INFINITY)],
+            )
+            .unwrap();
+        assert!(d.iter().all(|v| v.is_infinite()));
+        assert!(matches!(
+            f.solve(&open(4, 3), 4, 4, 1.0, &[]),
+            Err(FmmError::SizeMismatch { .. })
+        ));
+        assert!(matches!(
+            f.solve(&open(4, 3), 4, 3, 0.0, &[]),
+            Err(FmmError::BadCellSize(_))
+        ));
+        assert!(matches!(
+            f.solve(&open(4, 3), 4, 3, f32::NAN, &[]),
+            Err(FmmError::BadCellSize(_))
+        ));
+        assert!(matches!(
+            f.solve(&[], usize::MAX, 2, 1.0, &[]),
+            Err(FmmError::TooLarge { .. })
+        ));
+        // Negative offsets are allowed and order correctly.
+        let d = f.solve(&open(3, 1), 3, 1, 1.0, &[(0, -2.0)]).unwrap();
+        assert_eq!(d, &[-2.0, -1.0, 0.0]);
+    }
+
+    #[test]
+    fn workspace_reuse_matches_fresh_solves() {
+        let mut f = Fmm::new();
+        let a = f
+            .solve(&open(50, 40), 50, 40, 0.1, &[(7, 0.0)])
+            .unwrap()
+            .to_vec();
+        let _ = f.solve(&open(9, 90), 9, 90, 0.3, &[(100, 1.0)]).unwrap();
+        let b = f
+            .solve(&open(50, 40), 50, 40, 0.1, &[(7, 0.0)])
+            .unwrap()
+            .to_vec();
+        assert_eq!(a, b);
+        assert_eq!(
+            a,
+            distance_field(&open(50, 40), 50, 40, 0.1, &[(7, 0.0)]).unwrap()
+        );
+    }
+
+    #[test]
+    fn heap_key_orders_like_floats() {
+        let vals = [-3.5f32, -0.0, 0.0, 1e-30, 0.5, 2.0, 1e30];
+        for w in vals.windows(2) {
+            assert!(key(w[0], 5) <= key(w[1], 5), "{} {}", w[0], w[1]);
+        }
+    }
+}
