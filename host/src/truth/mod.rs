@@ -1,7 +1,11 @@
 //! Ground truth for evaluation: where the agent can stand and how far every goal is.
 //!
 //! * [`traversability`] — the 5 cm grid of cells where the agent's disc fits.
+//! * [`goals`] — per goal class, the geodesic distance `d` to the nearest instance,
+//!   the success region `d ≤ 1 m` and the shortest path `l` into it.
 
+pub mod goals;
 pub mod traversability;
 
+pub use goals::{ClassGoal, GoalDistances, InstanceGoal, REACH_DISTANCE, SUCCESS_DISTANCE};
 pub use traversability::{Traversability, AGENT_HEIGHT, AGENT_RADIUS, GRID_RES};
