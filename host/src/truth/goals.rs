@@ -103,7 +103,15 @@ impl GoalDistances {
             let SolidKind::Object(oi) = s.kind else {
                 continue;
             };
-            let Some(class) = s.class.filter(|&c| classes.group(c) != Group::Context) else {
+            // Looked up with `get` so that solids built from another class table
+            // cannot make this panic.
+            let is_goal = |c: &ClassId| {
+                classes
+                    .classes
+                    .get(c.index())
+                    .is_some_and(|d| d.group != Group::Context)
+            };
+            let Some(class) = s.class.filter(is_goal) else {
                 continue;
             };
             let Some(slot) = instances.get_mut(oi) else {
@@ -252,7 +260,7 @@ impl GoalDistances {
             return None;
         }
         if let Some((i, j)) = g.cell(p) {
-            if self.free[g.index(i, j)] {
+            if self.free.get(g.index(i, j)).copied().unwrap_or(false) {
                 return Some(g.center(i, j));
             }
         }
@@ -265,7 +273,7 @@ impl GoalDistances {
         let mut best: Option<(f64, [f64; 2])> = None;
         for j in js {
             for i in is.clone() {
-                if !self.free[g.index(i, j)] {
+                if !self.free.get(g.index(i, j)).copied().unwrap_or(false) {
                     continue;
                 }
                 let c = g.center(i, j);
