@@ -7,15 +7,18 @@
 //! * [`solids`] — a house compiled into oriented boxes ([`Solid`]): what the renderer,
 //!   the traversability grid and validation all work on.
 //! * [`error`] — [`SceneError`], every way a scene file can be wrong.
+//! * [`validate`] — geometric checks of a house (overlaps, bounds, reachability).
 
 pub mod affinity;
 pub mod classes;
 pub mod error;
 pub mod house;
 pub mod solids;
+pub mod validate;
 
 pub use affinity::AffinityTable;
 pub use classes::{ClassDef, ClassId, ClassTable, Group};
 pub use error::SceneError;
 pub use house::{Doorway, House, Object, Room, RoomKind, Split, Wall};
 pub use solids::{Solid, SolidKind, Solids};
+pub use validate::{validate, ValidationIssue};
