@@ -7,18 +7,24 @@
 //! * [`solids`] — a house compiled into oriented boxes ([`Solid`]): what the renderer,
 //!   the traversability grid and validation all work on.
 //! * [`error`] — [`SceneError`], every way a scene file can be wrong.
+//! * [`generate`] — the procedural house generator and its data, `scenes/rooms.toml`.
+//! * [`stats`] — per-house summaries (rooms, objects by group and class, areas).
 //! * [`validate`] — geometric checks of a house (overlaps, bounds, reachability).
 
 pub mod affinity;
 pub mod classes;
 pub mod error;
+pub mod generate;
 pub mod house;
 pub mod solids;
+pub mod stats;
 pub mod validate;
 
 pub use affinity::AffinityTable;
 pub use classes::{ClassDef, ClassId, ClassTable, Group};
 pub use error::SceneError;
+pub use generate::{generate_house, generate_houses, GenerateError, RoomsConfig};
 pub use house::{Doorway, House, Object, Room, RoomKind, Split, Wall};
 pub use solids::{Solid, SolidKind, Solids};
+pub use stats::HouseStats;
 pub use validate::{validate, ValidationIssue};
