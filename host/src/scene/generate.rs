@@ -664,6 +664,15 @@ impl PlanWall {
     fn len(&self) -> f64 {
         cm(self.end - self.start)
     }
+    /// The world point of lattice coordinate `a` (cm) along the wall; exact, unlike
+    /// `point(len)`, which would write 6.3999999999999995 for 6.4.
+    fn lattice_point(&self, a: i64) -> [f64; 2] {
+        if self.vertical {
+            [cm(self.line), cm(a)]
+        } else {
+            [cm(a), cm(self.line)]
+        }
+    }
     /// World point `s` metres along the wall from its start.
     fn point(&self, s: f64) -> [f64; 2] {
         let (l, a) = (cm(self.line), cm(self.start) + s);
@@ -725,8 +734,8 @@ impl Gen<'_> {
                 .iter()
                 .enumerate()
                 .map(|(wi, w)| Wall {
-                    from: w.point(0.0),
-                    to: w.point(w.len()),
+                    from: w.lattice_point(w.start),
+                    to: w.lattice_point(w.end),
                     doorways: doors
                         .iter()
                         .filter(|d| d.wall == wi)
@@ -1435,6 +1444,9 @@ impl Gen<'_> {
                             _ => inner[3] - inner[1],
                         };
                         let total: f64 = Side::ALL.iter().map(|&s| len(s)).sum();
+                        if total.is_nan() || total <= 0.0 {
+                            return None; // a room thinner than its walls: nothing fits
+                        }
                         let mut x = rng.random_range(0.0..total);
                         *Side::ALL
                             .iter()
