@@ -7,7 +7,7 @@
 //! list (sizes) and the affinity table (which receptacles small objects stand on).
 //!
 //! An attempt:
-//! 1. *Plan.* Pick the room types (8–12 rooms), draw a target area for each, and lay
+//! 1. *Plan.* Pick the room types (8–12 rooms with the checked-in data), draw a target area for each, and lay
 //!    them out in three bands — public rooms, a full-width hallway, private rooms —
 //!    each band a row of columns of one room or two stacked small rooms. The layout is
 //!    on a 5 cm lattice in integer centimetres, so shared edges compare exactly.
@@ -15,11 +15,14 @@
 //!    (or a room and the outside) exactly once.
 //! 3. *Doors.* A randomised minimum spanning tree over adjacent rooms (hallway edges
 //!    cheapest, so most rooms open onto it), plus open-plan openings between rooms that
-//!    list each other in `open_to`, plus a few extra doors.
+//!    list each other in `open_to` and between consecutive hallway rooms, plus a few
+//!    extra doors.
 //! 4. *Furniture*, room by room, in the order of the room's list. Every candidate must
 //!    stay inside the room, clear of doorways and of other pieces, and pass a local
 //!    check on the room's own traversability grid: the free space stays one piece that
-//!    reaches every doorway, and every piece keeps a free cell within reach.
+//!    reaches every doorway, and every piece keeps a free cell within reach. A room
+//!    whose required pieces do not all fit is furnished again from scratch a few
+//!    times before the attempt is abandoned.
 //! 5. *Small objects*, several per small class, each on a receptacle drawn by affinity
 //!    weight, on its top face, not overlapping what else is there and within reach.
 //! 6. *Validation* of the whole house as it will be written (after a TOML round trip).
