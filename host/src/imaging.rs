@@ -49,7 +49,10 @@ pub fn save_depth_mm(path: &Path, w: usize, h: usize, depth: &[f32]) -> Result<(
 }
 
 pub fn save_instances(path: &Path, w: usize, h: usize, inst: &[u32]) -> Result<(), ImageError> {
-    let data: Vec<u16> = inst.iter().map(|&i| i.min(u16::MAX as u32) as u16).collect();
+    let data: Vec<u16> = inst
+        .iter()
+        .map(|&i| i.min(u16::MAX as u32) as u16)
+        .collect();
     let img: ImageBuffer<Luma<u16>, Vec<u16>> =
         ImageBuffer::from_raw(w as u32, h as u32, data).expect("w*h instances");
     save(&img, path)
@@ -150,9 +153,10 @@ impl TopDown {
             v.dedup();
             v
         };
-        let legend_w = 190;
+        let legend_w = 250;
         let legend_h = 24 + 14 * present.len() as u32 + 10;
-        let mut image = RgbImage::from_pixel(map_w + legend_w, map_h.max(legend_h), Rgb([255, 255, 255]));
+        let mut image =
+            RgbImage::from_pixel(map_w + legend_w, map_h.max(legend_h), Rgb([255, 255, 255]));
         let mut td = TopDown {
             image: RgbImage::new(1, 1),
             bounds,

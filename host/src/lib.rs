@@ -1,6 +1,8 @@
 //! navlab host library: the simulator, ground truth, metrics and everything the
 //! `navlab` binary glues together.
 
+pub mod commands;
+pub mod episodes;
 pub mod imaging;
 pub mod plugins;
 pub mod scene;

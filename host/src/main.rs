@@ -1,1 +1,93 @@
-fn main() {}
+//! The `navlab` binary: argument parsing and dispatch only. Every command's work is
+//! in the library (`navlab::commands`).
+
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+use clap::{Parser, Subcommand};
+use navlab::commands;
+
+#[derive(Parser)]
+#[command(name = "navlab", version, about = "Object-goal navigation workbench")]
+struct Cli {
+    /// The scenes folder (class list, affinity table, detector rates, houses).
+    /// Default: $NAVLAB_SCENES, else ./scenes, else the workspace's scenes/.
+    #[arg(long, global = true)]
+    scenes: Option<PathBuf>,
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Houses: list, draw, generate.
+    Scenes {
+        #[command(subcommand)]
+        command: ScenesCommand,
+    },
+    /// Episode sets: generate, summarise.
+    Episodes {
+        #[command(subcommand)]
+        command: EpisodesCommand,
+    },
+    /// Render the sensors at one pose: rgb.png, depth.png (16-bit mm),
+    /// instances.png (16-bit ids), detections.png.
+    Render(commands::render::RenderArgs),
+}
+
+#[derive(Subcommand)]
+enum ScenesCommand {
+    /// Name, split, rooms, objects by group and free area of every house.
+    List {
+        /// A Markdown table with rooms by type and objects by class instead.
+        #[arg(long)]
+        markdown: bool,
+    },
+    /// A top-down picture of a house with a legend.
+    Show {
+        name: String,
+        #[arg(long)]
+        out: PathBuf,
+        /// Pixels per metre.
+        #[arg(long, default_value_t = 40.0)]
+        scale: f64,
+    },
+    /// Generate validated houses from a seed.
+    Generate(commands::scenes::GenerateArgs),
+}
+
+#[derive(Subcommand)]
+enum EpisodesCommand {
+    /// Draw an episode set over the houses of a split.
+    Generate(commands::episodes::GenerateArgs),
+    /// Episodes per house and goal group of a set.
+    Show { set: String },
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    let result = (|| -> anyhow::Result<()> {
+        let root = commands::scenes_root(cli.scenes.as_deref())?;
+        match cli.command {
+            Command::Scenes { command } => match command {
+                ScenesCommand::List { markdown } => commands::scenes::list(&root, markdown),
+                ScenesCommand::Show { name, out, scale } => {
+                    commands::scenes::show(&root, &name, &out, scale)
+                }
+                ScenesCommand::Generate(args) => commands::scenes::generate(&root, &args),
+            },
+            Command::Episodes { command } => match command {
+                EpisodesCommand::Generate(args) => commands::episodes::generate(&root, &args),
+                EpisodesCommand::Show { set } => commands::episodes::show(&root, &set),
+            },
+            Command::Render(args) => commands::render::render(&root, &args),
+        }
+    })();
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("error: {e:#}");
+            ExitCode::FAILURE
+        }
+    }
+}

@@ -35,7 +35,11 @@ pub trait MapperFfi: Send {
 #[sabi_trait]
 pub trait ExplorationFfi: Send {
     fn reset(&mut self, episode: &EpisodeInfo) -> RResult<(), PluginError>;
-    fn propose(&mut self, map: &MapView<'_>, agent: &AgentState) -> RResult<RVec<Frontier>, PluginError>;
+    fn propose(
+        &mut self,
+        map: &MapView<'_>,
+        agent: &AgentState,
+    ) -> RResult<RVec<Frontier>, PluginError>;
     fn reject(&mut self, frontier: &Frontier) -> RResult<(), PluginError>;
 }
 
@@ -43,7 +47,12 @@ pub trait ExplorationFfi: Send {
 #[sabi_trait]
 pub trait PlannerFfi: Send {
     fn reset(&mut self, episode: &EpisodeInfo) -> RResult<(), PluginError>;
-    fn plan(&mut self, map: &MapView<'_>, agent: &AgentState, goal: &Goal) -> RResult<Plan, PluginError>;
+    fn plan(
+        &mut self,
+        map: &MapView<'_>,
+        agent: &AgentState,
+        goal: &Goal,
+    ) -> RResult<Plan, PluginError>;
 }
 
 pub type MapperBox = MapperFfi_TO<'static, RBox<()>>;
@@ -61,7 +70,10 @@ pub fn guard<T>(what: &str, f: impl FnOnce() -> Result<T, PluginError>) -> RResu
                 .map(|s| s.to_string())
                 .or_else(|| payload.downcast_ref::<String>().cloned())
                 .unwrap_or_else(|| "a non-string panic payload".into());
-            RResult::RErr(PluginError::new(ErrorKind::Panicked, format!("{what} panicked: {msg}")))
+            RResult::RErr(PluginError::new(
+                ErrorKind::Panicked,
+                format!("{what} panicked: {msg}"),
+            ))
         }
     }
 }
@@ -85,7 +97,11 @@ impl<T: ExplorationPolicy> ExplorationFfi for Guarded<T> {
     fn reset(&mut self, episode: &EpisodeInfo) -> RResult<(), PluginError> {
         guard(T::NAME, || self.0.reset(episode))
     }
-    fn propose(&mut self, map: &MapView<'_>, agent: &AgentState) -> RResult<RVec<Frontier>, PluginError> {
+    fn propose(
+        &mut self,
+        map: &MapView<'_>,
+        agent: &AgentState,
+    ) -> RResult<RVec<Frontier>, PluginError> {
         guard(T::NAME, || self.0.propose(map, agent))
     }
     fn reject(&mut self, frontier: &Frontier) -> RResult<(), PluginError> {
@@ -100,7 +116,12 @@ impl<T: Planner> PlannerFfi for Guarded<T> {
     fn reset(&mut self, episode: &EpisodeInfo) -> RResult<(), PluginError> {
         guard(T::NAME, || self.0.reset(episode))
     }
-    fn plan(&mut self, map: &MapView<'_>, agent: &AgentState, goal: &Goal) -> RResult<Plan, PluginError> {
+    fn plan(
+        &mut self,
+        map: &MapView<'_>,
+        agent: &AgentState,
+        goal: &Goal,
+    ) -> RResult<Plan, PluginError> {
         guard(T::NAME, || self.0.plan(map, agent, goal))
     }
 }
@@ -112,17 +133,26 @@ fn build<T: Component>(params: &str) -> Result<T, PluginError> {
 
 pub fn make_mapper<T: Mapper>(params: &str) -> Result<MapperBox, PluginError> {
     let c = build::<T>(params)?;
-    Ok(MapperFfi_TO::from_value(Guarded(c), abi_stable::sabi_trait::TD_Opaque))
+    Ok(MapperFfi_TO::from_value(
+        Guarded(c),
+        abi_stable::sabi_trait::TD_Opaque,
+    ))
 }
 
 pub fn make_exploration<T: ExplorationPolicy>(params: &str) -> Result<ExplorationBox, PluginError> {
     let c = build::<T>(params)?;
-    Ok(ExplorationFfi_TO::from_value(Guarded(c), abi_stable::sabi_trait::TD_Opaque))
+    Ok(ExplorationFfi_TO::from_value(
+        Guarded(c),
+        abi_stable::sabi_trait::TD_Opaque,
+    ))
 }
 
 pub fn make_planner<T: Planner>(params: &str) -> Result<PlannerBox, PluginError> {
     let c = build::<T>(params)?;
-    Ok(PlannerFfi_TO::from_value(Guarded(c), abi_stable::sabi_trait::TD_Opaque))
+    Ok(PlannerFfi_TO::from_value(
+        Guarded(c),
+        abi_stable::sabi_trait::TD_Opaque,
+    ))
 }
 
 /// The manifest entry of one component.
@@ -190,7 +220,11 @@ fn unknown(role: Role, name: &str, components: &[ComponentInfo]) -> PluginError 
         format!(
             "no {} named `{name}` in this library; it has: {}",
             role.name(),
-            if known.is_empty() { "none".to_string() } else { known.join(", ") }
+            if known.is_empty() {
+                "none".to_string()
+            } else {
+                known.join(", ")
+            }
         ),
     )
 }
@@ -206,7 +240,10 @@ extern "C" fn manifest_impl<P: PluginDef>() -> RResult<Manifest, PluginError> {
     })
 }
 
-extern "C" fn new_mapper_impl<P: PluginDef>(name: RStr<'_>, params: RStr<'_>) -> RResult<MapperBox, PluginError> {
+extern "C" fn new_mapper_impl<P: PluginDef>(
+    name: RStr<'_>,
+    params: RStr<'_>,
+) -> RResult<MapperBox, PluginError> {
     guard(P::NAME, || {
         P::new_mapper(name.as_str(), params.as_str())
             .unwrap_or_else(|| Err(unknown(Role::Mapper, name.as_str(), &P::components())))
@@ -223,7 +260,10 @@ extern "C" fn new_exploration_impl<P: PluginDef>(
     })
 }
 
-extern "C" fn new_planner_impl<P: PluginDef>(name: RStr<'_>, params: RStr<'_>) -> RResult<PlannerBox, PluginError> {
+extern "C" fn new_planner_impl<P: PluginDef>(
+    name: RStr<'_>,
+    params: RStr<'_>,
+) -> RResult<PlannerBox, PluginError> {
     guard(P::NAME, || {
         P::new_planner(name.as_str(), params.as_str())
             .unwrap_or_else(|| Err(unknown(Role::Planner, name.as_str(), &P::components())))
@@ -330,6 +370,9 @@ macro_rules! export_plugin {
 mod tests {
     #[test]
     fn header_symbol_is_abi_stables() {
-        assert_eq!(super::LIB_HEADER_SYMBOL, abi_stable::library::ROOT_MODULE_LOADER_NAME);
+        assert_eq!(
+            super::LIB_HEADER_SYMBOL,
+            abi_stable::library::ROOT_MODULE_LOADER_NAME
+        );
     }
 }

@@ -11,7 +11,9 @@
 use abi_stable::std_types::RVec;
 
 use crate::params::Params;
-use crate::types::{AgentState, EpisodeInfo, Frontier, Goal, MapView, Observation, Plan, PluginError};
+use crate::types::{
+    AgentState, EpisodeInfo, Frontier, Goal, MapView, Observation, Plan, PluginError,
+};
 
 /// What every component has: a name (unique within its library and role), a
 /// one-line description, and a typed parameter struct.
@@ -46,7 +48,11 @@ pub trait Mapper: Component {
 /// gave up on a frontier, so that it can blacklist it.
 pub trait ExplorationPolicy: Component {
     fn reset(&mut self, episode: &EpisodeInfo) -> Result<(), PluginError>;
-    fn propose(&mut self, map: &MapView<'_>, agent: &AgentState) -> Result<RVec<Frontier>, PluginError>;
+    fn propose(
+        &mut self,
+        map: &MapView<'_>,
+        agent: &AgentState,
+    ) -> Result<RVec<Frontier>, PluginError>;
     fn reject(&mut self, _frontier: &Frontier) {}
 }
 
@@ -58,5 +64,10 @@ pub trait ExplorationPolicy: Component {
 /// be reached on the current map (the host then asks for another goal).
 pub trait Planner: Component {
     fn reset(&mut self, episode: &EpisodeInfo) -> Result<(), PluginError>;
-    fn plan(&mut self, map: &MapView<'_>, agent: &AgentState, goal: &Goal) -> Result<Plan, PluginError>;
+    fn plan(
+        &mut self,
+        map: &MapView<'_>,
+        agent: &AgentState,
+        goal: &Goal,
+    ) -> Result<Plan, PluginError>;
 }

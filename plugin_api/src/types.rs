@@ -114,7 +114,7 @@ impl<'a> MapView<'a> {
         let i = ((x - self.origin[0]) / self.resolution).floor();
         let j = ((y - self.origin[1]) / self.resolution).floor();
         (i >= 0.0 && j >= 0.0 && i < self.width as f32 && j < self.height as f32)
-            .then(|| [i as u32, j as u32])
+            .then_some([i as u32, j as u32])
     }
     /// Centre of a cell in the episode frame.
     pub fn center(&self, c: [u32; 2]) -> [f32; 2] {

@@ -7,7 +7,9 @@
 
 use std::path::{Path, PathBuf};
 
-use abi_stable::library::{lib_header_from_path, LibraryError, RootModule, ROOT_MODULE_LOADER_NAME_WITH_NUL};
+use abi_stable::library::{
+    lib_header_from_path, LibraryError, RootModule, ROOT_MODULE_LOADER_NAME_WITH_NUL,
+};
 use navlab_plugin_api::{Manifest, PluginMod_Ref, ABI_VERSION};
 
 /// Why a file is not a usable navlab plugin.
@@ -60,10 +62,11 @@ pub fn load(path: &Path) -> Result<LoadedLibrary, LoadError> {
     {
         // SAFETY: loading a library runs its initialisers; plugin folders are trusted
         // the way any executable code on the search path is.
-        let lib = unsafe { libloading::Library::new(path) }.map_err(|e| LoadError::NotALibrary {
-            path: p.clone(),
-            reason: e.to_string(),
-        })?;
+        let lib =
+            unsafe { libloading::Library::new(path) }.map_err(|e| LoadError::NotALibrary {
+                path: p.clone(),
+                reason: e.to_string(),
+            })?;
         let sym: Result<libloading::Symbol<'_, *const u8>, _> =
             unsafe { lib.get(ROOT_MODULE_LOADER_NAME_WITH_NUL.as_bytes()) };
         if sym.is_err() {
@@ -98,11 +101,13 @@ fn classify(path: &Path, e: LibraryError) -> LoadError {
             reason: err.to_string(),
         },
         LibraryError::GetSymbolError { .. } => LoadError::NotAPlugin { path },
-        LibraryError::IncompatibleVersionNumber { actual_version, .. } => LoadError::VersionMismatch {
-            path,
-            host: ABI_VERSION.to_string(),
-            library: actual_version.to_string(),
-        },
+        LibraryError::IncompatibleVersionNumber { actual_version, .. } => {
+            LoadError::VersionMismatch {
+                path,
+                host: ABI_VERSION.to_string(),
+                library: actual_version.to_string(),
+            }
+        }
         LibraryError::ParseVersionError(v) => LoadError::VersionMismatch {
             path,
             host: ABI_VERSION.to_string(),
@@ -127,7 +132,12 @@ fn classify(path: &Path, e: LibraryError) -> LoadError {
 
 fn first_lines(s: &str, n: usize) -> String {
     let lines: Vec<&str> = s.lines().filter(|l| !l.trim().is_empty()).collect();
-    let mut out = lines.iter().take(n).copied().collect::<Vec<_>>().join(" | ");
+    let mut out = lines
+        .iter()
+        .take(n)
+        .copied()
+        .collect::<Vec<_>>()
+        .join(" | ");
     if lines.len() > n {
         out.push_str(" | …");
     }

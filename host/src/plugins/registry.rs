@@ -86,7 +86,9 @@ impl Registry {
         let mut reg = Registry::default();
         let mut loaded = std::collections::HashSet::new();
         for dir in dirs {
-            let Ok(entries) = std::fs::read_dir(dir) else { continue };
+            let Ok(entries) = std::fs::read_dir(dir) else {
+                continue;
+            };
             let mut files: Vec<PathBuf> = entries
                 .filter_map(|e| e.ok().map(|e| e.path()))
                 .filter(|p| p.is_file() && is_library(p))
@@ -165,12 +167,14 @@ impl Registry {
     ) -> Result<T, RegistryError> {
         let entry = self.find(role, name)?;
         let lib = &self.libraries[entry.library];
-        f(lib).into_result().map_err(|error| RegistryError::Construct {
-            role: role.name(),
-            name: name.to_string(),
-            path: lib.path.clone(),
-            error,
-        })
+        f(lib)
+            .into_result()
+            .map_err(|error| RegistryError::Construct {
+                role: role.name(),
+                name: name.to_string(),
+                path: lib.path.clone(),
+                error,
+            })
     }
 
     /// Builds a mapper from its name and TOML parameters.

@@ -41,7 +41,13 @@ impl SceneError {
             None => (0, 0),
         };
         let source_line = if line > 0 {
-            text.lines().nth(line - 1).unwrap_or("").trim_end().chars().take(160).collect()
+            text.lines()
+                .nth(line - 1)
+                .unwrap_or("")
+                .trim_end()
+                .chars()
+                .take(160)
+                .collect()
         } else {
             String::new()
         };

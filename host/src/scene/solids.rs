@@ -52,7 +52,10 @@ impl Solid {
     /// A world point in the solid's frame (x along its first axis).
     pub fn to_local(&self, p: [f64; 2]) -> [f64; 2] {
         let (dx, dy) = (p[0] - self.center[0], p[1] - self.center[1]);
-        [self.cos * dx + self.sin * dy, -self.sin * dx + self.cos * dy]
+        [
+            self.cos * dx + self.sin * dy,
+            -self.sin * dx + self.cos * dy,
+        ]
     }
 
     /// The four footprint corners in world coordinates, counter-clockwise.
@@ -77,7 +80,9 @@ impl Solid {
     /// Distance from a point inside the footprint to its boundary (0 outside).
     pub fn footprint_distance_inside(&self, p: [f64; 2]) -> f64 {
         let [lx, ly] = self.to_local(p);
-        (self.half[0] - lx.abs()).min(self.half[1] - ly.abs()).max(0.0)
+        (self.half[0] - lx.abs())
+            .min(self.half[1] - ly.abs())
+            .max(0.0)
     }
 
     /// Axis-aligned bounds of the footprint: [min_x, min_y, max_x, max_y].

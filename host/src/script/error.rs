@@ -52,10 +52,13 @@ impl ScriptError {
         }
         let mut msg = match inner {
             EvalAltResult::ErrorTooManyOperations(_) => {
-                "the script ran too many operations (an endless loop?); each call is limited".to_string()
+                "the script ran too many operations (an endless loop?); each call is limited"
+                    .to_string()
             }
             EvalAltResult::ErrorStackOverflow(_) => "the script recursed too deeply".to_string(),
-            EvalAltResult::ErrorDataTooLarge(what, _) => format!("{what} exceeds the sandbox's size limit"),
+            EvalAltResult::ErrorDataTooLarge(what, _) => {
+                format!("{what} exceeds the sandbox's size limit")
+            }
             other => other.to_string(),
         };
         // rhai appends " (line l, position c)" to some messages; the position is ours.

@@ -48,7 +48,14 @@ pub struct MapSnapshot {
 
 impl MapSnapshot {
     /// Snapshots `semantic` (`channels × height × width`).
-    pub fn sparse(width: u32, height: u32, resolution: f32, origin: [f32; 2], channels: usize, semantic: &[f32]) -> Self {
+    pub fn sparse(
+        width: u32,
+        height: u32,
+        resolution: f32,
+        origin: [f32; 2],
+        channels: usize,
+        semantic: &[f32],
+    ) -> Self {
         let n = width as usize * height as usize;
         let channels = (0..channels)
             .map(|c| {
@@ -73,7 +80,8 @@ impl MapSnapshot {
 
     fn value(&self, c: usize, k: u32) -> f32 {
         let ch = &self.channels[c];
-        ch.binary_search_by_key(&k, |e| e.0).map_or(0.0, |i| ch[i].1)
+        ch.binary_search_by_key(&k, |e| e.0)
+            .map_or(0.0, |i| ch[i].1)
     }
 }
 
@@ -126,11 +134,19 @@ impl State {
     }
 
     /// 8-connected regions of cells at or above `threshold`, most probable first.
-    fn regions_of(&mut self, class: &str, threshold: f64) -> Result<Array, Box<rhai::EvalAltResult>> {
+    fn regions_of(
+        &mut self,
+        class: &str,
+        threshold: f64,
+    ) -> Result<Array, Box<rhai::EvalAltResult>> {
         let c = self.class(class)?;
         let m = &self.0.map;
         let (w, h) = (m.width as i64, m.height as i64);
-        let cells: Vec<(u32, f32)> = m.channels[c].iter().copied().filter(|e| e.1 as f64 >= threshold).collect();
+        let cells: Vec<(u32, f32)> = m.channels[c]
+            .iter()
+            .copied()
+            .filter(|e| e.1 as f64 >= threshold)
+            .collect();
         let set: std::collections::HashMap<u32, f32> = cells.iter().copied().collect();
         let mut seen = std::collections::HashSet::new();
         let mut regions: Vec<(f32, Map)> = Vec::new();
@@ -167,16 +183,33 @@ impl State {
             }
             let n = members.len() as f64;
             let mut r = Map::new();
-            r.insert("cells".into(), Dynamic::from_array(members.iter().map(|&k| cell_value([k % m.width, k / m.width])).collect()));
+            r.insert(
+                "cells".into(),
+                Dynamic::from_array(
+                    members
+                        .iter()
+                        .map(|&k| cell_value([k % m.width, k / m.width]))
+                        .collect(),
+                ),
+            );
             r.insert("size".into(), Dynamic::from_int(members.len() as i64));
             r.insert("max".into(), Dynamic::from_float(max as f64));
             r.insert("mean".into(), Dynamic::from_float(mean as f64));
-            r.insert("x".into(), Dynamic::from_float(m.origin[0] as f64 + (sx / n + 0.5) * m.resolution as f64));
-            r.insert("y".into(), Dynamic::from_float(m.origin[1] as f64 + (sy / n + 0.5) * m.resolution as f64));
+            r.insert(
+                "x".into(),
+                Dynamic::from_float(m.origin[0] as f64 + (sx / n + 0.5) * m.resolution as f64),
+            );
+            r.insert(
+                "y".into(),
+                Dynamic::from_float(m.origin[1] as f64 + (sy / n + 0.5) * m.resolution as f64),
+            );
             regions.push((max, r));
         }
         regions.sort_by(|a, b| b.0.total_cmp(&a.0));
-        Ok(regions.into_iter().map(|(_, r)| Dynamic::from_map(r)).collect())
+        Ok(regions
+            .into_iter()
+            .map(|(_, r)| Dynamic::from_map(r))
+            .collect())
     }
 
     fn prob_at(&mut self, class: &str, x: f64, y: f64) -> Result<f64, Box<rhai::EvalAltResult>> {
@@ -192,12 +225,18 @@ impl State {
 
     fn max_prob(&mut self, class: &str) -> Result<f64, Box<rhai::EvalAltResult>> {
         let c = self.class(class)?;
-        Ok(self.0.map.channels[c].iter().map(|e| e.1).fold(0.0f32, f32::max) as f64)
+        Ok(self.0.map.channels[c]
+            .iter()
+            .map(|e| e.1)
+            .fold(0.0f32, f32::max) as f64)
     }
 }
 
 fn cell_value(c: [u32; 2]) -> Dynamic {
-    Dynamic::from_array(vec![Dynamic::from_int(c[0] as i64), Dynamic::from_int(c[1] as i64)])
+    Dynamic::from_array(vec![
+        Dynamic::from_int(c[0] as i64),
+        Dynamic::from_int(c[1] as i64),
+    ])
 }
 
 fn frontier_maps(s: &DecisionState) -> Array {
@@ -221,7 +260,11 @@ fn detection_maps(s: &DecisionState) -> Array {
         .iter()
         .map(|&(class, conf, pixels, step)| {
             let mut m = Map::new();
-            let name = s.class_names.get(class as usize).cloned().unwrap_or_default();
+            let name = s
+                .class_names
+                .get(class as usize)
+                .cloned()
+                .unwrap_or_default();
             m.insert("class".into(), Dynamic::from(name));
             m.insert("confidence".into(), Dynamic::from_float(conf as f64));
             m.insert("pixels".into(), Dynamic::from_int(pixels as i64));
@@ -237,7 +280,8 @@ fn parse_cell(d: &Dynamic) -> Option<[u32; 2]> {
         if a.len() == 2 {
             let i = a[0].as_int().ok()?;
             let j = a[1].as_int().ok()?;
-            return (i >= 0 && j >= 0 && i <= u32::MAX as i64 && j <= u32::MAX as i64).then_some([i as u32, j as u32]);
+            return (i >= 0 && j >= 0 && i <= u32::MAX as i64 && j <= u32::MAX as i64)
+                .then_some([i as u32, j as u32]);
         }
         return None;
     }
@@ -251,17 +295,25 @@ fn go_to(cells: Array, stop: bool) -> Result<Decision, Box<rhai::EvalAltResult>>
             out.push(c);
         } else if let Some(m) = d.read_lock::<Map>() {
             // A region from regions_of: take its cells.
-            let inner = m.get("cells").and_then(|c| c.read_lock::<Array>().map(|a| a.clone()));
+            let inner = m
+                .get("cells")
+                .and_then(|c| c.read_lock::<Array>().map(|a| a.clone()));
             match inner {
                 Some(a) => {
                     for c in &a {
-                        out.push(parse_cell(c).ok_or("go_to: a region's cells must be [i, j] pairs")?);
+                        out.push(
+                            parse_cell(c).ok_or("go_to: a region's cells must be [i, j] pairs")?,
+                        );
                     }
                 }
                 None => return Err("go_to: a map argument must be a region with `cells`".into()),
             }
         } else {
-            return Err(format!("go_to: cells must be [i, j] pairs or regions, got a {}", d.type_name()).into());
+            return Err(format!(
+                "go_to: cells must be [i, j] pairs or regions, got a {}",
+                d.type_name()
+            )
+            .into());
         }
     }
     if out.is_empty() {
@@ -278,7 +330,9 @@ fn explore(f: Map) -> Result<Decision, Box<rhai::EvalAltResult>> {
     if idx < 0 {
         return Err("explore: bad frontier index".into());
     }
-    Ok(Decision::Explore { frontier: idx as usize })
+    Ok(Decision::Explore {
+        frontier: idx as usize,
+    })
 }
 
 /// Registers `State`, its getters and queries, and the decision constructors.
@@ -339,8 +393,13 @@ impl GoalPolicy {
     pub fn compile_with(path: &Path, text: &str, limits: Limits) -> Result<Self, ScriptError> {
         let mut engine = sandbox::engine(limits);
         register(&mut engine);
-        let ast = engine.compile(text).map_err(|e| ScriptError::parse(path, &e))?;
-        if !ast.iter_functions().any(|f| f.name == "decide" && f.params.len() == 1) {
+        let ast = engine
+            .compile(text)
+            .map_err(|e| ScriptError::parse(path, &e))?;
+        if !ast
+            .iter_functions()
+            .any(|f| f.name == "decide" && f.params.len() == 1)
+        {
             return Err(ScriptError {
                 script: path.to_path_buf(),
                 line: 0,
@@ -382,7 +441,7 @@ mod tests {
         let mut sem = vec![0f32; 2 * 100];
         sem[100 + 5 * 10 + 5] = 0.9;
         sem[100 + 5 * 10 + 6] = 0.8;
-        sem[100 + 1 * 10 + 1] = 0.4;
+        sem[100 + 10 + 1] = 0.4;
         DecisionState {
             goal: "mug".into(),
             goal_class: 1,
@@ -405,25 +464,43 @@ mod tests {
 
     #[test]
     fn queries_and_decisions() {
-        let d = run("fn decide(s) { let r = s.regions_of(s.goal, 0.5); go_to(r[0].cells, true) }").unwrap();
-        assert_eq!(d, Decision::GoTo { cells: vec![[5, 5], [6, 5]], stop: true });
+        let d = run("fn decide(s) { let r = s.regions_of(s.goal, 0.5); go_to(r[0].cells, true) }")
+            .unwrap();
+        assert_eq!(
+            d,
+            Decision::GoTo {
+                cells: vec![[5, 5], [6, 5]],
+                stop: true
+            }
+        );
         let d = run("fn decide(s) { explore(s.frontiers[1]) }").unwrap();
         assert_eq!(d, Decision::Explore { frontier: 1 });
         let d = run("fn decide(s) { if s.prob_at(\"mug\", 0.3, 0.3) > 0.85 { stop() } else { go_to([[0, 0]], false) } }").unwrap();
         assert_eq!(d, Decision::Stop);
         let d = run("fn decide(s) { let c = s.cells_of(\"mug\", 0.3); go_to(c, false) }").unwrap();
-        assert_eq!(d, Decision::GoTo { cells: vec![[1, 1], [5, 5], [6, 5]], stop: false });
+        assert_eq!(
+            d,
+            Decision::GoTo {
+                cells: vec![[1, 1], [5, 5], [6, 5]],
+                stop: false
+            }
+        );
     }
 
     #[test]
     fn errors_name_script_line_and_column() {
-        let e = GoalPolicy::compile(Path::new("p.rhai"), "fn decide(s) {\n  let x = ;\n}").unwrap_err();
+        let e =
+            GoalPolicy::compile(Path::new("p.rhai"), "fn decide(s) {\n  let x = ;\n}").unwrap_err();
         assert_eq!((e.line, e.script.to_str().unwrap()), (2, "p.rhai"));
         let e = GoalPolicy::compile(Path::new("p.rhai"), "fn choose(s) { stop() }").unwrap_err();
         assert!(e.message.contains("fn decide(state)"), "{e}");
-        let e = run("fn decide(s) {\n  let r = s.regions_of(\"cup\", 0.5);\n  stop()\n}").unwrap_err();
+        let e =
+            run("fn decide(s) {\n  let r = s.regions_of(\"cup\", 0.5);\n  stop()\n}").unwrap_err();
         assert_eq!(e.line, 2, "{e}");
-        assert!(e.message.contains("unknown class `cup`") && e.message.contains("mug"), "{e}");
+        assert!(
+            e.message.contains("unknown class `cup`") && e.message.contains("mug"),
+            "{e}"
+        );
         let e = run("fn decide(s) { 42 }").unwrap_err();
         assert!(e.message.contains("returned a i64"), "{e}");
     }
@@ -431,8 +508,13 @@ mod tests {
     #[test]
     fn sandbox_stops_loops_eval_and_imports() {
         // Small limits keep this test fast in debug builds; the mechanism is the same.
-        let limits = Limits { max_operations: 50_000, max_array_size: 1_000, ..Limits::default() };
-        let run = |src: &str| GoalPolicy::compile_with(Path::new("t.rhai"), src, limits)?.decide(state());
+        let limits = Limits {
+            max_operations: 50_000,
+            max_array_size: 1_000,
+            ..Limits::default()
+        };
+        let run =
+            |src: &str| GoalPolicy::compile_with(Path::new("t.rhai"), src, limits)?.decide(state());
         let e = run("fn decide(s) {\n  loop { }\n}").unwrap_err();
         assert!(e.message.contains("too many operations"), "{e}");
         assert!(e.to_string().starts_with("t.rhai:"), "{e}");
@@ -440,8 +522,14 @@ mod tests {
         assert!(e.to_string().contains("eval"), "{e}");
         assert!(run("import \"x\" as y;\nfn decide(s) { stop() }").is_err());
         let e = run("fn f(n) { f(n + 1) }\nfn decide(s) { f(0) }").unwrap_err();
-        assert!(e.message.contains("recursed too deeply") || e.message.contains("call"), "{e}");
+        assert!(
+            e.message.contains("recursed too deeply") || e.message.contains("call"),
+            "{e}"
+        );
         let e = run("fn decide(s) { let a = []; loop { a.push(1); } }").unwrap_err();
-        assert!(e.message.contains("size limit") || e.message.contains("operations"), "{e}");
+        assert!(
+            e.message.contains("size limit") || e.message.contains("operations"),
+            "{e}"
+        );
     }
 }

@@ -57,14 +57,21 @@ impl AgentConfig {
             if v.is_finite() && v >= lo && v <= hi {
                 Ok(())
             } else {
-                Err(format!("agent.{name} = {v} is out of range; valid: {lo} to {hi}"))
+                Err(format!(
+                    "agent.{name} = {v} is out of range; valid: {lo} to {hi}"
+                ))
             }
         };
         check("forward_step", self.forward_step, 0.01, 1.0)?;
         check("turn_deg", self.turn_deg, 1.0, 180.0)?;
         check("radius", self.radius, 0.05, 0.5)?;
         check("gps_noise_std", self.gps_noise_std, 0.0, 1.0)?;
-        check("compass_noise_std_deg", self.compass_noise_std_deg, 0.0, 45.0)?;
+        check(
+            "compass_noise_std_deg",
+            self.compass_noise_std_deg,
+            0.0,
+            45.0,
+        )?;
         if self.max_steps == 0 || self.max_steps > 100_000 {
             return Err(format!(
                 "agent.max_steps = {} is out of range; valid: 1 to 100000",
@@ -172,7 +179,12 @@ pub fn noisy(reading: GpsCompass, cfg: &AgentConfig, seed: u64) -> GpsCompass {
             reading.gps[1] + if cfg.gps_noise_std > 0.0 { gy } else { 0.0 },
         ],
         compass: wrap_angle(
-            reading.compass + if cfg.compass_noise_std_deg > 0.0 { gc } else { 0.0 },
+            reading.compass
+                + if cfg.compass_noise_std_deg > 0.0 {
+                    gc
+                } else {
+                    0.0
+                },
         ),
     }
 }
@@ -197,13 +209,21 @@ mod tests {
         let (solids, trav) = two_rooms();
         let cfg = AgentConfig::default();
         // 0.35 m from the wall face at x = 3.95; a 0.25 m step would leave 0.10 m < 0.18 m.
-        let start = Pose { x: 3.6, y: 1.5, yaw: 0.0 };
+        let start = Pose {
+            x: 3.6,
+            y: 1.5,
+            yaw: 0.0,
+        };
         let m = apply(Action::MoveForward, start, &cfg, &solids, &trav);
         assert!(m.collided);
         assert_eq!(m.pose, start);
         assert_eq!(m.moved, 0.0);
         // Through the doorway (centred at y = 3.0) the same step is free.
-        let door = Pose { x: 3.6, y: 3.0, yaw: 0.0 };
+        let door = Pose {
+            x: 3.6,
+            y: 3.0,
+            yaw: 0.0,
+        };
         let m = apply(Action::MoveForward, door, &cfg, &solids, &trav);
         assert!(!m.collided);
         assert!((m.pose.x - 3.85).abs() < 1e-12 && m.pose.y == 3.0);
@@ -213,7 +233,11 @@ mod tests {
     fn turns_are_thirty_degrees_and_wrap() {
         let (solids, trav) = two_rooms();
         let cfg = AgentConfig::default();
-        let mut p = Pose { x: 1.0, y: 3.0, yaw: 0.0 };
+        let mut p = Pose {
+            x: 1.0,
+            y: 3.0,
+            yaw: 0.0,
+        };
         for _ in 0..12 {
             p = apply(Action::TurnLeft, p, &cfg, &solids, &trav).pose;
         }
@@ -224,12 +248,26 @@ mod tests {
 
     #[test]
     fn gps_compass_is_relative_to_the_start() {
-        let start = Pose { x: 2.0, y: 1.0, yaw: std::f64::consts::FRAC_PI_2 };
+        let start = Pose {
+            x: 2.0,
+            y: 1.0,
+            yaw: std::f64::consts::FRAC_PI_2,
+        };
         // One metre "north" of a start facing north is one metre forward.
-        let r = gps_compass(&start, &Pose { x: 2.0, y: 2.0, yaw: std::f64::consts::PI });
+        let r = gps_compass(
+            &start,
+            &Pose {
+                x: 2.0,
+                y: 2.0,
+                yaw: std::f64::consts::PI,
+            },
+        );
         assert!((r.gps[0] - 1.0).abs() < 1e-12 && r.gps[1].abs() < 1e-12);
         assert!((r.compass - std::f64::consts::FRAC_PI_2).abs() < 1e-12);
-        let cfg = AgentConfig { gps_noise_std: 0.1, ..AgentConfig::default() };
+        let cfg = AgentConfig {
+            gps_noise_std: 0.1,
+            ..AgentConfig::default()
+        };
         let a = noisy(r, &cfg, 3);
         assert_eq!(a, noisy(r, &cfg, 3));
         assert_ne!(a.gps, r.gps);
@@ -238,7 +276,10 @@ mod tests {
 
     #[test]
     fn out_of_range_settings_say_the_range() {
-        let cfg = AgentConfig { turn_deg: 0.0, ..AgentConfig::default() };
+        let cfg = AgentConfig {
+            turn_deg: 0.0,
+            ..AgentConfig::default()
+        };
         let e = cfg.validate().unwrap_err();
         assert!(e.contains("turn_deg") && e.contains("1 to 180"), "{e}");
     }

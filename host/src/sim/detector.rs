@@ -75,7 +75,8 @@ impl DetectorConfig {
     pub fn parse(path: &Path, text: &str) -> Result<Self, SceneError> {
         let cfg: DetectorConfig =
             toml::from_str(text).map_err(|e| SceneError::from_toml(path, text, e))?;
-        cfg.check().map_err(|what| SceneError::invalid(path, what))?;
+        cfg.check()
+            .map_err(|what| SceneError::invalid(path, what))?;
         Ok(cfg)
     }
 
@@ -108,7 +109,10 @@ impl DetectorConfig {
             return Err("`reference_width` and `reference_height` must be positive".into());
         }
         if !(self.min_pixels.is_finite() && self.min_pixels >= 0.0) {
-            return Err(format!("`min_pixels` must be >= 0, got {}", self.min_pixels));
+            return Err(format!(
+                "`min_pixels` must be >= 0, got {}",
+                self.min_pixels
+            ));
         }
         if !(self.false_positives.per_frame.is_finite() && self.false_positives.per_frame >= 0.0) {
             return Err(format!(
@@ -205,8 +209,8 @@ impl Detector {
         out.labels.clear();
         out.labels.resize(width * height, 0);
         out.detections.clear();
-        let scale =
-            (cfg.reference_width as f64 * cfg.reference_height as f64) / (width * height).max(1) as f64;
+        let scale = (cfg.reference_width as f64 * cfg.reference_height as f64)
+            / (width * height).max(1) as f64;
 
         // Visible pixels and bounding box per instance, in instance order (so the
         // random draws happen in a fixed order).
@@ -221,7 +225,12 @@ impl Detector {
                     .entry(id)
                     .or_insert((0, [u as u16, v as u16, u as u16, v as u16]));
                 e.0 += 1;
-                e.1 = [e.1[0].min(u as u16), e.1[1].min(v as u16), e.1[2].max(u as u16), e.1[3].max(v as u16)];
+                e.1 = [
+                    e.1[0].min(u as u16),
+                    e.1[1].min(v as u16),
+                    e.1[2].max(u as u16),
+                    e.1[3].max(v as u16),
+                ];
             }
         }
         let noise = Normal::new(0.0, cfg.confidence.noise_std.max(1e-12)).expect("std checked");
@@ -230,7 +239,8 @@ impl Detector {
             let p = cfg.detect_probability(pixels as f64 * scale);
             // Always draw the same number of values per instance so that one
             // instance's outcome does not shift the others' draws.
-            let (u_det, u_conf, u_pick): (f64, f64, f64) = (rng.random(), rng.random(), rng.random());
+            let (u_det, u_conf, u_pick): (f64, f64, f64) =
+                (rng.random(), rng.random(), rng.random());
             let conf_noise = noise.sample(&mut rng);
             if u_det >= p {
                 continue;
@@ -273,7 +283,9 @@ impl Detector {
         if fp.per_frame <= 0.0 || self.goal_classes.is_empty() || width == 0 || height == 0 {
             return;
         }
-        let n = Poisson::new(fp.per_frame).expect("rate checked").sample(rng) as usize;
+        let n = Poisson::new(fp.per_frame)
+            .expect("rate checked")
+            .sample(rng) as usize;
         let px_per_ref = (1.0 / scale).sqrt();
         for _ in 0..n {
             let side_ref = rng.random_range(fp.side_px[0]..=fp.side_px[1]) as f64;
@@ -290,7 +302,12 @@ impl Detector {
                 class,
                 confidence,
                 pixels: (side * side) as u32,
-                bbox: [u0 as u16, v0 as u16, (u0 + side - 1) as u16, (v0 + side - 1) as u16],
+                bbox: [
+                    u0 as u16,
+                    v0 as u16,
+                    (u0 + side - 1) as u16,
+                    (v0 + side - 1) as u16,
+                ],
             });
         }
     }
@@ -365,10 +382,19 @@ mod tests {
             n1 += out.detections.iter().filter(|d| d.instance == 1).count();
             n2 += out.detections.iter().filter(|d| d.instance == 2).count();
         }
-        let (p1, p2) = (det.config.detect_probability(100.0), det.config.detect_probability(12.0));
+        let (p1, p2) = (
+            det.config.detect_probability(100.0),
+            det.config.detect_probability(12.0),
+        );
         let tol = |p: f64| 4.0 * (p * (1.0 - p) / trials as f64).sqrt() + 1e-3;
-        assert!((n1 as f64 / trials as f64 - p1).abs() < tol(p1), "{n1} vs {p1}");
-        assert!((n2 as f64 / trials as f64 - p2).abs() < tol(p2), "{n2} vs {p2}");
+        assert!(
+            (n1 as f64 / trials as f64 - p1).abs() < tol(p1),
+            "{n1} vs {p1}"
+        );
+        assert!(
+            (n2 as f64 / trials as f64 - p2).abs() < tol(p2),
+            "{n2} vs {p2}"
+        );
     }
 
     #[test]
@@ -407,7 +433,11 @@ mod tests {
         let n = 2000;
         for s in 0..n {
             det.detect(w, h, &inst, &[mug], s, &mut out);
-            confused += out.detections.iter().filter(|d| d.instance == 1 && d.class == bowl).count();
+            confused += out
+                .detections
+                .iter()
+                .filter(|d| d.instance == 1 && d.class == bowl)
+                .count();
             fps += out.detections.iter().filter(|d| d.instance == 0).count();
         }
         let c = confused as f64 / n as f64;
@@ -420,15 +450,27 @@ mod tests {
     fn bad_config_names_the_field() {
         let text = std::fs::read_to_string(root().join("scenes/detector.toml")).unwrap();
         let bad = text.replace("p_max = 0.97", "p_max = 1.7");
-        let err = DetectorConfig::parse(Path::new("d.toml"), &bad).unwrap_err().to_string();
+        let err = DetectorConfig::parse(Path::new("d.toml"), &bad)
+            .unwrap_err()
+            .to_string();
         assert!(err.contains("p_max") && err.contains("[0, 1]"), "{err}");
         let bad = text.replace("slope = 2.5", "slope = \"steep\"");
-        let err = DetectorConfig::parse(Path::new("d.toml"), &bad).unwrap_err().to_string();
-        assert!(err.starts_with("d.toml:16:9:") && err.contains("slope = \"steep\""), "{err}");
+        let err = DetectorConfig::parse(Path::new("d.toml"), &bad)
+            .unwrap_err()
+            .to_string();
+        assert!(
+            err.starts_with("d.toml:16:9:") && err.contains("slope = \"steep\""),
+            "{err}"
+        );
         let classes = ClassTable::load(&root().join("scenes/classes.toml")).unwrap();
         let mut cfg = DetectorConfig::parse(Path::new("d.toml"), &text).unwrap();
-        cfg.confusion.classes.insert("cup".into(), vec!["mug".into()]);
+        cfg.confusion
+            .classes
+            .insert("cup".into(), vec!["mug".into()]);
         let err = Detector::new(cfg, &classes).unwrap_err();
-        assert!(err.contains("unknown class `cup`") && err.contains("mug"), "{err}");
+        assert!(
+            err.contains("unknown class `cup`") && err.contains("mug"),
+            "{err}"
+        );
     }
 }

@@ -10,6 +10,7 @@
 //! * [`detector`] — [`detector::Detector`]: the Mask R-CNN stand-in over the instance
 //!   image (rates in `scenes/detector.toml`).
 //! * [`agent`] — actions, collision (no sliding) and GPS + compass.
+//! * [`episode`] — [`episode::SimEpisode`]: one running episode, observe / act / result.
 //!
 //! World frame: x east, y north, z up, metres; the floor is z = 0 and the ceiling is
 //! at the house's wall height.
@@ -17,6 +18,7 @@
 pub mod agent;
 pub mod camera;
 pub mod detector;
+pub mod episode;
 pub mod pose;
 pub mod render;
 

@@ -34,7 +34,12 @@ impl Traversability {
         for room in &house.rooms {
             let mut b = [f64::MAX, f64::MAX, f64::MIN, f64::MIN];
             for p in &room.outline {
-                b = [b[0].min(p[0]), b[1].min(p[1]), b[2].max(p[0]), b[3].max(p[1])];
+                b = [
+                    b[0].min(p[0]),
+                    b[1].min(p[1]),
+                    b[2].max(p[0]),
+                    b[3].max(p[1]),
+                ];
             }
             let (is, js) = geom.cells_in(b);
             for j in js {
@@ -51,7 +56,8 @@ impl Traversability {
                 continue;
             }
             let b = s.bounds();
-            let (is, js) = geom.cells_in([b[0] - radius, b[1] - radius, b[2] + radius, b[3] + radius]);
+            let (is, js) =
+                geom.cells_in([b[0] - radius, b[1] - radius, b[2] + radius, b[3] + radius]);
             for j in js {
                 for i in is.clone() {
                     let k = geom.index(i, j);

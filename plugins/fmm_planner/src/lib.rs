@@ -17,12 +17,12 @@
 //! * A blocked forward step marks the cells just ahead as obstacles in the planner's
 //!   own collision layer for the rest of the episode.
 
-use navlab_plugin_api::{
-    export_plugin, Action, AgentState, Component, EpisodeInfo, Goal, MapView, Params, Plan, PlanStatus,
-    PluginError, Planner,
-};
 use nav_common::fmm::Fmm;
 use nav_common::morph::{bbox, dilate_into, disc_offsets, grow_window};
+use navlab_plugin_api::{
+    export_plugin, Action, AgentState, Component, EpisodeInfo, Goal, MapView, Params, Plan,
+    PlanStatus, Planner, PluginError,
+};
 use serde::{Deserialize, Serialize};
 
 #[derive(Debug, Clone, Serialize, Deserialize)]
@@ -57,12 +57,32 @@ impl Default for PlannerParams {
 
 impl Params for PlannerParams {
     const DOCS: &'static [(&'static str, &'static str, &'static str)] = &[
-        ("obstacle_dilation", "integer", "obstacle dilation in cells (SemExp: disk(3))"),
-        ("goal_radius", "float", "metres around stop-goal cells that count as the goal region"),
-        ("stop_distance", "float", "stop goals are reached within this geodesic distance, metres"),
-        ("arrive_distance", "float", "explore goals are reached within this geodesic distance, metres"),
+        (
+            "obstacle_dilation",
+            "integer",
+            "obstacle dilation in cells (SemExp: disk(3))",
+        ),
+        (
+            "goal_radius",
+            "float",
+            "metres around stop-goal cells that count as the goal region",
+        ),
+        (
+            "stop_distance",
+            "float",
+            "stop goals are reached within this geodesic distance, metres",
+        ),
+        (
+            "arrive_distance",
+            "float",
+            "explore goals are reached within this geodesic distance, metres",
+        ),
         ("lookahead", "float", "short-term goal distance, metres"),
-        ("window_margin", "integer", "cells of margin around the planning window"),
+        (
+            "window_margin",
+            "integer",
+            "cells of margin around the planning window",
+        ),
     ];
     fn check(&self) -> Result<(), String> {
         let nonneg = |n: &str, v: f64| {
@@ -79,7 +99,10 @@ impl Params for PlannerParams {
             return Err(format!("lookahead must be > 0, got {}", self.lookahead));
         }
         if self.obstacle_dilation > 20 {
-            return Err(format!("obstacle_dilation must be at most 20 cells, got {}", self.obstacle_dilation));
+            return Err(format!(
+                "obstacle_dilation must be at most 20 cells, got {}",
+                self.obstacle_dilation
+            ));
         }
         Ok(())
     }
@@ -104,7 +127,8 @@ pub struct FmmPlanner {
 impl Component for FmmPlanner {
     type Params = PlannerParams;
     const NAME: &'static str = "fmm_planner";
-    const DESCRIPTION: &'static str = "fast-marching planner over the dilated obstacle map (SemExp)";
+    const DESCRIPTION: &'static str =
+        "fast-marching planner over the dilated obstacle map (SemExp)";
     fn new(params: PlannerParams) -> Result<Self, PluginError> {
         Ok(FmmPlanner {
             offsets: disc_offsets(params.obstacle_dilation as i32),
@@ -130,7 +154,12 @@ impl Planner for FmmPlanner {
         Ok(())
     }
 
-    fn plan(&mut self, map: &MapView<'_>, agent: &AgentState, goal: &Goal) -> Result<Plan, PluginError> {
+    fn plan(
+        &mut self,
+        map: &MapView<'_>,
+        agent: &AgentState,
+        goal: &Goal,
+    ) -> Result<Plan, PluginError> {
         let (w, h) = (map.width as usize, map.height as usize);
         let n = w * h;
         if map.obstacle.len() != n || map.explored.len() != n {
@@ -145,7 +174,10 @@ impl Planner for FmmPlanner {
             self.collisions = vec![false; n];
         }
         let Some(ac) = map.cell(agent.pose.x, agent.pose.y) else {
-            return Ok(Plan { action: Action::Stop, status: PlanStatus::Unreachable });
+            return Ok(Plan {
+                action: Action::Stop,
+                status: PlanStatus::Unreachable,
+            });
         };
         if agent.collided {
             self.mark_collision(map, agent);
@@ -157,12 +189,20 @@ impl Planner for FmmPlanner {
             .filter(|c| (c[0] as usize) < w && (c[1] as usize) < h)
             .collect();
         if goals.is_empty() {
-            return Ok(Plan { action: Action::Stop, status: PlanStatus::Unreachable });
+            return Ok(Plan {
+                action: Action::Stop,
+                status: PlanStatus::Unreachable,
+            });
         }
         let res = map.resolution;
         let explored = map.explored.as_slice();
         let obstacle = map.obstacle.as_slice();
-        let known = bbox(w, h, |k| explored[k] >= 0.5).unwrap_or([ac[0] as usize, ac[1] as usize, ac[0] as usize + 1, ac[1] as usize + 1]);
+        let known = bbox(w, h, |k| explored[k] >= 0.5).unwrap_or([
+            ac[0] as usize,
+            ac[1] as usize,
+            ac[0] as usize + 1,
+            ac[1] as usize + 1,
+        ]);
         let mut extra = goals.clone();
         extra.push(ac);
         let win = grow_window(known, self.params.window_margin as usize, &extra, w, h);
@@ -216,11 +256,21 @@ impl Planner for FmmPlanner {
         let a = ac[1] as usize * w + ac[0] as usize;
         let d_agent = field[a];
         if !d_agent.is_finite() {
-            return Ok(Plan { action: Action::Stop, status: PlanStatus::Unreachable });
+            return Ok(Plan {
+                action: Action::Stop,
+                status: PlanStatus::Unreachable,
+            });
         }
-        let reach = if goal.stop_on_arrival { self.params.stop_distance } else { self.params.arrive_distance };
+        let reach = if goal.stop_on_arrival {
+            self.params.stop_distance
+        } else {
+            self.params.arrive_distance
+        };
         if d_agent <= reach as f32 {
-            return Ok(Plan { action: Action::Stop, status: PlanStatus::Reached });
+            return Ok(Plan {
+                action: Action::Stop,
+                status: PlanStatus::Reached,
+            });
         }
         // Short-term goal: least distance within the lookahead disc.
         let lr = (self.params.lookahead as f32 / res).round().max(1.0) as i64;
@@ -250,19 +300,32 @@ impl Planner for FmmPlanner {
         } else {
             Action::MoveForward
         };
-        Ok(Plan { action, status: PlanStatus::Planning })
+        Ok(Plan {
+            action,
+            status: PlanStatus::Planning,
+        })
     }
 }
 
 impl FmmPlanner {
-    fn for_disc(&mut self, c: [u32; 2], r: i64, win: [usize; 4], mut f: impl FnMut(usize, &mut Self)) {
+    fn for_disc(
+        &mut self,
+        c: [u32; 2],
+        r: i64,
+        win: [usize; 4],
+        mut f: impl FnMut(usize, &mut Self),
+    ) {
         for dj in -r..=r {
             for di in -r..=r {
                 if di * di + dj * dj > r * r {
                     continue;
                 }
                 let (i, j) = (c[0] as i64 + di, c[1] as i64 + dj);
-                if i < win[0] as i64 || j < win[1] as i64 || i >= win[2] as i64 || j >= win[3] as i64 {
+                if i < win[0] as i64
+                    || j < win[1] as i64
+                    || i >= win[2] as i64
+                    || j >= win[3] as i64
+                {
                     continue;
                 }
                 let k = j as usize * self.map_width + i as usize;

@@ -9,14 +9,14 @@
 //! later region whose target lies within `blacklist_radius` of a rejected one is
 //! not proposed again.
 
-use navlab_plugin_api::abi_stable::std_types::RVec;
-use navlab_plugin_api::{
-    export_plugin, AgentState, Component, EpisodeInfo, ExplorationPolicy, Frontier, MapView, Params,
-    PluginError,
-};
 use nav_common::fmm::Fmm;
 use nav_common::frontier::FrontierExtractor;
 use nav_common::morph::{dilate_into, disc_offsets};
+use navlab_plugin_api::abi_stable::std_types::RVec;
+use navlab_plugin_api::{
+    export_plugin, AgentState, Component, EpisodeInfo, ExplorationPolicy, Frontier, MapView,
+    Params, PluginError,
+};
 use serde::{Deserialize, Serialize};
 
 #[derive(Debug, Clone, Serialize, Deserialize)]
@@ -45,17 +45,39 @@ impl Default for FrontierParams {
 
 impl Params for FrontierParams {
     const DOCS: &'static [(&'static str, &'static str, &'static str)] = &[
-        ("min_size", "integer", "frontier regions with fewer cells are dropped"),
-        ("obstacle_dilation", "integer", "obstacle dilation in cells when judging free space"),
-        ("blacklist_radius", "float", "metres around a rejected frontier that stay blacklisted"),
-        ("max_proposals", "integer", "at most this many proposals, nearest first"),
+        (
+            "min_size",
+            "integer",
+            "frontier regions with fewer cells are dropped",
+        ),
+        (
+            "obstacle_dilation",
+            "integer",
+            "obstacle dilation in cells when judging free space",
+        ),
+        (
+            "blacklist_radius",
+            "float",
+            "metres around a rejected frontier that stay blacklisted",
+        ),
+        (
+            "max_proposals",
+            "integer",
+            "at most this many proposals, nearest first",
+        ),
     ];
     fn check(&self) -> Result<(), String> {
         if self.obstacle_dilation > 20 {
-            return Err(format!("obstacle_dilation must be at most 20 cells, got {}", self.obstacle_dilation));
+            return Err(format!(
+                "obstacle_dilation must be at most 20 cells, got {}",
+                self.obstacle_dilation
+            ));
         }
         if !(self.blacklist_radius.is_finite() && self.blacklist_radius >= 0.0) {
-            return Err(format!("blacklist_radius must be >= 0, got {}", self.blacklist_radius));
+            return Err(format!(
+                "blacklist_radius must be >= 0, got {}",
+                self.blacklist_radius
+            ));
         }
         if self.max_proposals == 0 {
             return Err("max_proposals must be at least 1".into());
@@ -80,7 +102,8 @@ pub struct FrontierExploration {
 impl Component for FrontierExploration {
     type Params = FrontierParams;
     const NAME: &'static str = "frontier";
-    const DESCRIPTION: &'static str = "frontier-based exploration (Yamauchi 1997), nearest frontier first";
+    const DESCRIPTION: &'static str =
+        "frontier-based exploration (Yamauchi 1997), nearest frontier first";
     fn new(params: FrontierParams) -> Result<Self, PluginError> {
         Ok(FrontierExploration {
             offsets: disc_offsets(params.obstacle_dilation as i32),
@@ -102,7 +125,11 @@ impl ExplorationPolicy for FrontierExploration {
         Ok(())
     }
 
-    fn propose(&mut self, map: &MapView<'_>, agent: &AgentState) -> Result<RVec<Frontier>, PluginError> {
+    fn propose(
+        &mut self,
+        map: &MapView<'_>,
+        agent: &AgentState,
+    ) -> Result<RVec<Frontier>, PluginError> {
         let (w, h) = (map.width as usize, map.height as usize);
         let n = w * h;
         if map.obstacle.len() != n || map.explored.len() != n {
@@ -130,7 +157,12 @@ impl ExplorationPolicy for FrontierExploration {
         for dj in -r..=r {
             for di in -r..=r {
                 let (i, j) = (agent_cell[0] as i64 + di, agent_cell[1] as i64 + dj);
-                if i >= 0 && j >= 0 && (i as usize) < w && (j as usize) < h && !self.raw[j as usize * w + i as usize] {
+                if i >= 0
+                    && j >= 0
+                    && (i as usize) < w
+                    && (j as usize) < h
+                    && !self.raw[j as usize * w + i as usize]
+                {
                     self.passable[j as usize * w + i as usize] = true;
                 }
             }
@@ -142,7 +174,11 @@ impl ExplorationPolicy for FrontierExploration {
             .map_err(|e| PluginError::failed(e.to_string()))?;
         // Frontier regions over the dilated map, so that targets are cells the agent
         // can stand on.
-        let blocked_f: Vec<f32> = self.blocked.iter().map(|&b| if b { 1.0 } else { 0.0 }).collect();
+        let blocked_f: Vec<f32> = self
+            .blocked
+            .iter()
+            .map(|&b| if b { 1.0 } else { 0.0 })
+            .collect();
         let regions = self.extractor.extract(
             w,
             h,
@@ -175,7 +211,11 @@ impl ExplorationPolicy for FrontierExploration {
                     .any(|b| (b[0] - c[0]).powi(2) + (b[1] - c[1]).powi(2) <= br2)
             })
             .collect();
-        out.sort_by(|a, b| a.distance.total_cmp(&b.distance).then(a.target.cmp(&b.target)));
+        out.sort_by(|a, b| {
+            a.distance
+                .total_cmp(&b.distance)
+                .then(a.target.cmp(&b.target))
+        });
         out.truncate(self.params.max_proposals as usize);
         Ok(out.into())
     }

@@ -95,7 +95,10 @@ impl FrontierExtractor {
                 si += (k as usize % width) as f64;
                 sj += (k as usize / width) as f64;
             }
-            let centroid = [(si / cells.len() as f64) as f32, (sj / cells.len() as f64) as f32];
+            let centroid = [
+                (si / cells.len() as f64) as f32,
+                (sj / cells.len() as f64) as f32,
+            ];
             let (target, dist) = match distance {
                 Some(d) => cells
                     .iter()

@@ -18,7 +18,13 @@ pub fn disc_offsets(radius: i32) -> Vec<(i32, i32)> {
 /// `out[k] = true` for every cell within the disc of any `true` cell of `mask`,
 /// restricted to the window `[i0, i1) × [j0, j1)`. Cost is proportional to the set
 /// cells times the disc, not to the window.
-pub fn dilate_into(mask: &[bool], width: usize, window: [usize; 4], offsets: &[(i32, i32)], out: &mut [bool]) {
+pub fn dilate_into(
+    mask: &[bool],
+    width: usize,
+    window: [usize; 4],
+    offsets: &[(i32, i32)],
+    out: &mut [bool],
+) {
     let [i0, j0, i1, j1] = window;
     for j in j0..j1 {
         for i in i0..i1 {
@@ -37,7 +43,11 @@ pub fn dilate_into(mask: &[bool], width: usize, window: [usize; 4], offsets: &[(
 
 /// Bounding box [i0, j0, i1, j1) (exclusive ends) of the cells where `pred` holds,
 /// or `None`.
-pub fn bbox(width: usize, height: usize, mut pred: impl FnMut(usize) -> bool) -> Option<[usize; 4]> {
+pub fn bbox(
+    width: usize,
+    height: usize,
+    mut pred: impl FnMut(usize) -> bool,
+) -> Option<[usize; 4]> {
     let mut b = [usize::MAX, usize::MAX, 0, 0];
     let mut any = false;
     for j in 0..height {
@@ -55,7 +65,13 @@ pub fn bbox(width: usize, height: usize, mut pred: impl FnMut(usize) -> bool) ->
 }
 
 /// Grows a window by `margin` cells and includes the cells `extra`, clamped.
-pub fn grow_window(b: [usize; 4], margin: usize, extra: &[[u32; 2]], width: usize, height: usize) -> [usize; 4] {
+pub fn grow_window(
+    b: [usize; 4],
+    margin: usize,
+    extra: &[[u32; 2]],
+    width: usize,
+    height: usize,
+) -> [usize; 4] {
     let mut b = b;
     for c in extra {
         b[0] = b[0].min(c[0] as usize);
@@ -93,7 +109,8 @@ mod tests {
         assert_eq!(out.iter().filter(|&&b| b).count(), 13);
         let mut out = vec![false; w * h];
         dilate_into(&m, w, [4, 0, w, h], &disc_offsets(2), &mut out);
-        assert_eq!(out.iter().filter(|&&b| b).count(), 8);
+        // Half the disc (di >= 0): 5 + 3 + 1 cells.
+        assert_eq!(out.iter().filter(|&&b| b).count(), 9);
     }
 
     #[test]

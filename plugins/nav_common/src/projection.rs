@@ -69,7 +69,8 @@ impl MapGeom {
     }
 
     pub fn cell_of(&self, x: f32, y: f32) -> Option<[u32; 2]> {
-        self.index_of(x, y).map(|k| [(k % self.width) as u32, (k / self.width) as u32])
+        self.index_of(x, y)
+            .map(|k| [(k % self.width) as u32, (k / self.width) as u32])
     }
 
     pub fn center(&self, c: [u32; 2]) -> [f32; 2] {
@@ -121,7 +122,12 @@ impl Projector {
     /// Calls `f(u, v, x, y, h)` for every valid pixel with its episode-frame point
     /// and height above the floor. `pose` = (x, y, yaw) in the episode frame.
     #[inline]
-    pub fn for_each_point(&self, depth: &[f32], pose: [f32; 3], mut f: impl FnMut(usize, usize, f32, f32, f32)) {
+    pub fn for_each_point(
+        &self,
+        depth: &[f32],
+        pose: [f32; 3],
+        mut f: impl FnMut(usize, usize, f32, f32, f32),
+    ) {
         let (s, c) = pose[2].sin_cos();
         let (w, h) = (self.cfg.width, self.cfg.height);
         for v in 0..h {
@@ -204,7 +210,8 @@ impl GeometricMap {
     /// Integrates one depth frame taken at `pose` (episode frame). Also marks the
     /// agent's own footprint explored and free (it is standing there).
     pub fn update(&mut self, depth: &[f32], pose: [f32; 3], agent_radius: f32) {
-        self.projector.vote(depth, pose, &self.geom, &mut self.votes);
+        self.projector
+            .vote(depth, pose, &self.geom, &mut self.votes);
         let cfg = &self.projector.cfg;
         for &k in &self.votes.touched {
             let k = k as usize;
@@ -223,7 +230,11 @@ impl GeometricMap {
                         continue;
                     }
                     let (i, j) = (c[0] as i64 + di, c[1] as i64 + dj);
-                    if i >= 0 && j >= 0 && (i as usize) < self.geom.width && (j as usize) < self.geom.height {
+                    if i >= 0
+                        && j >= 0
+                        && (i as usize) < self.geom.width
+                        && (j as usize) < self.geom.height
+                    {
                         let k = j as usize * self.geom.width + i as usize;
                         self.explored[k] = 1.0;
                         self.obstacle[k] = 0.0;
@@ -280,7 +291,11 @@ mod tests {
         let mut depth = vec![0f32; c.width * c.height];
         for v in 0..c.height {
             let rise = (c.height as f32 / 2.0 - v as f32 - 0.5) / f;
-            let floor = if rise < 0.0 { c.camera_height / -rise } else { f32::INFINITY };
+            let floor = if rise < 0.0 {
+                c.camera_height / -rise
+            } else {
+                f32::INFINITY
+            };
             for u in 0..c.width {
                 depth[v * c.width + u] = floor.min(2.0).clamp(c.min_depth, c.max_depth);
             }
@@ -290,7 +305,10 @@ mod tests {
         // Facing +y from the origin: the wall is the line y = 2.
         map.update(&depth, [0.0, 0.0, std::f32::consts::FRAC_PI_2], 0.18);
         // Points at y = 2 land on either side of the cell boundary at y = 2.
-        let wall = [geom.index_of(0.0, 2.01).unwrap(), geom.index_of(0.0, 1.99).unwrap()];
+        let wall = [
+            geom.index_of(0.0, 2.01).unwrap(),
+            geom.index_of(0.0, 1.99).unwrap(),
+        ];
         assert!(wall.iter().any(|&k| map.obstacle[k] == 1.0));
         // The floor is in view from about 1.43 m (0.88 m / tan(half the vertical FOV)).
         let floor_cell = geom.index_of(0.0, 1.7).unwrap();

@@ -4,8 +4,8 @@
 //! could never succeed, one that stopped often would end every episode at once).
 
 use navlab_plugin_api::{
-    export_plugin, Action, AgentState, Component, EpisodeInfo, Goal, MapView, Params, Plan, PlanStatus,
-    PluginError, Planner,
+    export_plugin, Action, AgentState, Component, EpisodeInfo, Goal, MapView, Params, Plan,
+    PlanStatus, Planner, PluginError,
 };
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -31,15 +31,29 @@ impl Default for RandomParams {
 
 impl Params for RandomParams {
     const DOCS: &'static [(&'static str, &'static str, &'static str)] = &[
-        ("stop_probability", "float", "probability of calling STOP at each step"),
-        ("forward_weight", "float", "weight of MoveForward relative to each turn"),
+        (
+            "stop_probability",
+            "float",
+            "probability of calling STOP at each step",
+        ),
+        (
+            "forward_weight",
+            "float",
+            "weight of MoveForward relative to each turn",
+        ),
     ];
     fn check(&self) -> Result<(), String> {
         if !(0.0..=1.0).contains(&self.stop_probability) {
-            return Err(format!("stop_probability must be in [0, 1], got {}", self.stop_probability));
+            return Err(format!(
+                "stop_probability must be in [0, 1], got {}",
+                self.stop_probability
+            ));
         }
         if !(self.forward_weight.is_finite() && self.forward_weight >= 0.0) {
-            return Err(format!("forward_weight must be >= 0, got {}", self.forward_weight));
+            return Err(format!(
+                "forward_weight must be >= 0, got {}",
+                self.forward_weight
+            ));
         }
         Ok(())
     }
@@ -68,7 +82,12 @@ impl Planner for RandomWalk {
         Ok(())
     }
 
-    fn plan(&mut self, _map: &MapView<'_>, _agent: &AgentState, _goal: &Goal) -> Result<Plan, PluginError> {
+    fn plan(
+        &mut self,
+        _map: &MapView<'_>,
+        _agent: &AgentState,
+        _goal: &Goal,
+    ) -> Result<Plan, PluginError> {
         let p = &self.params;
         let action = if self.rng.random::<f64>() < p.stop_probability {
             Action::Stop

@@ -8,11 +8,11 @@
 //! `resolution` metres centred on the episode start (480 × 480 at 5 cm by default,
 //! SemExp's full map).
 
+use nav_common::projection::{GeometricMap, MapGeom, ProjectionConfig};
 use navlab_plugin_api::abi_stable::std_types::RSlice;
 use navlab_plugin_api::{
     export_plugin, Component, EpisodeInfo, MapView, Mapper, Observation, Params, PluginError,
 };
-use nav_common::projection::{GeometricMap, MapGeom, ProjectionConfig};
 use serde::{Deserialize, Serialize};
 
 #[derive(Debug, Clone, Serialize, Deserialize)]
@@ -46,29 +46,66 @@ impl Default for SemanticParams {
 
 impl Params for SemanticParams {
     const DOCS: &'static [(&'static str, &'static str, &'static str)] = &[
-        ("map_size", "integer", "map side in cells (the map is centred on the start)"),
+        (
+            "map_size",
+            "integer",
+            "map side in cells (the map is centred on the start)",
+        ),
         ("resolution", "float", "cell edge in metres"),
-        ("obstacle_min_h", "float", "lowest point height counted as obstacle, metres"),
-        ("obstacle_max_h", "float", "highest point height counted as obstacle, metres"),
-        ("obstacle_votes", "integer", "points per cell per frame to mark an obstacle"),
-        ("explored_votes", "integer", "points per cell per frame to mark explored"),
-        ("class_votes", "integer", "labelled points per cell per frame to mark a class"),
-        ("min_confidence", "float", "detections below this confidence are ignored"),
+        (
+            "obstacle_min_h",
+            "float",
+            "lowest point height counted as obstacle, metres",
+        ),
+        (
+            "obstacle_max_h",
+            "float",
+            "highest point height counted as obstacle, metres",
+        ),
+        (
+            "obstacle_votes",
+            "integer",
+            "points per cell per frame to mark an obstacle",
+        ),
+        (
+            "explored_votes",
+            "integer",
+            "points per cell per frame to mark explored",
+        ),
+        (
+            "class_votes",
+            "integer",
+            "labelled points per cell per frame to mark a class",
+        ),
+        (
+            "min_confidence",
+            "float",
+            "detections below this confidence are ignored",
+        ),
     ];
     fn check(&self) -> Result<(), String> {
         if !(16..=4096).contains(&self.map_size) {
-            return Err(format!("map_size must be in 16..=4096, got {}", self.map_size));
+            return Err(format!(
+                "map_size must be in 16..=4096, got {}",
+                self.map_size
+            ));
         }
         if !(self.resolution > 0.005 && self.resolution <= 1.0) {
-            return Err(format!("resolution must be in (0.005, 1] m, got {}", self.resolution));
+            return Err(format!(
+                "resolution must be in (0.005, 1] m, got {}",
+                self.resolution
+            ));
         }
-        if !(self.obstacle_min_h < self.obstacle_max_h) {
+        if self.obstacle_min_h >= self.obstacle_max_h || self.obstacle_min_h.is_nan() {
             return Err("obstacle_min_h must be below obstacle_max_h".into());
         }
         if self.obstacle_votes == 0 || self.explored_votes == 0 || self.class_votes == 0 {
             return Err("vote thresholds must be at least 1".into());
         }
-        if self.obstacle_votes > u16::MAX as u32 || self.explored_votes > u16::MAX as u32 || self.class_votes > u16::MAX as u32 {
+        if self.obstacle_votes > u16::MAX as u32
+            || self.explored_votes > u16::MAX as u32
+            || self.class_votes > u16::MAX as u32
+        {
             return Err(format!("vote thresholds must be at most {}", u16::MAX));
         }
         Ok(())
@@ -150,7 +187,11 @@ impl Mapper for SemanticMapper {
             return Err(PluginError::failed("update called before reset"));
         };
         let (w, h) = (obs.width as usize, obs.height as usize);
-        if w != geo.projector.cfg.width || h != geo.projector.cfg.height || obs.depth.len() != w * h || obs.labels.len() != w * h {
+        if w != geo.projector.cfg.width
+            || h != geo.projector.cfg.height
+            || obs.depth.len() != w * h
+            || obs.labels.len() != w * h
+        {
             return Err(PluginError::failed(format!(
                 "observation is {w}x{h} with {} depth and {} label values; the camera is {}x{}",
                 obs.depth.len(),
@@ -165,7 +206,9 @@ impl Mapper for SemanticMapper {
         // Which labels to trust this frame: classes with a detection above the
         // confidence floor.
         let c = self.channels;
-        self.label_ok.iter_mut().for_each(|v| *v = self.params.min_confidence <= 0.0);
+        self.label_ok
+            .iter_mut()
+            .for_each(|v| *v = self.params.min_confidence <= 0.0);
         for d in obs.detections.iter() {
             if (d.confidence as f64) >= self.params.min_confidence && (d.class as usize) < c {
                 self.label_ok[d.class as usize + 1] = true;
@@ -180,19 +223,20 @@ impl Mapper for SemanticMapper {
         let geom = geo.geom;
         let (votes, touched, label_ok) = (&mut self.votes, &mut self.touched, &self.label_ok);
         let max_h = self.params.obstacle_max_h as f32;
-        geo.projector.for_each_point(obs.depth.as_slice(), pose, |u, v, x, y, ht| {
-            let l = labels[v * w + u] as usize;
-            if l == 0 || l > c || !label_ok[l] || ht > max_h {
-                return;
-            }
-            if let Some(k) = geom.index_of(x, y) {
-                let idx = (l - 1) * n + k;
-                if votes[idx] == 0 {
-                    touched.push(idx as u32);
+        geo.projector
+            .for_each_point(obs.depth.as_slice(), pose, |u, v, x, y, ht| {
+                let l = labels[v * w + u] as usize;
+                if l == 0 || l > c || !label_ok[l] || ht > max_h {
+                    return;
                 }
-                votes[idx] = votes[idx].saturating_add(1);
-            }
-        });
+                if let Some(k) = geom.index_of(x, y) {
+                    let idx = (l - 1) * n + k;
+                    if votes[idx] == 0 {
+                        touched.push(idx as u32);
+                    }
+                    votes[idx] = votes[idx].saturating_add(1);
+                }
+            });
         let thr = self.params.class_votes as u16;
         for &idx in &self.touched {
             if self.votes[idx as usize] >= thr {
@@ -211,7 +255,11 @@ impl Mapper for SemanticMapper {
         MapView {
             width: geom.width as u32,
             height: geom.height as u32,
-            channels: if self.geo.is_some() { self.channels as u32 } else { 0 },
+            channels: if self.geo.is_some() {
+                self.channels as u32
+            } else {
+                0
+            },
             resolution: geom.res,
             origin: geom.origin,
             obstacle: RSlice::from_slice(obstacle),
