@@ -3,6 +3,7 @@
 
 pub mod commands;
 pub mod episodes;
+pub mod eval;
 pub mod imaging;
 pub mod plugins;
 pub mod scene;
