@@ -1,7 +1,14 @@
 //! Evaluation: per-episode records, their JSON-lines file, statistics and reports.
 //!
 //! * [`record`] — [`EpisodeRecord`], one finished (or errored) episode of one baseline.
+//! * [`jsonl`] — [`RecordLog`], the run's `episodes.jsonl`: append-and-flush per
+//!   episode, resume after an interruption; [`EvalError`].
+//! * [`stats`] — per (baseline, group) means with percentile-bootstrap intervals and
+//!   paired differences against the first baseline.
+//! * [`report`] — [`Report`] and its terminal table, CSV and Markdown renderings.
 
+pub mod jsonl;
 pub mod record;
 
+pub use jsonl::{read_records, EvalError, RecordLog, Recovery, RECORDS_FILE};
 pub use record::EpisodeRecord;
