@@ -9,6 +9,8 @@
 
 pub mod jsonl;
 pub mod record;
+pub mod stats;
 
 pub use jsonl::{read_records, EvalError, RecordLog, Recovery, RECORDS_FILE};
 pub use record::EpisodeRecord;
+pub use stats::{BootstrapConfig, Estimate, GroupSel, Interval, PairedDiff, Summary};
