@@ -550,6 +550,20 @@ mod tests {
     }
 
     #[test]
+    fn streams_and_seeds_give_different_resamples() {
+        let values: Vec<f64> = (0..100).map(|i| ((i * 37) % 101) as f64 / 10.0).collect();
+        let cfg = BootstrapConfig::default();
+        let ci = |cfg, stream| bootstrap_mean(&values, cfg, stream).unwrap().ci.unwrap();
+        assert_eq!(ci(cfg, 1), ci(cfg, 1));
+        assert_ne!(ci(cfg, 1), ci(cfg, 2));
+        assert_ne!(ci(cfg, 1), ci(BootstrapConfig { seed: 9, ..cfg }, 1));
+        assert_ne!(
+            stream_key(&["summary", "a", "all", "spl"]),
+            stream_key(&["summary", "a", "allspl"])
+        );
+    }
+
+    #[test]
     fn quantile_interpolates_between_order_statistics() {
         let xs = [0.0, 1.0, 2.0, 3.0, 4.0];
         assert_eq!(quantile(&xs, 0.0), 0.0);
