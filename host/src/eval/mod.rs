@@ -9,8 +9,10 @@
 
 pub mod jsonl;
 pub mod record;
+pub mod report;
 pub mod stats;
 
 pub use jsonl::{read_records, EvalError, RecordLog, Recovery, RECORDS_FILE};
 pub use record::EpisodeRecord;
+pub use report::{render_table, write_summary_csv, write_summary_md, Report};
 pub use stats::{BootstrapConfig, Estimate, GroupSel, Interval, PairedDiff, Summary};
