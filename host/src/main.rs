@@ -14,6 +14,10 @@ struct Cli {
     /// Default: $NAVLAB_SCENES, else ./scenes, else the workspace's scenes/.
     #[arg(long, global = true)]
     scenes: Option<PathBuf>,
+    /// Extra folders to look for plugin libraries in (before $NAVLAB_PLUGIN_PATH and
+    /// the binary's own folder).
+    #[arg(long = "plugin-dir", global = true)]
+    plugin_dirs: Vec<PathBuf>,
     #[command(subcommand)]
     command: Command,
 }
@@ -33,6 +37,10 @@ enum Command {
     /// Render the sensors at one pose: rgb.png, depth.png (16-bit mm),
     /// instances.png (16-bit ids), detections.png.
     Render(commands::render::RenderArgs),
+    /// Run every baseline of an experiment on the same episodes and compare them.
+    Run(commands::run::RunArgs),
+    /// Run one episode of one baseline and draw its maps and trajectory.
+    Episode(commands::episode::EpisodeArgs),
 }
 
 #[derive(Subcommand)]
@@ -81,6 +89,8 @@ fn main() -> ExitCode {
                 EpisodesCommand::Show { set } => commands::episodes::show(&root, &set),
             },
             Command::Render(args) => commands::render::render(&root, &args),
+            Command::Run(args) => commands::run::run(&root, &args, &cli.plugin_dirs),
+            Command::Episode(args) => commands::episode::episode(&root, &args, &cli.plugin_dirs),
         }
     })();
     match result {

@@ -1,8 +1,10 @@
 //! The CLI commands' work, one module per command group. Each takes the scenes
 //! root and its parsed arguments and prints or writes its results.
 
+pub mod episode;
 pub mod episodes;
 pub mod render;
+pub mod run;
 pub mod scenes;
 
 use std::path::{Path, PathBuf};

@@ -7,7 +7,9 @@
 //! * `go_to(cells, stop)` — drive to any of `cells` (an array of `[i, j]` map cells,
 //!   or of regions from `state.regions_of`), calling STOP on arrival if `stop`;
 //! * `explore(frontier)` — drive to one of `state.frontiers`;
-//! * `stop()` — end the episode here.
+//! * `stop()` — end the episode here;
+//! * `look_around()` — turn in place for this step and decide again on the next (for
+//!   when nothing is known yet, e.g. the start facing a wall).
 //!
 //! `state` offers: `goal` (class name), `goal_class`, `step`, `x`, `y`, `yaw`
 //! (episode frame), `reason` ("start", "periodic", "reached", "unreachable"),
@@ -32,6 +34,7 @@ pub enum Decision {
     GoTo { cells: Vec<[u32; 2]>, stop: bool },
     Explore { frontier: usize },
     Stop,
+    LookAround,
 }
 
 /// The semantic channels of a map at decision time, stored sparsely (only cells
@@ -359,7 +362,8 @@ pub fn register(engine: &mut Engine) {
         .register_fn("go_to", go_to)
         .register_fn("go_to", |cells: Array| go_to(cells, true))
         .register_fn("explore", explore)
-        .register_fn("stop", || Decision::Stop);
+        .register_fn("stop", || Decision::Stop)
+        .register_fn("look_around", || Decision::LookAround);
 }
 
 /// A compiled goal policy.
@@ -426,7 +430,7 @@ impl GoalPolicy {
             script: self.path.clone(),
             line: 0,
             column: 0,
-            message: format!("decide returned a {type_name}; it must return go_to(cells, stop), explore(frontier) or stop()"),
+            message: format!("decide returned a {type_name}; it must return go_to(cells, stop), explore(frontier), look_around() or stop()"),
         })
     }
 }

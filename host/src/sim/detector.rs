@@ -256,7 +256,7 @@ impl Detector {
             out.detections.push(Detection {
                 instance: id,
                 class,
-                confidence: (p + conf_noise).clamp(0.05, 1.0) as f32,
+                confidence: (0.5 + 0.5 * p + conf_noise).clamp(0.05, 1.0) as f32,
                 pixels,
                 bbox,
             });

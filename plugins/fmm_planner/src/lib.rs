@@ -11,9 +11,11 @@
 //!   the agent and the goal, plus a margin: nothing outside can shorten a path.
 //! * Arrival: the field at the agent is within `stop_distance` (stop goals) or
 //!   `arrive_distance` (explore goals). A stop goal then returns STOP.
-//! * Short-term goal: the cell of least distance within `lookahead` metres; the
-//!   agent turns toward it when it is more than half a turn off its heading, else
-//!   moves forward.
+//! * Action: of the forward steps along the headings the agent can turn to, the one
+//!   whose end has the least distance and whose swept disc touches no obstacle;
+//!   forward if that is straight ahead, else a turn toward it. With no such step, a
+//!   stop goal within `goal_radius` counts as reached (as close as the body allows),
+//!   and a full turn without one reports the goal unreachable.
 //! * A blocked forward step marks the cells just ahead as obstacles in the planner's
 //!   own collision layer for the rest of the episode.
 
@@ -36,8 +38,6 @@ pub struct PlannerParams {
     pub stop_distance: f64,
     /// Explore goals are reached within this geodesic distance, metres.
     pub arrive_distance: f64,
-    /// Short-term goal distance, metres.
-    pub lookahead: f64,
     /// Extra cells around the planning window.
     pub window_margin: u32,
 }
@@ -46,10 +46,9 @@ impl Default for PlannerParams {
     fn default() -> Self {
         PlannerParams {
             obstacle_dilation: 3,
-            goal_radius: 0.6,
-            stop_distance: 0.3,
+            goal_radius: 1.0,
+            stop_distance: 0.8,
             arrive_distance: 0.4,
-            lookahead: 0.5,
             window_margin: 20,
         }
     }
@@ -77,7 +76,6 @@ impl Params for PlannerParams {
             "float",
             "explore goals are reached within this geodesic distance, metres",
         ),
-        ("lookahead", "float", "short-term goal distance, metres"),
         (
             "window_margin",
             "integer",
@@ -95,9 +93,6 @@ impl Params for PlannerParams {
         nonneg("goal_radius", self.goal_radius)?;
         nonneg("stop_distance", self.stop_distance)?;
         nonneg("arrive_distance", self.arrive_distance)?;
-        if !(self.lookahead.is_finite() && self.lookahead > 0.0) {
-            return Err(format!("lookahead must be > 0, got {}", self.lookahead));
-        }
         if self.obstacle_dilation > 20 {
             return Err(format!(
                 "obstacle_dilation must be at most 20 cells, got {}",
@@ -122,6 +117,10 @@ pub struct FmmPlanner {
     agent_radius: f32,
     /// Width of the map of the current call.
     map_width: usize,
+    offsets_seed: Vec<(usize, f32)>,
+    forward_step: f32,
+    /// Consecutive calls with no clear step closer to the goal.
+    stuck: u32,
 }
 
 impl Component for FmmPlanner {
@@ -142,6 +141,9 @@ impl Component for FmmPlanner {
             seeds: Vec::new(),
             agent_radius: 0.18,
             map_width: 0,
+            offsets_seed: Vec::new(),
+            forward_step: 0.25,
+            stuck: 0,
         })
     }
 }
@@ -149,8 +151,10 @@ impl Component for FmmPlanner {
 impl Planner for FmmPlanner {
     fn reset(&mut self, ep: &EpisodeInfo) -> Result<(), PluginError> {
         self.turn = ep.turn_deg.to_radians();
+        self.forward_step = ep.forward_step;
         self.agent_radius = ep.agent_radius;
         self.collisions.clear();
+        self.stuck = 0;
         Ok(())
     }
 
@@ -236,18 +240,30 @@ impl Planner for FmmPlanner {
         });
         self.seeds.clear();
         if goal.stop_on_arrival {
+            // Goal objects stand on or in furniture that is obstacle. Every cell within
+            // goal_radius of a goal cell that is not itself an obstacle is a seed
+            // carrying its straight-line distance to the nearest goal cell (reaching
+            // over the table), and passable even inside the dilation band.
             let gr = (self.params.goal_radius as f32 / res).round() as i64;
+            self.offsets_seed.clear();
             for &g in &goals {
-                self.for_disc(g, gr, win, |k, s| s.passable[k] = true);
+                self.for_disc(g, gr, win, |k, s| {
+                    if !s.raw[k] {
+                        s.passable[k] = true;
+                        let (i, j) = ((k % s.map_width) as f32, (k / s.map_width) as f32);
+                        let e =
+                            ((i - g[0] as f32).powi(2) + (j - g[1] as f32).powi(2)).sqrt() * res;
+                        s.offsets_seed.push((k, e));
+                    }
+                });
             }
+            self.seeds.append(&mut self.offsets_seed);
         } else {
             for &g in &goals {
                 let k = g[1] as usize * w + g[0] as usize;
                 self.passable[k] = true;
+                self.seeds.push((k, 0.0));
             }
-        }
-        for &g in &goals {
-            self.seeds.push((g[1] as usize * w + g[0] as usize, 0.0));
         }
         let field = self
             .fmm
@@ -272,33 +288,73 @@ impl Planner for FmmPlanner {
                 status: PlanStatus::Reached,
             });
         }
-        // Short-term goal: least distance within the lookahead disc.
-        let lr = (self.params.lookahead as f32 / res).round().max(1.0) as i64;
-        let mut best = (d_agent, a);
-        for dj in -lr..=lr {
-            for di in -lr..=lr {
-                if di * di + dj * dj > lr * lr {
-                    continue;
-                }
-                let (i, j) = (ac[0] as i64 + di, ac[1] as i64 + dj);
-                if i < 0 || j < 0 || i as usize >= w || j as usize >= h {
-                    continue;
-                }
-                let k = j as usize * w + i as usize;
-                if field[k] < best.0 {
-                    best = (field[k], k);
-                }
+        // The action: of the forward steps along the 12 headings the agent can turn
+        // to, the one whose end has the least distance and whose swept disc touches
+        // no obstacle (map or collision mark); forward if that is straight ahead,
+        // else turn toward it. Checking the body, not just the dilated cells, is what
+        // keeps the agent from pushing into an obstacle it has already bumped.
+        let step = self.forward_step;
+        let n_dirs = (std::f32::consts::TAU / self.turn).round().max(1.0) as i32;
+        let mut order = vec![0i32];
+        for k in 1..=n_dirs / 2 {
+            order.push(k);
+            if k != n_dirs - k {
+                order.push(-k);
             }
         }
-        let target = map.center([(best.1 % w) as u32, (best.1 / w) as u32]);
-        let heading = (target[1] - agent.pose.y).atan2(target[0] - agent.pose.x);
-        let rel = wrap(heading - agent.pose.yaw);
-        let action = if rel > self.turn / 2.0 {
-            Action::TurnLeft
-        } else if rel < -self.turn / 2.0 {
-            Action::TurnRight
+        let mut best: Option<(i32, f32)> = None;
+        for &k in &order {
+            let hd = agent.pose.yaw + k as f32 * self.turn;
+            let (sy, cy) = hd.sin_cos();
+            let end = [agent.pose.x + cy * step, agent.pose.y + sy * step];
+            let Some(ec) = map.cell(end[0], end[1]) else {
+                continue;
+            };
+            let v = field[map.index(ec[0], ec[1])];
+            if !v.is_finite() || v >= d_agent - 1e-3 {
+                continue;
+            }
+            if best.is_some_and(|(_, bv)| v >= bv) {
+                continue;
+            }
+            if body_clear(
+                map,
+                &self.collisions,
+                self.agent_radius,
+                [agent.pose.x, agent.pose.y],
+                [cy, sy],
+                step,
+            ) {
+                best = Some((k, v));
+            }
+        }
+        if best.is_none() {
+            self.stuck += 1;
+            // As close as the body allows: a stop goal within its radius is reached.
+            if goal.stop_on_arrival && d_agent <= self.params.goal_radius as f32 {
+                return Ok(Plan {
+                    action: Action::Stop,
+                    status: PlanStatus::Reached,
+                });
+            }
+            // A full turn without a single clear step closer: give up on this goal.
+            if self.stuck as i32 >= n_dirs {
+                self.stuck = 0;
+                return Ok(Plan {
+                    action: Action::TurnLeft,
+                    status: PlanStatus::Unreachable,
+                });
+            }
         } else {
-            Action::MoveForward
+            self.stuck = 0;
+        }
+        let action = match best {
+            Some((0, _)) => Action::MoveForward,
+            Some((k, _)) if k > 0 => Action::TurnLeft,
+            Some(_) => Action::TurnRight,
+            // No step brings the agent closer without touching anything: turn and
+            // let the map and the marks catch up.
+            None => Action::TurnLeft,
         };
         Ok(Plan {
             action,
@@ -340,7 +396,7 @@ impl FmmPlanner {
         let half = self.agent_radius;
         let steps = (2.0 * half / map.resolution).ceil() as i32;
         for k in -steps..=steps {
-            let lat = k as f32 * map.resolution * 0.5;
+            let lat = k as f32 * map.resolution * 0.25;
             let x = agent.pose.x + c * ahead + s * lat;
             let y = agent.pose.y + s * ahead - c * lat;
             if let Some(cell) = map.cell(x, y) {
@@ -350,15 +406,56 @@ impl FmmPlanner {
     }
 }
 
-fn wrap(a: f32) -> f32 {
-    let t = std::f32::consts::TAU;
-    let mut a = a % t;
-    if a > std::f32::consts::PI {
-        a -= t;
-    } else if a <= -std::f32::consts::PI {
-        a += t;
+/// Whether the agent's disc (radius `r`), swept `len` metres along `dir` from `p`,
+/// stays clear of every obstacle cell of the map and of the collision layer.
+fn body_clear(
+    map: &MapView<'_>,
+    collisions: &[bool],
+    r: f32,
+    p: [f32; 2],
+    dir: [f32; 2],
+    len: f32,
+) -> bool {
+    let res = map.resolution;
+
+    let rc = (r / res).ceil() as i64 + 1;
+    let samples = (len / (res * 0.5)).ceil().max(1.0) as usize;
+    let obstacle = map.obstacle.as_slice();
+    for s in 1..=samples {
+        let d = len * s as f32 / samples as f32;
+        let q = [p[0] + dir[0] * d, p[1] + dir[1] * d];
+        let Some(c) = map.cell(q[0], q[1]) else {
+            return false;
+        };
+        for dj in -rc..=rc {
+            for di in -rc..=rc {
+                let (i, j) = (c[0] as i64 + di, c[1] as i64 + dj);
+                if i < 0 || j < 0 || i >= map.width as i64 || j >= map.height as i64 {
+                    continue;
+                }
+                let k = j as usize * map.width as usize + i as usize;
+                if obstacle[k] < 0.5 && !collisions[k] {
+                    continue;
+                }
+                // Distance from q to the cell's nearest point.
+                let x0 = map.origin[0] + i as f32 * res;
+                let y0 = map.origin[1] + j as f32 * res;
+                let dx = (x0 - q[0]).max(0.0).max(q[0] - (x0 + res));
+                let dy = (y0 - q[1]).max(0.0).max(q[1] - (y0 + res));
+                // Cells the agent stands in at the start do not count (the map is
+                // coarse and the agent is there).
+                let start_d = {
+                    let dx0 = (x0 - p[0]).max(0.0).max(p[0] - (x0 + res));
+                    let dy0 = (y0 - p[1]).max(0.0).max(p[1] - (y0 + res));
+                    (dx0 * dx0 + dy0 * dy0).sqrt()
+                };
+                if (dx * dx + dy * dy).sqrt() < r && start_d >= r * 0.5 {
+                    return false;
+                }
+            }
+        }
     }
-    a
+    true
 }
 
 export_plugin! {

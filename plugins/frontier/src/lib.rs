@@ -30,15 +30,19 @@ pub struct FrontierParams {
     pub blacklist_radius: f64,
     /// At most this many proposals, nearest first.
     pub max_proposals: u32,
+    /// Frontiers closer than this (geodesic, metres) are not proposed: the agent is
+    /// already there.
+    pub min_distance: f64,
 }
 
 impl Default for FrontierParams {
     fn default() -> Self {
         FrontierParams {
             min_size: 8,
-            obstacle_dilation: 3,
+            obstacle_dilation: 4,
             blacklist_radius: 0.5,
             max_proposals: 32,
+            min_distance: 0.5,
         }
     }
 }
@@ -64,6 +68,11 @@ impl Params for FrontierParams {
             "max_proposals",
             "integer",
             "at most this many proposals, nearest first",
+        ),
+        (
+            "min_distance",
+            "float",
+            "frontiers closer than this many metres are not proposed",
         ),
     ];
     fn check(&self) -> Result<(), String> {
@@ -190,7 +199,7 @@ impl ExplorationPolicy for FrontierExploration {
         let br2 = (self.params.blacklist_radius as f32).powi(2);
         let mut out: Vec<Frontier> = regions
             .into_iter()
-            .filter(|r| r.distance.is_finite())
+            .filter(|r| r.distance.is_finite() && r.distance as f64 >= self.params.min_distance)
             .map(|r| {
                 let t = [r.target % w as u32, r.target / w as u32];
                 Frontier {

@@ -8,6 +8,12 @@
 //! the threshold, and the global maps keep the maximum over frames (SemExp's
 //! `max(old, new)` update). Depth at the far clip means "nothing seen" and is
 //! dropped, as in SemExp.
+//!
+//! With `ray_fill`, the free space between the camera and what each image column
+//! sees is also marked explored (occupancy-grid ray casting): a level camera 0.88 m
+//! up with a 59° vertical field of view sees no floor closer than about 1.4 m, so
+//! the point cloud alone leaves a blind band in front of the agent that frontier
+//! exploration would keep driving into.
 
 /// Camera and thresholds of the projection.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -24,6 +30,8 @@ pub struct ProjectionConfig {
     /// Points per cell needed to mark it obstacle / explored in one frame.
     pub obstacle_votes: u16,
     pub explored_votes: u16,
+    /// Mark the free space along each column's ray explored (see the module doc).
+    pub ray_fill: bool,
 }
 
 /// A top-down grid in the episode frame: `width × height` cells of `res` metres,
@@ -222,6 +230,9 @@ impl GeometricMap {
                 self.obstacle[k] = 1.0;
             }
         }
+        if cfg.ray_fill {
+            self.fill_rays(depth, pose);
+        }
         let r = (agent_radius / self.geom.res).ceil() as i64;
         if let Some(c) = self.geom.cell_of(pose[0], pose[1]) {
             for dj in -r..=r {
@@ -239,6 +250,52 @@ impl GeometricMap {
                         self.explored[k] = 1.0;
                         self.obstacle[k] = 0.0;
                     }
+                }
+            }
+        }
+    }
+
+    /// For every column, marks explored the cells from the camera to the nearest
+    /// obstacle-band point of that column (or its farthest point, if it has no
+    /// obstacle), at half-cell steps.
+    fn fill_rays(&mut self, depth: &[f32], pose: [f32; 3]) {
+        let p = &self.projector;
+        let cfg = p.cfg;
+        let (w, h) = (cfg.width, cfg.height);
+        let (s, c) = pose[2].sin_cos();
+        for u in 0..w {
+            let mut nearest_obstacle = f32::INFINITY;
+            let mut farthest = 0f32;
+            for v in 0..h {
+                let d = depth[v * w + u];
+                if !p.valid(d) {
+                    continue;
+                }
+                let ht = cfg.camera_height + p.rise[v] * d;
+                if ht >= cfg.obstacle_min_h && ht <= cfg.obstacle_max_h {
+                    nearest_obstacle = nearest_obstacle.min(d);
+                } else {
+                    farthest = farthest.max(d);
+                }
+            }
+            // Forward depth of the free stretch; stop a cell short of the obstacle.
+            let reach = if nearest_obstacle.is_finite() {
+                nearest_obstacle - self.geom.res
+            } else {
+                farthest
+            };
+            if reach <= 0.0 {
+                continue;
+            }
+            let lat = p.lateral[u];
+            let len = reach * (1.0 + lat * lat).sqrt();
+            let steps = (len / (self.geom.res * 0.5)).ceil() as usize;
+            for k in 1..=steps {
+                let d = reach * k as f32 / steps as f32;
+                let x = pose[0] + c * d + s * lat * d;
+                let y = pose[1] + s * d - c * lat * d;
+                if let Some(idx) = self.geom.index_of(x, y) {
+                    self.explored[idx] = 1.0;
                 }
             }
         }
@@ -279,6 +336,7 @@ mod tests {
             obstacle_max_h: 1.88,
             obstacle_votes: 1,
             explored_votes: 1,
+            ray_fill: false,
         }
     }
 

@@ -1,7 +1,8 @@
 //! `random_walk` — the Random row of the paper's table: a planner that ignores the
 //! map and the goal and draws each action uniformly from {forward, left, right},
-//! calling STOP only with a small probability (a random agent that never stopped
-//! could never succeed, one that stopped often would end every episode at once).
+//! calling STOP with probability 0.002 per step — about once per 500-step episode:
+//! a random agent that never stopped could never succeed, one that stopped often
+//! would end every episode at once.
 
 use navlab_plugin_api::{
     export_plugin, Action, AgentState, Component, EpisodeInfo, Goal, MapView, Params, Plan,
@@ -23,7 +24,7 @@ pub struct RandomParams {
 impl Default for RandomParams {
     fn default() -> Self {
         RandomParams {
-            stop_probability: 0.01,
+            stop_probability: 0.002,
             forward_weight: 2.0,
         }
     }

@@ -27,6 +27,8 @@ pub struct SemanticParams {
     pub class_votes: u32,
     /// Detections below this confidence are ignored.
     pub min_confidence: f64,
+    /// Mark the free space along each image column explored (see nav_common::projection).
+    pub ray_fill: bool,
 }
 
 impl Default for SemanticParams {
@@ -39,7 +41,8 @@ impl Default for SemanticParams {
             obstacle_votes: 1,
             explored_votes: 1,
             class_votes: 5,
-            min_confidence: 0.0,
+            min_confidence: 0.5,
+            ray_fill: true,
         }
     }
 }
@@ -81,6 +84,11 @@ impl Params for SemanticParams {
             "min_confidence",
             "float",
             "detections below this confidence are ignored",
+        ),
+        (
+            "ray_fill",
+            "bool",
+            "mark the free space along each image column explored",
         ),
     ];
     fn check(&self) -> Result<(), String> {
@@ -165,6 +173,7 @@ impl Mapper for SemanticMapper {
             obstacle_max_h: p.obstacle_max_h as f32,
             obstacle_votes: p.obstacle_votes as u16,
             explored_votes: p.explored_votes as u16,
+            ray_fill: p.ray_fill,
         };
         let geom = self.geom();
         match &mut self.geo {

@@ -1,0 +1,360 @@
+//! Baselines and experiments as declared by `scripts/experiments/*.rhai`.
+//!
+//! An experiment script evaluates to a map:
+//!
+//! ```rhai
+//! #{
+//!     episodes: "test",                 // scenes/episodes/<set>.toml
+//!     seed: 0,                          // optional, the run seed
+//!     baselines: [
+//!         #{ name: "Neural SLAM + FBE",
+//!            mapper: "semantic_mapper", exploration: "frontier", planner: "fmm_planner",
+//!            goal_policy: "detected_or_frontier",      // scripts/goal_policies/<name>.rhai
+//!            decide_every: 25,                          // optional
+//!            params: #{ semantic_mapper: #{ class_votes: 5 } },   // optional, per component
+//!            goal_params: #{ threshold: 0.5 } },        // optional, seen as state.params
+//!     ],
+//! }
+//! ```
+//!
+//! Scripts may compute the map (loops, functions) — ablations are usually a loop
+//! over variants. Unknown fields are errors that name the script and the field.
+
+use std::path::{Path, PathBuf};
+
+use rhai::{Dynamic, Map};
+
+use crate::script::sandbox::{self, Limits};
+use crate::script::ScriptError;
+
+/// One component of a baseline: its registered name and its parameters as TOML.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ComponentSpec {
+    pub name: String,
+    pub params: String,
+}
+
+#[derive(Debug, Clone)]
+pub struct BaselineSpec {
+    pub name: String,
+    pub mapper: ComponentSpec,
+    pub exploration: ComponentSpec,
+    pub planner: ComponentSpec,
+    pub goal_policy: PathBuf,
+    pub goal_params: Map,
+    pub decide_every: u32,
+}
+
+#[derive(Debug, Clone)]
+pub struct ExperimentSpec {
+    pub path: PathBuf,
+    pub name: String,
+    pub episodes: String,
+    pub seed: u64,
+    pub baselines: Vec<BaselineSpec>,
+}
+
+/// Default number of steps between two `decide` calls.
+pub const DEFAULT_DECIDE_EVERY: u32 = 25;
+
+impl ExperimentSpec {
+    /// Evaluates an experiment script. `scripts_root` is the folder holding
+    /// `goal_policies/` (the script's grandparent by default).
+    pub fn load(path: &Path, scripts_root: &Path) -> Result<Self, ScriptError> {
+        let text = std::fs::read_to_string(path)
+            .map_err(|e| err(path, format!("cannot read the experiment script: {e}")))?;
+        let engine = sandbox::engine(Limits::default());
+        let value: Dynamic = engine
+            .eval(&text)
+            .map_err(|e| ScriptError::eval(path, &e))?;
+        let map = value.try_cast::<Map>().ok_or_else(|| {
+            err(
+                path,
+                "an experiment script must evaluate to a map #{ episodes: .., baselines: [..] }",
+            )
+        })?;
+        Self::from_map(path, scripts_root, map)
+    }
+
+    fn from_map(path: &Path, scripts_root: &Path, mut m: Map) -> Result<Self, ScriptError> {
+        let f = Fields {
+            path,
+            ctx: String::new(),
+        };
+        let episodes = f.string(&mut m, "episodes")?;
+        let seed = f.opt_int(&mut m, "seed")?.unwrap_or(0).max(0) as u64;
+        let name = f.opt_string(&mut m, "name")?.unwrap_or_else(|| {
+            path.file_stem()
+                .map(|s| s.to_string_lossy().to_string())
+                .unwrap_or_default()
+        });
+        let list = m
+            .remove("baselines")
+            .ok_or_else(|| {
+                err(
+                    path,
+                    "missing field `baselines` (an array of baseline maps)",
+                )
+            })?
+            .try_cast::<rhai::Array>()
+            .ok_or_else(|| err(path, "`baselines` must be an array of maps"))?;
+        f.no_more(&m)?;
+        if list.is_empty() {
+            return Err(err(path, "`baselines` is empty"));
+        }
+        let mut baselines = Vec::new();
+        for (i, b) in list.into_iter().enumerate() {
+            let ctx = format!("baselines[{i}]");
+            let bm = b
+                .try_cast::<Map>()
+                .ok_or_else(|| err(path, format!("{ctx} must be a map")))?;
+            baselines.push(baseline(path, scripts_root, &ctx, bm)?);
+        }
+        let mut names = std::collections::HashSet::new();
+        for b in &baselines {
+            if !names.insert(b.name.clone()) {
+                return Err(err(
+                    path,
+                    format!("baseline name `{}` is used twice", b.name),
+                ));
+            }
+        }
+        Ok(ExperimentSpec {
+            path: path.to_path_buf(),
+            name,
+            episodes,
+            seed,
+            baselines,
+        })
+    }
+
+    pub fn baseline(&self, name: &str) -> Result<&BaselineSpec, String> {
+        self.baselines
+            .iter()
+            .find(|b| b.name == name)
+            .ok_or_else(|| {
+                format!(
+                    "no baseline named `{name}` in {}; it has: {}",
+                    self.path.display(),
+                    self.baselines
+                        .iter()
+                        .map(|b| b.name.as_str())
+                        .collect::<Vec<_>>()
+                        .join(", ")
+                )
+            })
+    }
+}
+
+fn baseline(
+    path: &Path,
+    scripts_root: &Path,
+    ctx: &str,
+    mut m: Map,
+) -> Result<BaselineSpec, ScriptError> {
+    let f = Fields {
+        path,
+        ctx: format!("{ctx}."),
+    };
+    let name = f.string(&mut m, "name")?;
+    let mapper = f.string(&mut m, "mapper")?;
+    let exploration = f.string(&mut m, "exploration")?;
+    let planner = f.string(&mut m, "planner")?;
+    let policy = f.string(&mut m, "goal_policy")?;
+    let decide_every = f
+        .opt_int(&mut m, "decide_every")?
+        .unwrap_or(DEFAULT_DECIDE_EVERY as i64);
+    if !(1..=500).contains(&decide_every) {
+        return Err(err(
+            path,
+            format!("{ctx}.decide_every must be in 1..=500, got {decide_every}"),
+        ));
+    }
+    let mut params = match m.remove("params") {
+        None => Map::new(),
+        Some(p) => p.try_cast::<Map>().ok_or_else(|| {
+            err(
+                path,
+                format!("{ctx}.params must be a map of component name to parameter map"),
+            )
+        })?,
+    };
+    let goal_params = match m.remove("goal_params") {
+        None => Map::new(),
+        Some(p) => p
+            .try_cast::<Map>()
+            .ok_or_else(|| err(path, format!("{ctx}.goal_params must be a map")))?,
+    };
+    f.no_more(&m)?;
+    let mut component = |n: String| -> Result<ComponentSpec, ScriptError> {
+        let toml = match params.remove(n.as_str()) {
+            None => String::new(),
+            Some(p) => {
+                let pm = p
+                    .try_cast::<Map>()
+                    .ok_or_else(|| err(path, format!("{ctx}.params.{n} must be a map")))?;
+                to_toml(&pm).map_err(|e| err(path, format!("{ctx}.params.{n}: {e}")))?
+            }
+        };
+        Ok(ComponentSpec {
+            name: n,
+            params: toml,
+        })
+    };
+    let (mapper, exploration, planner) = (
+        component(mapper)?,
+        component(exploration)?,
+        component(planner)?,
+    );
+    if let Some(k) = params.keys().next() {
+        return Err(err(
+            path,
+            format!(
+                "{ctx}.params.{k}: `{k}` is not a component of this baseline (mapper `{}`, exploration `{}`, planner `{}`)",
+                mapper.name, exploration.name, planner.name
+            ),
+        ));
+    }
+    let goal_policy = scripts_root
+        .join("goal_policies")
+        .join(format!("{policy}.rhai"));
+    if !goal_policy.is_file() {
+        return Err(err(
+            path,
+            format!(
+                "{ctx}.goal_policy: no script {} ({})",
+                goal_policy.display(),
+                known_policies(scripts_root)
+            ),
+        ));
+    }
+    Ok(BaselineSpec {
+        name,
+        mapper,
+        exploration,
+        planner,
+        goal_policy,
+        goal_params,
+        decide_every: decide_every as u32,
+    })
+}
+
+fn known_policies(root: &Path) -> String {
+    let mut v: Vec<String> = std::fs::read_dir(root.join("goal_policies"))
+        .map(|d| {
+            d.filter_map(|e| e.ok())
+                .filter_map(|e| {
+                    let p = e.path();
+                    (p.extension()? == "rhai")
+                        .then(|| p.file_stem().unwrap().to_string_lossy().to_string())
+                })
+                .collect()
+        })
+        .unwrap_or_default();
+    v.sort();
+    if v.is_empty() {
+        "no goal policies found".into()
+    } else {
+        format!("known goal policies: {}", v.join(", "))
+    }
+}
+
+fn err(path: &Path, message: impl Into<String>) -> ScriptError {
+    ScriptError {
+        script: path.to_path_buf(),
+        line: 0,
+        column: 0,
+        message: message.into(),
+    }
+}
+
+struct Fields<'a> {
+    path: &'a Path,
+    ctx: String,
+}
+
+impl Fields<'_> {
+    fn string(&self, m: &mut Map, k: &str) -> Result<String, ScriptError> {
+        self.opt_string(m, k)?.ok_or_else(|| {
+            err(
+                self.path,
+                format!("missing field `{}{k}` (a string)", self.ctx),
+            )
+        })
+    }
+    fn opt_string(&self, m: &mut Map, k: &str) -> Result<Option<String>, ScriptError> {
+        match m.remove(k) {
+            None => Ok(None),
+            Some(v) => {
+                let t = v.type_name().to_string();
+                v.into_string().map(Some).map_err(|_| {
+                    err(
+                        self.path,
+                        format!("`{}{k}` must be a string, got {t}", self.ctx),
+                    )
+                })
+            }
+        }
+    }
+    fn opt_int(&self, m: &mut Map, k: &str) -> Result<Option<i64>, ScriptError> {
+        match m.remove(k) {
+            None => Ok(None),
+            Some(v) => v.as_int().map(Some).map_err(|t| {
+                err(
+                    self.path,
+                    format!("`{}{k}` must be an integer, got {t}", self.ctx),
+                )
+            }),
+        }
+    }
+    fn no_more(&self, m: &Map) -> Result<(), ScriptError> {
+        match m.keys().next() {
+            None => Ok(()),
+            Some(k) => Err(err(self.path, format!("unknown field `{}{k}`", self.ctx))),
+        }
+    }
+}
+
+/// A rhai map of parameters as a TOML table.
+pub fn to_toml(m: &Map) -> Result<String, String> {
+    let mut table = toml::map::Map::new();
+    for (k, v) in m {
+        table.insert(
+            k.to_string(),
+            to_toml_value(v).map_err(|e| format!("{k}: {e}"))?,
+        );
+    }
+    Ok(toml::to_string(&toml::Value::Table(table)).map_err(|e| e.to_string())?)
+}
+
+fn to_toml_value(v: &Dynamic) -> Result<toml::Value, String> {
+    if let Ok(i) = v.as_int() {
+        return Ok(toml::Value::Integer(i));
+    }
+    if let Ok(f) = v.as_float() {
+        return Ok(toml::Value::Float(f));
+    }
+    if let Ok(b) = v.as_bool() {
+        return Ok(toml::Value::Boolean(b));
+    }
+    if v.is_string() {
+        return Ok(toml::Value::String(
+            v.clone().into_string().unwrap_or_default(),
+        ));
+    }
+    if let Some(a) = v.read_lock::<rhai::Array>() {
+        return a
+            .iter()
+            .map(to_toml_value)
+            .collect::<Result<Vec<_>, _>>()
+            .map(toml::Value::Array);
+    }
+    if let Some(m) = v.read_lock::<Map>() {
+        let mut t = toml::map::Map::new();
+        for (k, x) in m.iter() {
+            t.insert(k.to_string(), to_toml_value(x)?);
+        }
+        return Ok(toml::Value::Table(t));
+    }
+    Err(format!("a {} cannot be a parameter value", v.type_name()))
+}

@@ -1,0 +1,480 @@
+//! One episode of one baseline: the simulator, the three plugin components and the
+//! goal script, stepped together.
+//!
+//! Each step: observe → `Mapper::update` → (every `decide_every` steps, or when the
+//! current goal is reached or unreachable) `ExplorationPolicy::propose` and the
+//! script's `decide` → `Planner::plan` → act. An error from a component or the
+//! script ends the episode as errored; its measures are those of the moment it
+//! ended, and the run goes on.
+
+use std::collections::VecDeque;
+use std::sync::Arc;
+
+use abi_stable::std_types::{RResult, RSlice, RString, RVec};
+use navlab_plugin_api as api;
+use navlab_plugin_api::{ExplorationBox, MapperBox, PlannerBox};
+
+use super::baseline::BaselineSpec;
+use crate::episodes::EpisodeSpec;
+use crate::eval::EpisodeRecord;
+use crate::plugins::Registry;
+use crate::scene::library::LoadedScene;
+use crate::scene::{ClassId, ClassTable};
+use crate::script::{Decision, DecisionState, GoalPolicy, MapSnapshot};
+use crate::sim::agent::{Action, AgentConfig};
+use crate::sim::detector::Detector;
+use crate::sim::episode::{Observation, SimEpisode};
+use crate::sim::render::Renderer;
+
+/// A scene with its renderer, shared by every worker.
+pub struct SceneContext {
+    pub scene: LoadedScene,
+    pub renderer: Renderer,
+}
+
+/// The three components of a baseline, built from the registry.
+pub struct Components {
+    pub mapper: MapperBox,
+    pub exploration: ExplorationBox,
+    pub planner: PlannerBox,
+}
+
+impl Components {
+    pub fn build(reg: &Registry, b: &BaselineSpec) -> Result<Self, String> {
+        let mapper = reg.mapper(&b.mapper.name, &b.mapper.params);
+        let exploration = reg.exploration(&b.exploration.name, &b.exploration.params);
+        let planner = reg.planner(&b.planner.name, &b.planner.params);
+        let mut errors = Vec::new();
+        let (m, e, p) = (
+            mapper.map_err(|e| errors.push(e.to_string())).ok(),
+            exploration.map_err(|e| errors.push(e.to_string())).ok(),
+            planner.map_err(|e| errors.push(e.to_string())).ok(),
+        );
+        match (m, e, p) {
+            (Some(mapper), Some(exploration), Some(planner)) => Ok(Components {
+                mapper,
+                exploration,
+                planner,
+            }),
+            _ => Err(format!("baseline `{}`: {}", b.name, errors.join("; "))),
+        }
+    }
+}
+
+/// What a traced episode keeps for pictures (see `navlab episode`).
+#[derive(Debug, Clone, Default)]
+pub struct Trace {
+    /// Agent poses in the episode frame, one per step.
+    pub poses: Vec<api::Pose2>,
+    /// Goals chosen, with the step they were chosen at.
+    pub goals: Vec<(u32, Decision, Vec<[u32; 2]>)>,
+    /// Detections of the goal class: (step, episode-frame x, y of the agent).
+    pub detections: Vec<(u32, u16, f32)>,
+    /// The final map: width, height, resolution, origin, obstacle, explored, goal channel.
+    pub final_map: Option<FinalMap>,
+}
+
+#[derive(Debug, Clone, Default)]
+pub struct FinalMap {
+    pub width: u32,
+    pub height: u32,
+    pub resolution: f32,
+    pub origin: [f32; 2],
+    pub obstacle: Vec<f32>,
+    pub explored: Vec<f32>,
+    pub goal_channel: Vec<f32>,
+}
+
+/// Everything an episode needs besides its components.
+pub struct EpisodeInputs<'a> {
+    pub ctx: &'a SceneContext,
+    pub classes: &'a ClassTable,
+    pub class_names: &'a Arc<Vec<String>>,
+    pub detector: &'a Detector,
+    pub agent: &'a AgentConfig,
+    pub spec: &'a EpisodeSpec,
+    pub goal: ClassId,
+    pub baseline: &'a BaselineSpec,
+    pub policy: &'a GoalPolicy,
+    pub seed: u64,
+}
+
+fn ok<T>(r: RResult<T, api::PluginError>, what: &str) -> Result<T, String> {
+    r.into_result().map_err(|e| format!("{what}: {e}"))
+}
+
+/// The FFI episode info for a goal.
+pub fn episode_info(inp: &EpisodeInputs<'_>) -> api::EpisodeInfo {
+    let cam = inp.ctx.renderer.camera();
+    api::EpisodeInfo {
+        classes: inp
+            .class_names
+            .iter()
+            .map(|s| RString::from(s.as_str()))
+            .collect::<RVec<_>>(),
+        class_groups: inp
+            .classes
+            .ids()
+            .map(|c| match inp.classes.group(c) {
+                crate::scene::Group::Big => 0u8,
+                crate::scene::Group::Small => 1,
+                crate::scene::Group::Context => 2,
+            })
+            .collect(),
+        goal_class: inp.goal.0,
+        camera: api::CameraInfo {
+            width: cam.width as u32,
+            height: cam.height as u32,
+            hfov_deg: cam.hfov_deg as f32,
+            height_m: cam.height_m as f32,
+            min_depth: cam.min_depth as f32,
+            max_depth: cam.max_depth as f32,
+        },
+        forward_step: inp.agent.forward_step as f32,
+        turn_deg: inp.agent.turn_deg as f32,
+        agent_radius: inp.agent.radius as f32,
+        max_steps: inp.agent.max_steps,
+        seed: inp.seed,
+    }
+}
+
+/// Runs one episode. `comps` is `None` when the components could not be built (the
+/// episode is then recorded as errored); after an error the caller should rebuild
+/// them, since a failed component may be in any state.
+pub fn run(
+    inp: &EpisodeInputs<'_>,
+    comps: Option<&mut Components>,
+    trace: Option<&mut Trace>,
+) -> (EpisodeRecord, bool) {
+    let mut sim = SimEpisode::new(
+        &inp.ctx.scene,
+        &inp.ctx.renderer,
+        inp.detector,
+        inp.agent.clone(),
+        inp.spec,
+        inp.goal,
+        inp.seed,
+    );
+    let error = match comps {
+        None => Some("components could not be built".to_string()),
+        Some(c) => drive(inp, c, &mut sim, trace).err(),
+    };
+    let r = sim.result();
+    let rec = EpisodeRecord {
+        baseline: inp.baseline.name.clone(),
+        episode: inp.spec.id.clone(),
+        scene: inp.spec.scene.clone(),
+        goal: inp.spec.goal.clone(),
+        group: inp.spec.group,
+        success: r.success,
+        spl: r.spl,
+        dts: r.dts,
+        steps: r.steps,
+        path_length: r.path_length,
+        collisions: r.collisions,
+        error: error.clone(),
+        seed: inp.seed,
+    };
+    (rec, error.is_some())
+}
+
+struct Current {
+    goal: api::Goal,
+    frontier: Option<api::Frontier>,
+    chosen_at: u32,
+    kind: &'static str,
+}
+
+fn drive(
+    inp: &EpisodeInputs<'_>,
+    c: &mut Components,
+    sim: &mut SimEpisode<'_>,
+    mut trace: Option<&mut Trace>,
+) -> Result<(), String> {
+    let info = episode_info(inp);
+    ok(c.mapper.reset(&info), "mapper reset")?;
+    ok(c.exploration.reset(&info), "exploration reset")?;
+    ok(c.planner.reset(&info), "planner reset")?;
+    let mut current: Option<Current> = None;
+    let mut collided = false;
+    let mut last_action = api::Action::TurnLeft;
+    let mut recent: VecDeque<(u16, f32, u32, u32)> = VecDeque::new();
+    let mut shape: Option<(u32, u32, u32)> = None;
+    while !sim.is_done() {
+        let obs = sim.observe();
+        let step = obs.step;
+        let pose = api::Pose2 {
+            x: obs.gps_compass.gps[0] as f32,
+            y: obs.gps_compass.gps[1] as f32,
+            yaw: obs.gps_compass.compass as f32,
+        };
+        for d in &obs.detections.detections {
+            recent.push_back((d.class.0, d.confidence, d.pixels, step));
+            if recent.len() > 64 {
+                recent.pop_front();
+            }
+        }
+        if let Some(t) = trace.as_deref_mut() {
+            t.poses.push(pose);
+            for d in obs
+                .detections
+                .detections
+                .iter()
+                .filter(|d| d.class == inp.goal)
+            {
+                t.detections.push((step, d.class.0, d.confidence));
+            }
+        }
+        let dets: Vec<api::Detection> = obs
+            .detections
+            .detections
+            .iter()
+            .map(|d| api::Detection {
+                class: d.class.0,
+                confidence: d.confidence,
+                pixels: d.pixels,
+                bbox: d.bbox,
+            })
+            .collect();
+        let o = ffi_observation(&obs, &dets, pose);
+        ok(c.mapper.update(&o), "mapper update")?;
+        let map = ok(c.mapper.map(), "mapper map")?;
+        check_map(&map, &mut shape, inp.class_names.len())?;
+        let agent = api::AgentState {
+            pose,
+            step,
+            collided,
+            last_action,
+        };
+        let mut reason = match &current {
+            None => Some("start"),
+            Some(cur) if step >= cur.chosen_at + inp.baseline.decide_every => Some("periodic"),
+            Some(_) => None,
+        };
+        let mut action = None;
+        for _attempt in 0..3 {
+            if let Some(why) = reason.take() {
+                let frontiers = ok(c.exploration.propose(&map, &agent), "exploration propose")?;
+                let state = decision_state(
+                    inp,
+                    &map,
+                    &agent,
+                    &frontiers,
+                    &recent,
+                    why,
+                    current.as_ref(),
+                );
+                let d = inp.policy.decide(state).map_err(|e| e.to_string())?;
+                let next = match &d {
+                    Decision::Stop => None,
+                    Decision::LookAround => None,
+                    Decision::GoTo { cells, stop } => Some(Current {
+                        goal: api::Goal {
+                            cells: cells.iter().copied().collect(),
+                            stop_on_arrival: *stop,
+                        },
+                        frontier: None,
+                        chosen_at: step,
+                        kind: "goto",
+                    }),
+                    Decision::Explore { frontier } => {
+                        let f = frontiers.get(*frontier).copied().ok_or_else(|| {
+                            format!(
+                                "{}: explore(frontier) got frontier {frontier}, but only {} were proposed",
+                                inp.policy.path.display(),
+                                frontiers.len()
+                            )
+                        })?;
+                        Some(Current {
+                            goal: api::Goal {
+                                cells: vec![f.target].into(),
+                                stop_on_arrival: false,
+                            },
+                            frontier: Some(f),
+                            chosen_at: step,
+                            kind: "explore",
+                        })
+                    }
+                };
+                if let Some(t) = trace.as_deref_mut() {
+                    let cells = next
+                        .as_ref()
+                        .map(|n| n.goal.cells.to_vec())
+                        .unwrap_or_default();
+                    t.goals.push((step, d.clone(), cells));
+                }
+                match next {
+                    None if d == Decision::LookAround => {
+                        action = Some(api::Action::TurnLeft);
+                        current = None;
+                        break;
+                    }
+                    None => {
+                        action = Some(api::Action::Stop);
+                        break;
+                    }
+                    Some(n) => current = Some(n),
+                }
+            }
+            let cur = current.as_ref().expect("a goal was just set");
+            let plan = ok(c.planner.plan(&map, &agent, &cur.goal), "planner plan")?;
+            match plan.status {
+                api::PlanStatus::Planning => {
+                    action = Some(plan.action);
+                    break;
+                }
+                api::PlanStatus::Reached if cur.goal.stop_on_arrival => {
+                    action = Some(api::Action::Stop);
+                    break;
+                }
+                api::PlanStatus::Reached => reason = Some("reached"),
+                api::PlanStatus::Unreachable => {
+                    if let Some(f) = &cur.frontier {
+                        ok(c.exploration.reject(f), "exploration reject")?;
+                    }
+                    reason = Some("unreachable");
+                }
+            }
+        }
+        // Three decisions in one step and still nothing to do: turn, which shows the
+        // agent more of the house, and let the next step decide again.
+        let action = action.unwrap_or(api::Action::TurnLeft);
+        if reason.is_some() {
+            current = None;
+        }
+        last_action = action;
+        collided = sim.act(match action {
+            api::Action::Stop => Action::Stop,
+            api::Action::MoveForward => Action::MoveForward,
+            api::Action::TurnLeft => Action::TurnLeft,
+            api::Action::TurnRight => Action::TurnRight,
+        });
+    }
+    if let Some(t) = trace {
+        let map = ok(c.mapper.map(), "mapper map")?;
+        let n = map.width as usize * map.height as usize;
+        let g = inp.goal.index();
+        t.final_map = Some(FinalMap {
+            width: map.width,
+            height: map.height,
+            resolution: map.resolution,
+            origin: map.origin,
+            obstacle: map.obstacle.to_vec(),
+            explored: map.explored.to_vec(),
+            goal_channel: map
+                .semantic
+                .get(g * n..(g + 1) * n)
+                .map(|s| s.to_vec())
+                .unwrap_or_default(),
+        });
+    }
+    Ok(())
+}
+
+fn ffi_observation<'a>(
+    obs: &'a Observation<'a>,
+    dets: &'a [api::Detection],
+    pose: api::Pose2,
+) -> api::Observation<'a> {
+    api::Observation {
+        width: obs.frame.width as u32,
+        height: obs.frame.height as u32,
+        rgb: RSlice::from_slice(&obs.frame.rgb),
+        depth: RSlice::from_slice(&obs.frame.depth),
+        labels: RSlice::from_slice(&obs.detections.labels),
+        detections: RSlice::from_slice(dets),
+        pose,
+        goal_class: obs.goal.0,
+        step: obs.step,
+    }
+}
+
+/// The map contract (`plugin_api::Mapper`): consistent lengths, a fixed shape over
+/// the episode, finite values. Checked every step because a wrong length would
+/// make every later reader index out of bounds.
+fn check_map(
+    map: &api::MapView<'_>,
+    shape: &mut Option<(u32, u32, u32)>,
+    classes: usize,
+) -> Result<(), String> {
+    let n = map.width as usize * map.height as usize;
+    if map.obstacle.len() != n
+        || map.explored.len() != n
+        || map.semantic.len() != n * map.channels as usize
+    {
+        return Err(format!(
+            "mapper map: a {}x{} map with {} channels needs {n} obstacle, {n} explored and {} semantic values, got {}, {}, {}",
+            map.width,
+            map.height,
+            map.channels,
+            n * map.channels as usize,
+            map.obstacle.len(),
+            map.explored.len(),
+            map.semantic.len()
+        ));
+    }
+    if (map.channels as usize) < classes {
+        return Err(format!(
+            "mapper map: {} semantic channels for {classes} classes",
+            map.channels
+        ));
+    }
+    if !(map.resolution.is_finite() && map.resolution > 0.0) {
+        return Err(format!(
+            "mapper map: resolution {} is not a positive number",
+            map.resolution
+        ));
+    }
+    let s = (map.width, map.height, map.channels);
+    match shape {
+        None => *shape = Some(s),
+        Some(prev) if *prev != s => {
+            return Err(format!(
+                "mapper map: shape changed within the episode from {prev:?} to {s:?}"
+            ));
+        }
+        Some(_) => {}
+    }
+    Ok(())
+}
+
+fn decision_state(
+    inp: &EpisodeInputs<'_>,
+    map: &api::MapView<'_>,
+    agent: &api::AgentState,
+    frontiers: &[api::Frontier],
+    recent: &VecDeque<(u16, f32, u32, u32)>,
+    reason: &str,
+    current: Option<&Current>,
+) -> DecisionState {
+    let explored = map.explored.iter().filter(|&&v| v >= 0.5).count();
+    let n = (map.width as usize * map.height as usize).max(1);
+    DecisionState {
+        goal: inp.spec.goal.clone(),
+        goal_class: inp.goal.0 as i64,
+        step: agent.step as i64,
+        pose: [
+            agent.pose.x as f64,
+            agent.pose.y as f64,
+            agent.pose.yaw as f64,
+        ],
+        reason: reason.to_string(),
+        current: current.map_or("none", |c| c.kind).to_string(),
+        explored_fraction: explored as f64 / n as f64,
+        frontiers: frontiers
+            .iter()
+            .map(|f| (f.centroid, f.size, f.distance))
+            .collect(),
+        detections: recent.iter().copied().collect(),
+        class_names: inp.class_names.clone(),
+        map: Arc::new(MapSnapshot::sparse(
+            map.width,
+            map.height,
+            map.resolution,
+            map.origin,
+            map.channels as usize,
+            map.semantic.as_slice(),
+        )),
+        params: inp.baseline.goal_params.clone(),
+    }
+}

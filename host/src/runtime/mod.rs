@@ -1,0 +1,10 @@
+//! The runtime: baselines and experiments, one episode of one baseline, and whole
+//! runs across cores.
+//!
+//! * [`baseline`] — [`baseline::ExperimentSpec`] from `scripts/experiments/*.rhai`.
+//! * [`episode`] — one episode: simulator + components + goal script.
+//! * [`run`] — a whole run across cores, resumable.
+
+pub mod baseline;
+pub mod episode;
+pub mod run;

@@ -1,0 +1,323 @@
+//! A whole run: every baseline of an experiment on the same episodes, across cores,
+//! with records written as they finish and an interrupted run resumable.
+//!
+//! Episodes are independent tasks (baseline × episode) on a rayon pool of `--jobs`
+//! threads. Each worker keeps its own components per baseline and rebuilds them after
+//! an error. Every record is a pure function of (scene, episode, baseline, seed), so
+//! the set of records does not depend on the number of jobs or the order in which
+//! tasks finish; only the order of lines in `episodes.jsonl` does.
+
+use std::collections::{BTreeMap, HashMap, HashSet};
+use std::io::IsTerminal;
+use std::path::{Path, PathBuf};
+use std::sync::{Arc, Mutex};
+use std::time::Instant;
+
+use anyhow::{bail, Context, Result};
+use rayon::prelude::*;
+
+use super::baseline::ExperimentSpec;
+use super::episode::{self, Components, EpisodeInputs, SceneContext};
+use crate::episodes::{EpisodeSet, EpisodeSpec};
+use crate::eval::EpisodeRecord;
+use crate::plugins::{registry, Registry};
+use crate::scene::library::SceneLibrary;
+use crate::scene::{ClassId, Group};
+use crate::script::GoalPolicy;
+use crate::sim::agent::AgentConfig;
+use crate::sim::camera::CameraConfig;
+use crate::sim::detector::Detector;
+use crate::sim::render::Renderer;
+
+#[derive(Debug, Clone)]
+pub struct RunOptions {
+    /// Episodes per goal group (big, small); all when `None`.
+    pub episodes_per_group: Option<usize>,
+    pub jobs: usize,
+    /// Overrides the experiment's seed.
+    pub seed: Option<u64>,
+    pub plugin_dirs: Vec<PathBuf>,
+    pub camera: CameraConfig,
+    pub agent: AgentConfig,
+}
+
+/// Everything a run needs, loaded and checked before any episode starts.
+pub struct Prepared {
+    pub lib: SceneLibrary,
+    pub exp: ExperimentSpec,
+    pub episodes: Vec<EpisodeSpec>,
+    pub registry: Registry,
+    pub policies: Vec<GoalPolicy>,
+    pub contexts: BTreeMap<String, SceneContext>,
+    pub detector: Detector,
+    pub class_names: Arc<Vec<String>>,
+    pub seed: u64,
+    pub opts: RunOptions,
+}
+
+/// The seed of one episode: the same for every baseline, so comparisons are paired.
+pub fn episode_seed(run_seed: u64, episode_id: &str) -> u64 {
+    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+    for b in episode_id.bytes() {
+        h = (h ^ b as u64).wrapping_mul(0x0100_0000_01b3);
+    }
+    crate::sim::detector::step_seed(run_seed ^ h, 0x5EED)
+}
+
+/// `n` episodes of each group, taken round-robin over the houses in file order so
+/// that a short run still covers every house.
+pub fn select(set: &[EpisodeSpec], n: Option<usize>) -> Vec<EpisodeSpec> {
+    let Some(n) = n else { return set.to_vec() };
+    let mut out = Vec::new();
+    for group in [Group::Big, Group::Small] {
+        let mut by_scene: BTreeMap<&str, std::collections::VecDeque<&EpisodeSpec>> =
+            BTreeMap::new();
+        for e in set.iter().filter(|e| e.group == group) {
+            by_scene.entry(&e.scene).or_default().push_back(e);
+        }
+        let mut taken = 0;
+        while taken < n && by_scene.values().any(|q| !q.is_empty()) {
+            for q in by_scene.values_mut() {
+                if taken < n {
+                    if let Some(e) = q.pop_front() {
+                        out.push(e.clone());
+                        taken += 1;
+                    }
+                }
+            }
+        }
+    }
+    out
+}
+
+/// Loads the experiment, its episodes, plugins and scripts; every problem found is
+/// reported together.
+pub fn prepare(scenes_root: &Path, experiment: &Path, opts: RunOptions) -> Result<Prepared> {
+    let scripts_root = experiment
+        .parent()
+        .and_then(|p| p.parent())
+        .map(Path::to_path_buf)
+        .unwrap_or_else(|| PathBuf::from("scripts"));
+    let exp = ExperimentSpec::load(experiment, &scripts_root)?;
+    let lib = SceneLibrary::open(scenes_root)?;
+    let set_path = scenes_root
+        .join("episodes")
+        .join(format!("{}.toml", exp.episodes));
+    if !set_path.is_file() {
+        bail!(
+            "{}: episodes = \"{}\": no episode set {}",
+            experiment.display(),
+            exp.episodes,
+            set_path.display()
+        );
+    }
+    let set = EpisodeSet::load(&set_path, &lib)?;
+    let episodes = select(&set.episodes, opts.episodes_per_group);
+    opts.camera.validate()?;
+    opts.agent.validate().map_err(anyhow::Error::msg)?;
+
+    let registry = Registry::discover(&registry::search_dirs(&opts.plugin_dirs));
+    let mut problems = Vec::new();
+    for b in &exp.baselines {
+        if let Err(e) = Components::build(&registry, b) {
+            problems.push(e);
+        }
+    }
+    let mut policies = Vec::new();
+    for b in &exp.baselines {
+        match GoalPolicy::load(&b.goal_policy) {
+            Ok(p) => policies.push(p),
+            Err(e) => problems.push(format!("baseline `{}`: {e}", b.name)),
+        }
+    }
+    if !problems.is_empty() {
+        let mut msg = format!(
+            "{} cannot run:\n  - {}",
+            experiment.display(),
+            problems.join("\n  - ")
+        );
+        if !registry.failures.is_empty() {
+            msg.push_str("\nplugin libraries that failed to load:");
+            for f in &registry.failures {
+                msg.push_str(&format!("\n  - {f}"));
+            }
+        }
+        bail!(msg);
+    }
+    let mut contexts = BTreeMap::new();
+    for e in &episodes {
+        if !contexts.contains_key(&e.scene) {
+            let scene = lib.load(&e.scene)?;
+            let renderer = Renderer::new(&scene.solids, &lib.classes, opts.camera.clone())?;
+            contexts.insert(e.scene.clone(), SceneContext { scene, renderer });
+        }
+    }
+    let detector = Detector::new(lib.detector.clone(), &lib.classes).map_err(anyhow::Error::msg)?;
+    let class_names = Arc::new(lib.classes.classes.iter().map(|c| c.name.clone()).collect());
+    let seed = opts.seed.unwrap_or(exp.seed);
+    Ok(Prepared {
+        lib,
+        exp,
+        episodes,
+        registry,
+        policies,
+        contexts,
+        detector,
+        class_names,
+        seed,
+        opts,
+    })
+}
+
+impl Prepared {
+    pub fn goal_class(&self, e: &EpisodeSpec) -> ClassId {
+        e.goal_class(&self.lib)
+            .expect("episode sets are checked at load")
+    }
+
+    /// Runs one (baseline, episode) task with fresh components.
+    pub fn run_one(
+        &self,
+        baseline: usize,
+        e: &EpisodeSpec,
+        trace: Option<&mut episode::Trace>,
+    ) -> EpisodeRecord {
+        let mut comps = Components::build(&self.registry, &self.exp.baselines[baseline]).ok();
+        self.run_with(baseline, e, comps.as_mut(), trace).0
+    }
+
+    fn run_with(
+        &self,
+        baseline: usize,
+        e: &EpisodeSpec,
+        comps: Option<&mut Components>,
+        trace: Option<&mut episode::Trace>,
+    ) -> (EpisodeRecord, bool) {
+        let inputs = EpisodeInputs {
+            ctx: &self.contexts[&e.scene],
+            classes: &self.lib.classes,
+            class_names: &self.class_names,
+            detector: &self.detector,
+            agent: &self.opts.agent,
+            spec: e,
+            goal: self.goal_class(e),
+            baseline: &self.exp.baselines[baseline],
+            policy: &self.policies[baseline],
+            seed: episode_seed(self.seed, &e.id),
+        };
+        episode::run(&inputs, comps, trace)
+    }
+
+    /// Runs every task not in `done`, calling `sink` with each record as it finishes
+    /// (from worker threads, one at a time).
+    pub fn run_all(
+        &self,
+        done: &HashSet<(String, String)>,
+        sink: impl FnMut(&EpisodeRecord) -> Result<()> + Send,
+    ) -> Result<usize> {
+        let tasks: Vec<(usize, &EpisodeSpec)> = self
+            .episodes
+            .iter()
+            .flat_map(|e| (0..self.exp.baselines.len()).map(move |b| (b, e)))
+            .filter(|(b, e)| !done.contains(&(self.exp.baselines[*b].name.clone(), e.id.clone())))
+            .collect();
+        let total = tasks.len();
+        let progress = Progress::new(total);
+        let sink = Mutex::new((sink, None::<anyhow::Error>));
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(self.opts.jobs.max(1))
+            .build()
+            .context("cannot start the worker threads")?;
+        pool.install(|| {
+            tasks.par_iter().for_each_init(
+                HashMap::<usize, Option<Components>>::new,
+                |comps, &(b, e)| {
+                    let slot = comps.entry(b).or_insert_with(|| {
+                        Components::build(&self.registry, &self.exp.baselines[b]).ok()
+                    });
+                    let (rec, errored) = self.run_with(b, e, slot.as_mut(), None);
+                    if errored {
+                        // A failed component may be in any state: start afresh.
+                        *slot = Components::build(&self.registry, &self.exp.baselines[b]).ok();
+                    }
+                    let mut guard = sink.lock().expect("sink lock");
+                    if guard.1.is_none() {
+                        if let Err(err) = (guard.0)(&rec) {
+                            guard.1 = Some(err);
+                        }
+                    }
+                    progress.tick(&rec);
+                },
+            )
+        });
+        progress.finish();
+        let (_, err) = sink.into_inner().expect("sink lock");
+        match err {
+            Some(e) => Err(e),
+            None => Ok(total),
+        }
+    }
+}
+
+/// A progress bar on a terminal, plain lines otherwise.
+struct Progress {
+    bar: Option<indicatif::ProgressBar>,
+    total: usize,
+    done: std::sync::atomic::AtomicUsize,
+    start: Instant,
+}
+
+impl Progress {
+    fn new(total: usize) -> Self {
+        let bar = std::io::stderr().is_terminal().then(|| {
+            let b = indicatif::ProgressBar::new(total as u64);
+            b.set_style(
+                indicatif::ProgressStyle::with_template(
+                    "{bar:40} {pos}/{len} episodes  {elapsed} (eta {eta})  {msg}",
+                )
+                .expect("static template"),
+            );
+            b
+        });
+        Progress {
+            bar,
+            total,
+            done: 0.into(),
+            start: Instant::now(),
+        }
+    }
+
+    fn tick(&self, rec: &EpisodeRecord) {
+        let k = self.done.fetch_add(1, std::sync::atomic::Ordering::SeqCst) + 1;
+        match &self.bar {
+            Some(b) => {
+                b.inc(1);
+                b.set_message(format!("{} {}", rec.baseline, rec.episode));
+            }
+            None => {
+                let every = (self.total / 20).max(1);
+                if k % every == 0 || k == self.total || rec.error.is_some() {
+                    eprintln!(
+                        "[{k}/{}] {:.0}s  {} {}: success {} spl {:.2}{}",
+                        self.total,
+                        self.start.elapsed().as_secs_f64(),
+                        rec.baseline,
+                        rec.episode,
+                        rec.success as u8,
+                        rec.spl,
+                        rec.error
+                            .as_ref()
+                            .map(|e| format!("  ERROR {e}"))
+                            .unwrap_or_default()
+                    );
+                }
+            }
+        }
+    }
+
+    fn finish(&self) {
+        if let Some(b) = &self.bar {
+            b.finish_and_clear();
+        }
+    }
+}
