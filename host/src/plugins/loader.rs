@@ -76,7 +76,19 @@ pub fn load(path: &Path) -> Result<LoadedLibrary, LoadError> {
     let header = lib_header_from_path(path).map_err(|e| classify(&p, e))?;
     let module = header
         .init_root_module::<PluginMod_Ref>()
-        .map_err(|e| classify(&p, e))?;
+        .map_err(|e| match e {
+            // abi_stable hands the layout report over as text; check again for the
+            // structured errors, to say just what differs.
+            LibraryError::AbiInstability(text) => LoadError::AbiMismatch {
+                path: p.clone(),
+                host: ABI_VERSION.to_string(),
+                detail: header
+                    .layout()
+                    .and_then(abi_differences)
+                    .unwrap_or_else(|| first_lines(&text.to_string(), 12)),
+            },
+            e => classify(&p, e),
+        })?;
     let manifest = match (module.manifest())() {
         abi_stable::std_types::RResult::ROk(m) => m,
         abi_stable::std_types::RResult::RErr(e) => {
@@ -128,6 +140,80 @@ fn classify(path: &Path, e: LibraryError) -> LoadError {
             detail: first_lines(&other.to_string(), 12),
         },
     }
+}
+
+/// What differs between the host's root module and a library's, one entry per
+/// mismatch: where (the field path from the root module) and what was expected
+/// and found. abi_stable's own message opens with the full layouts of both root
+/// modules, hundreds of lines in which the actual difference is easy to miss.
+/// `None` when the layouts turn out compatible (then the caller falls back to
+/// abi_stable's text).
+fn abi_differences(library: &'static abi_stable::type_layout::TypeLayout) -> Option<String> {
+    use abi_stable::abi_stability::abi_checking::{
+        check_layout_compatibility, AbiInstability as AI,
+    };
+    use abi_stable::type_layout::TLFieldOrFunction;
+    use abi_stable::StableAbi;
+
+    let errors = check_layout_compatibility(<PluginMod_Ref as StableAbi>::LAYOUT, library).err()?;
+    let one_line = |s: String| -> String {
+        let s = s.split_whitespace().collect::<Vec<_>>().join(" ");
+        if s.chars().count() > 160 {
+            s.chars().take(160).collect::<String>() + "…"
+        } else {
+            s
+        }
+    };
+    let mut out = Vec::new();
+    for err in errors.errors.iter() {
+        let path: Vec<String> = err
+            .stack_trace
+            .iter()
+            .map(|ef| match &ef.found {
+                // Tuple-like fields (a PrefixRef's pointer) are named by index;
+                // the type says more than `0`.
+                TLFieldOrFunction::Field(f) if f.name().parse::<usize>().is_ok() => {
+                    f.full_type().to_string()
+                }
+                TLFieldOrFunction::Field(f) => format!("{}: {}", f.name(), f.full_type()),
+                TLFieldOrFunction::Function(f) => one_line(f.to_string()),
+            })
+            .collect();
+        let at = if path.is_empty() {
+            "the root module".to_string()
+        } else {
+            path.join(" > ")
+        };
+        for ai in err.errs.iter() {
+            let (what, ef) = match ai {
+                AI::Name(v) => ("type", v.display_str()),
+                AI::Package(v) => ("declaring package", v.display_str()),
+                AI::PackageVersion(v) => ("package version", v.display_str()),
+                AI::Size(v) => ("size", v.display_str()),
+                AI::Alignment(v) => ("alignment", v.display_str()),
+                AI::FieldCountMismatch(v) => ("field count", v.display_str()),
+                AI::UnexpectedField(v) => ("field", v.display_str()),
+                AI::MismatchedPrefixSize(v) => ("prefix size", v.display_str()),
+                AI::MismatchedPrimitive(v) => ("primitive", v.debug_str()),
+                AI::TLDataDiscriminant(v) => ("kind of type", v.debug_str()),
+                AI::NonZeroness(v) => ("non-zeroness", v.display_str()),
+                AI::GenericParamCount(v) => ("generic parameters", v.display_str()),
+                other => {
+                    out.push(format!("at {at}: {}", one_line(format!("{other:?}"))));
+                    continue;
+                }
+            };
+            match ef {
+                Some(ef) => out.push(format!(
+                    "at {at}: {what} differs: the host expects `{}`, the library has `{}`",
+                    one_line(ef.expected),
+                    one_line(ef.found)
+                )),
+                None => out.push(format!("at {at}: {what} differs")),
+            }
+        }
+    }
+    (!out.is_empty()).then(|| out.join("; "))
 }
 
 fn first_lines(s: &str, n: usize) -> String {

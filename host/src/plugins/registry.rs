@@ -4,8 +4,19 @@
 //! Search order (first wins when two libraries provide the same component name):
 //! the `--plugin-dir` folders, then the folders of `NAVLAB_PLUGIN_PATH`
 //! (colon-separated), then the workspace build folder next to the running binary
-//! (`target/<profile>/`). Every failure is collected and reported together; a
-//! broken library never stops the others from loading.
+//! (`target/<profile>/`; for a test binary in `target/<profile>/deps`, its parent).
+//! Every failure is collected and reported together; a broken library never stops
+//! the others from loading.
+//!
+//! **Test fixtures are skipped in the binary's own folder.** The workspace builds
+//! deliberately broken plugins for the loading tests (`plugins/testing/`, package
+//! names `navlab_test_*`) into the same `target/<profile>/` folder as the real ones.
+//! So that a normal run neither loads a plugin that panics on purpose nor reports a
+//! failure list full of fixtures, [`Registry::discover`] ignores files named
+//! `libnavlab_test_*` in folders that come from the binary's location
+//! ([`DirSource::BinaryFolder`]). Folders given explicitly — `--plugin-dir`,
+//! `NAVLAB_PLUGIN_PATH`, or a plain path passed to `discover` — load everything,
+//! and `navlab plugins check PATH` loads the one file it is given.
 
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
@@ -40,12 +51,24 @@ pub struct ComponentEntry {
     pub library: usize,
 }
 
+/// A component that a library provides but the registry does not use, because a
+/// library found earlier provides one of the same role and name.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Shadowed {
+    pub name: String,
+    pub role: Role,
+    /// The library whose component is hidden.
+    pub path: PathBuf,
+    /// The library whose component is used.
+    pub by: PathBuf,
+}
+
 #[derive(Debug, Default)]
 pub struct Registry {
     pub libraries: Vec<LoadedLibrary>,
     pub components: BTreeMap<(u8, String), ComponentEntry>,
     /// Components hidden by an earlier library with the same role and name.
-    pub shadowed: Vec<(String, PathBuf)>,
+    pub shadowed: Vec<Shadowed>,
     /// Libraries that failed to load.
     pub failures: Vec<LoadError>,
 }
@@ -56,42 +79,118 @@ pub fn is_library(p: &Path) -> bool {
     p.extension().is_some_and(|e| e == ext)
 }
 
-/// The default search folders: `extra`, then `NAVLAB_PLUGIN_PATH`, then the folder of
-/// the running binary (where cargo puts the workspace's plugin libraries).
-pub fn search_dirs(extra: &[PathBuf]) -> Vec<PathBuf> {
-    let mut dirs: Vec<PathBuf> = extra.to_vec();
-    if let Some(p) = std::env::var_os("NAVLAB_PLUGIN_PATH") {
-        dirs.extend(std::env::split_paths(&p).filter(|d| !d.as_os_str().is_empty()));
+/// File-name prefix of the workspace's deliberately broken test plugins.
+pub const TEST_FIXTURE_PREFIX: &str = "libnavlab_test_";
+
+/// Where a search folder came from: it decides whether test fixtures in it are
+/// loaded (see the module doc).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum DirSource {
+    /// `--plugin-dir`, or a folder a caller names explicitly.
+    Flag,
+    /// A folder of `NAVLAB_PLUGIN_PATH`.
+    EnvVar,
+    /// The folder of the running binary (where cargo puts the workspace's plugins).
+    BinaryFolder,
+}
+
+/// One folder to search, and where it came from.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct SearchDir {
+    pub path: PathBuf,
+    pub source: DirSource,
+}
+
+impl SearchDir {
+    /// Whether `file_name` is a test fixture that this folder must not load.
+    pub fn skips(&self, file_name: &str) -> bool {
+        self.source == DirSource::BinaryFolder && file_name.starts_with(TEST_FIXTURE_PREFIX)
     }
-    if let Ok(exe) = std::env::current_exe() {
-        if let Some(dir) = exe.parent() {
-            dirs.push(dir.to_path_buf());
-            // Test binaries live in target/<profile>/deps.
-            if dir.file_name().is_some_and(|n| n == "deps") {
-                if let Some(up) = dir.parent() {
-                    dirs.push(up.to_path_buf());
-                }
-            }
+}
+
+/// A plain path is an explicit folder: everything in it is loaded.
+impl From<PathBuf> for SearchDir {
+    fn from(path: PathBuf) -> Self {
+        SearchDir {
+            path,
+            source: DirSource::Flag,
         }
     }
+}
+
+impl From<&Path> for SearchDir {
+    fn from(path: &Path) -> Self {
+        SearchDir::from(path.to_path_buf())
+    }
+}
+
+/// The default search folders: `extra`, then `NAVLAB_PLUGIN_PATH`, then the folder of
+/// the running binary (where cargo puts the workspace's plugin libraries). A folder
+/// listed twice keeps its first place and source, so `--plugin-dir target/debug`
+/// loads the test fixtures there even though it is also the binary's folder.
+pub fn search_dirs(extra: &[PathBuf]) -> Vec<SearchDir> {
+    let mut dirs: Vec<SearchDir> = extra.iter().cloned().map(SearchDir::from).collect();
+    if let Some(p) = std::env::var_os("NAVLAB_PLUGIN_PATH") {
+        dirs.extend(
+            std::env::split_paths(&p)
+                .filter(|d| !d.as_os_str().is_empty())
+                .map(|path| SearchDir {
+                    path,
+                    source: DirSource::EnvVar,
+                }),
+        );
+    }
+    if let Some(path) = binary_folder() {
+        dirs.push(SearchDir {
+            path,
+            source: DirSource::BinaryFolder,
+        });
+    }
     let mut seen = std::collections::HashSet::new();
-    dirs.retain(|d| seen.insert(d.canonicalize().unwrap_or_else(|_| d.clone())));
+    dirs.retain(|d| seen.insert(d.path.canonicalize().unwrap_or_else(|_| d.path.clone())));
     dirs
+}
+
+/// The folder cargo puts the workspace's libraries in, from the running binary:
+/// its own folder, or for a test binary in `target/<profile>/deps` the profile
+/// folder. `deps` itself is not searched: it holds hashed copies of the same
+/// plugins (which would all be reported as shadowed) and proc-macro libraries that
+/// have no business being opened.
+pub fn binary_folder() -> Option<PathBuf> {
+    let exe = std::env::current_exe().ok()?;
+    let dir = exe.parent()?;
+    if dir.file_name().is_some_and(|n| n == "deps") {
+        if let Some(up) = dir.parent() {
+            return Some(up.to_path_buf());
+        }
+    }
+    Some(dir.to_path_buf())
 }
 
 impl Registry {
     /// Loads every shared library in `dirs` (not recursing). Folders that do not
-    /// exist are skipped; files that fail are recorded in `failures`.
-    pub fn discover(dirs: &[PathBuf]) -> Registry {
+    /// exist are skipped; files that fail are recorded in `failures`. Accepts plain
+    /// paths (explicit folders, everything loaded) or the [`SearchDir`]s of
+    /// [`search_dirs`] (test fixtures skipped in the binary's folder).
+    pub fn discover<D>(dirs: &[D]) -> Registry
+    where
+        D: Clone + Into<SearchDir>,
+    {
         let mut reg = Registry::default();
         let mut loaded = std::collections::HashSet::new();
         for dir in dirs {
-            let Ok(entries) = std::fs::read_dir(dir) else {
+            let dir: SearchDir = dir.clone().into();
+            let Ok(entries) = std::fs::read_dir(&dir.path) else {
                 continue;
             };
             let mut files: Vec<PathBuf> = entries
                 .filter_map(|e| e.ok().map(|e| e.path()))
                 .filter(|p| p.is_file() && is_library(p))
+                .filter(|p| {
+                    !p.file_name()
+                        .and_then(|n| n.to_str())
+                        .is_some_and(|n| dir.skips(n))
+                })
                 .collect();
             files.sort();
             for f in files {
@@ -112,8 +211,18 @@ impl Registry {
                 let idx = self.libraries.len();
                 for c in lib.manifest.components.iter() {
                     let key = (c.role as u8, c.name.to_string());
-                    if self.components.contains_key(&key) {
-                        self.shadowed.push((c.name.to_string(), path.to_path_buf()));
+                    if let Some(winner) = self.components.get(&key) {
+                        self.shadowed.push(Shadowed {
+                            name: c.name.to_string(),
+                            role: c.role,
+                            path: path.to_path_buf(),
+                            // A library listing one name twice shadows itself; it
+                            // is not in `libraries` yet.
+                            by: self
+                                .libraries
+                                .get(winner.library)
+                                .map_or_else(|| path.to_path_buf(), |l| l.path.clone()),
+                        });
                         continue;
                     }
                     self.components.insert(
