@@ -6,6 +6,7 @@ pub mod episodes;
 pub mod eval;
 pub mod imaging;
 pub mod plugins;
+pub mod runtime;
 pub mod scene;
 pub mod script;
 pub mod sim;
