@@ -14,6 +14,10 @@ struct Cli {
     /// Default: $NAVLAB_SCENES, else ./scenes, else the workspace's scenes/.
     #[arg(long, global = true)]
     scenes: Option<PathBuf>,
+    /// An extra folder to load plugin libraries from, searched before
+    /// NAVLAB_PLUGIN_PATH and the binary's folder (repeatable).
+    #[arg(long = "plugin-dir", value_name = "DIR", global = true)]
+    plugin_dirs: Vec<PathBuf>,
     #[command(subcommand)]
     command: Command,
 }
@@ -33,6 +37,28 @@ enum Command {
     /// Render the sensors at one pose: rgb.png, depth.png (16-bit mm),
     /// instances.png (16-bit ids), detections.png.
     Render(commands::render::RenderArgs),
+    /// Plugin components: list what loads (and what does not, and why), or check
+    /// a plugin library against the interface's contracts.
+    Plugins {
+        #[command(subcommand)]
+        command: Option<PluginsCommand>,
+    },
+}
+
+#[derive(Subcommand)]
+enum PluginsCommand {
+    /// Conformance check of one library: builds each component with default
+    /// parameters and runs it through a short episode; exits non-zero on failure.
+    Check {
+        /// The plugin library file (lib<name>.so).
+        path: PathBuf,
+        /// House file to run in. Default: the workspace's two-room fixture, else the
+        /// first house of the scenes folder.
+        #[arg(long)]
+        scene: Option<PathBuf>,
+        #[arg(long, default_value_t = commands::plugins::DEFAULT_CHECK_STEPS)]
+        steps: u32,
+    },
 }
 
 #[derive(Subcommand)]
@@ -67,20 +93,32 @@ enum EpisodesCommand {
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = (|| -> anyhow::Result<()> {
-        let root = commands::scenes_root(cli.scenes.as_deref())?;
+        // Only the commands that need houses look for the scenes folder.
+        let root = || commands::scenes_root(cli.scenes.as_deref());
         match cli.command {
             Command::Scenes { command } => match command {
-                ScenesCommand::List { markdown } => commands::scenes::list(&root, markdown),
+                ScenesCommand::List { markdown } => commands::scenes::list(&root()?, markdown),
                 ScenesCommand::Show { name, out, scale } => {
-                    commands::scenes::show(&root, &name, &out, scale)
+                    commands::scenes::show(&root()?, &name, &out, scale)
                 }
-                ScenesCommand::Generate(args) => commands::scenes::generate(&root, &args),
+                ScenesCommand::Generate(args) => commands::scenes::generate(&root()?, &args),
             },
             Command::Episodes { command } => match command {
-                EpisodesCommand::Generate(args) => commands::episodes::generate(&root, &args),
-                EpisodesCommand::Show { set } => commands::episodes::show(&root, &set),
+                EpisodesCommand::Generate(args) => commands::episodes::generate(&root()?, &args),
+                EpisodesCommand::Show { set } => commands::episodes::show(&root()?, &set),
             },
-            Command::Render(args) => commands::render::render(&root, &args),
+            Command::Render(args) => commands::render::render(&root()?, &args),
+            Command::Plugins { command } => match command {
+                None => commands::plugins::list(&cli.plugin_dirs),
+                Some(PluginsCommand::Check { path, scene, steps }) => {
+                    let opts = commands::plugins::CheckOptions {
+                        scene,
+                        steps,
+                        ..Default::default()
+                    };
+                    commands::plugins::check_command(&root()?, &path, &opts)
+                }
+            },
         }
     })();
     match result {

@@ -2,6 +2,7 @@
 //! root and its parsed arguments and prints or writes its results.
 
 pub mod episodes;
+pub mod plugins;
 pub mod render;
 pub mod scenes;
 
