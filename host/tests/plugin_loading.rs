@@ -1,9 +1,10 @@
 //! Loading plugin libraries, and every way it can fail.
 //!
 //! The libraries are the workspace's own: the four real plugins and the broken
-//! fixtures of `plugins/testing/`, which cargo puts in `target/<profile>/` next to
-//! this test's binary (`target/<profile>/deps/`). `cargo test --workspace` builds
-//! them; `cargo test -p navlab` alone does not, and these tests then say so.
+//! fixtures of `plugins/testing/`. `cargo test --workspace` builds them into
+//! `target/<profile>/deps/`, next to this test's binary; only `cargo build` also
+//! copies them up to `target/<profile>/` (see [`lib`]). `cargo test -p navlab`
+//! alone builds none of them, and these tests then say so.
 //!
 //! Tests that need a folder of chosen libraries copy them into their own folder
 //! under cargo's `CARGO_TARGET_TMPDIR`.
@@ -21,28 +22,38 @@ use navlab_plugin_api::{
 
 const REAL: [&str; 4] = ["semantic_mapper", "frontier", "fmm_planner", "random_walk"];
 
-/// `target/<profile>/`, where cargo puts the workspace's libraries.
-fn profile_dir() -> PathBuf {
+/// The folder of this test binary (`target/<profile>/deps`) and its parent.
+fn build_dirs() -> [PathBuf; 2] {
     let exe = std::env::current_exe().expect("the test binary has a path");
     let deps = exe.parent().expect("the test binary is in a folder");
-    deps.parent().unwrap_or(deps).to_path_buf()
+    [
+        deps.to_path_buf(),
+        deps.parent().unwrap_or(deps).to_path_buf(),
+    ]
 }
 
-/// The library file of a workspace package (`lib<name>.so` on Linux).
+/// The library file of a workspace package (`lib<name>.so` on Linux). `deps/`
+/// first: every cargo command writes the library there, while the copy in
+/// `target/<profile>/` is only refreshed by `cargo build` and may be stale.
 fn lib(name: &str) -> PathBuf {
     let file = format!(
         "{}{name}{}",
         std::env::consts::DLL_PREFIX,
         std::env::consts::DLL_SUFFIX
     );
-    let p = profile_dir().join(file);
-    assert!(
-        p.is_file(),
-        "{} is missing: build the plugins first (`cargo test --workspace` does, \
-         `cargo test -p navlab` alone does not)",
-        p.display()
-    );
-    p
+    let candidates = build_dirs().map(|d| d.join(&file));
+    candidates
+        .iter()
+        .find(|p| p.is_file())
+        .cloned()
+        .unwrap_or_else(|| {
+            panic!(
+                "{file} is not in {} or {}: build the plugins first (`cargo test --workspace` \
+                 does, `cargo test -p navlab` alone does not)",
+                candidates[0].display(),
+                candidates[1].display()
+            )
+        })
 }
 
 /// A fresh, empty folder for one test.
@@ -102,7 +113,7 @@ fn registry_of(names: &[&str]) -> Registry {
 fn the_four_real_plugins_load_side_by_side_from_one_folder() {
     let dir = scratch("side_by_side");
     let files = copy_into(&dir, &REAL);
-    let reg = Registry::discover(&[dir.clone()]);
+    let reg = Registry::discover(std::slice::from_ref(&dir));
     assert!(reg.failures.is_empty(), "{:?}", reg.failures);
     assert!(reg.shadowed.is_empty(), "{:?}", reg.shadowed);
     assert_eq!(reg.libraries.len(), 4);
@@ -334,7 +345,7 @@ fn discover_collects_every_failure_in_a_folder_and_loads_the_good_ones() {
     // Not a library by name: never even tried.
     std::fs::write(dir.join("README.txt"), "plugins go here").unwrap();
 
-    let reg = Registry::discover(&[dir.clone()]);
+    let reg = Registry::discover(std::slice::from_ref(&dir));
     let mut loaded: Vec<&str> = reg
         .libraries
         .iter()
@@ -397,30 +408,42 @@ fn discover_collects_every_failure_in_a_folder_and_loads_the_good_ones() {
 
 #[test]
 fn test_fixtures_are_skipped_in_the_binary_folder_only() {
-    let profile = profile_dir();
     let fixture = lib("navlab_test_erroring");
-    // The default search folders end with the profile folder (not `deps`).
+    let fixture_dir = fixture.parent().unwrap().to_path_buf();
+    let same = |a: &Path, b: &Path| a.canonicalize().ok() == b.canonicalize().ok();
+    // The default search folders end with the binary's: `deps`, then its parent.
     let dirs = search_dirs(&[]);
-    let last = dirs.last().expect("the binary's folder is searched");
-    assert_eq!(last.source, DirSource::BinaryFolder);
-    assert_eq!(
-        last.path.canonicalize().unwrap(),
-        profile.canonicalize().unwrap()
-    );
-    assert!(!dirs.iter().any(|d| d.path.ends_with("deps")), "{dirs:?}");
+    let binary: Vec<SearchDir> = dirs
+        .iter()
+        .filter(|d| d.source == DirSource::BinaryFolder)
+        .cloned()
+        .collect();
+    let [deps, profile] = build_dirs();
+    assert_eq!(binary.len(), 2, "{dirs:?}");
+    assert!(same(&binary[0].path, &deps) && same(&binary[1].path, &profile));
 
-    let from_binary = Registry::discover(&[SearchDir {
-        path: profile.clone(),
-        source: DirSource::BinaryFolder,
-    }]);
-    let has_fixture = |r: &Registry| {
-        r.libraries.iter().any(|l| l.path == fixture)
-            || r.failures
-                .iter()
-                .any(|e| e.to_string().contains("libnavlab_test_"))
+    let from_binary = Registry::discover(&binary);
+    let loaded_fixture = |r: &Registry| {
+        r.libraries.iter().any(|l| {
+            l.path
+                .file_name()
+                .is_some_and(|n| n.to_string_lossy().starts_with("libnavlab_test_"))
+        })
     };
-    assert!(!has_fixture(&from_binary), "{:?}", from_binary.failures);
-    // The real plugins there still load.
+    assert!(!loaded_fixture(&from_binary));
+    // Nothing there fails either: fixtures and cargo's hashed artefacts (proc
+    // macros) are not opened, and the copy of a plugin in the profile folder is
+    // not a second library.
+    assert!(
+        from_binary.failures.is_empty(),
+        "{:?}",
+        from_binary.failures
+    );
+    assert!(
+        from_binary.shadowed.is_empty(),
+        "{:?}",
+        from_binary.shadowed
+    );
     assert_eq!(from_binary.names(Role::Mapper), ["semantic_mapper"]);
     assert_eq!(
         from_binary.names(Role::Planner),
@@ -428,17 +451,15 @@ fn test_fixtures_are_skipped_in_the_binary_folder_only() {
     );
 
     // The same folder given explicitly (as --plugin-dir) loads them, and keeps its
-    // explicit source even though it is also the binary's folder.
-    let explicit = search_dirs(std::slice::from_ref(&profile));
+    // explicit source even though it is also a binary folder.
+    let explicit = search_dirs(std::slice::from_ref(&fixture_dir));
     assert_eq!(explicit[0].source, DirSource::Flag);
-    assert!(!explicit[1..]
-        .iter()
-        .any(|d| d.path.canonicalize().ok() == profile.canonicalize().ok()));
+    assert!(!explicit[1..].iter().any(|d| same(&d.path, &fixture_dir)));
     let reg = Registry::discover(&explicit);
-    assert!(has_fixture(&reg));
+    assert!(loaded_fixture(&reg));
     assert!(reg.names(Role::Mapper).contains(&"erroring_mapper"));
     // A plain path is explicit too.
-    let reg = Registry::discover(&[profile]);
+    let reg = Registry::discover(&[fixture_dir]);
     assert!(reg.names(Role::Planner).contains(&"erroring_planner"));
 }
 
@@ -555,8 +576,7 @@ fn check_refuses_a_library_that_does_not_load() {
         &lib("navlab_test_old_api"),
         &CheckOptions::default(),
     )
-    .err()
-    .expect("an old library cannot be checked");
+    .expect_err("an old library cannot be checked");
     let msg = format!("{e:#}");
     assert!(
         msg.contains("version mismatch") && msg.contains("0.0.7"),

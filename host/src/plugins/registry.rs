@@ -4,9 +4,17 @@
 //! Search order (first wins when two libraries provide the same component name):
 //! the `--plugin-dir` folders, then the folders of `NAVLAB_PLUGIN_PATH`
 //! (colon-separated), then the workspace build folder next to the running binary
-//! (`target/<profile>/`; for a test binary in `target/<profile>/deps`, its parent).
-//! Every failure is collected and reported together; a broken library never stops
-//! the others from loading.
+//! (`target/<profile>/`). Every failure is collected and reported together; a
+//! broken library never stops the others from loading.
+//!
+//! A test binary runs from `target/<profile>/deps`. `cargo test` builds the
+//! workspace's plugins there and only `cargo build` copies them up to
+//! `target/<profile>/` (a hard link, left pointing at the old build when `cargo
+//! test` rebuilds), so for a test binary `deps` is searched first, then its
+//! parent. In the binary's folders, files with cargo's hash suffix
+//! (`libclap_derive-0123456789abcdef.so`: proc macros and other intermediate
+//! artefacts, never a plugin) are not opened, and a file name already loaded from
+//! an earlier binary folder is the same build's copy, not a second library.
 //!
 //! **Test fixtures are skipped in the binary's own folder.** The workspace builds
 //! deliberately broken plugins for the loading tests (`plugins/testing/`, package
@@ -102,10 +110,23 @@ pub struct SearchDir {
 }
 
 impl SearchDir {
-    /// Whether `file_name` is a test fixture that this folder must not load.
+    /// Whether `file_name` is a file this folder must not load: a test fixture or
+    /// one of cargo's intermediate artefacts in the binary's folder.
     pub fn skips(&self, file_name: &str) -> bool {
-        self.source == DirSource::BinaryFolder && file_name.starts_with(TEST_FIXTURE_PREFIX)
+        self.source == DirSource::BinaryFolder
+            && (file_name.starts_with(TEST_FIXTURE_PREFIX) || has_cargo_hash(file_name))
     }
+}
+
+/// Whether a file stem ends in cargo's `-<16 hex digits>` metadata hash.
+/// Cargo names cdylibs without it, so a plugin never has one.
+fn has_cargo_hash(file_name: &str) -> bool {
+    let stem = Path::new(file_name)
+        .file_stem()
+        .and_then(|s| s.to_str())
+        .unwrap_or("");
+    stem.rsplit_once('-')
+        .is_some_and(|(_, h)| h.len() == 16 && h.bytes().all(|b| b.is_ascii_hexdigit()))
 }
 
 /// A plain path is an explicit folder: everything in it is loaded.
@@ -140,31 +161,32 @@ pub fn search_dirs(extra: &[PathBuf]) -> Vec<SearchDir> {
                 }),
         );
     }
-    if let Some(path) = binary_folder() {
-        dirs.push(SearchDir {
-            path,
-            source: DirSource::BinaryFolder,
-        });
-    }
+    dirs.extend(binary_folders().into_iter().map(|path| SearchDir {
+        path,
+        source: DirSource::BinaryFolder,
+    }));
     let mut seen = std::collections::HashSet::new();
     dirs.retain(|d| seen.insert(d.path.canonicalize().unwrap_or_else(|_| d.path.clone())));
     dirs
 }
 
-/// The folder cargo puts the workspace's libraries in, from the running binary:
-/// its own folder, or for a test binary in `target/<profile>/deps` the profile
-/// folder. `deps` itself is not searched: it holds hashed copies of the same
-/// plugins (which would all be reported as shadowed) and proc-macro libraries that
-/// have no business being opened.
-pub fn binary_folder() -> Option<PathBuf> {
-    let exe = std::env::current_exe().ok()?;
-    let dir = exe.parent()?;
+/// The folders cargo puts the workspace's libraries in, from the running binary:
+/// its own folder; for a test binary in `target/<profile>/deps`, that folder and
+/// then the profile folder (see the module doc).
+pub fn binary_folders() -> Vec<PathBuf> {
+    let Some(dir) = std::env::current_exe()
+        .ok()
+        .and_then(|e| e.parent().map(Path::to_path_buf))
+    else {
+        return Vec::new();
+    };
+    let mut out = vec![dir.clone()];
     if dir.file_name().is_some_and(|n| n == "deps") {
         if let Some(up) = dir.parent() {
-            return Some(up.to_path_buf());
+            out.push(up.to_path_buf());
         }
     }
-    Some(dir.to_path_buf())
+    out
 }
 
 impl Registry {
@@ -178,6 +200,9 @@ impl Registry {
     {
         let mut reg = Registry::default();
         let mut loaded = std::collections::HashSet::new();
+        // File names loaded from binary folders: `deps/libx.so` and its copy
+        // `target/<profile>/libx.so` are one build, not two libraries.
+        let mut from_binary = std::collections::HashSet::new();
         for dir in dirs {
             let dir: SearchDir = dir.clone().into();
             let Ok(entries) = std::fs::read_dir(&dir.path) else {
@@ -194,6 +219,11 @@ impl Registry {
                 .collect();
             files.sort();
             for f in files {
+                if dir.source == DirSource::BinaryFolder
+                    && !from_binary.insert(f.file_name().map(|n| n.to_os_string()))
+                {
+                    continue;
+                }
                 let key = f.canonicalize().unwrap_or_else(|_| f.clone());
                 if loaded.insert(key) {
                     reg.add_file(&f);
@@ -303,5 +333,26 @@ impl Registry {
         self.construct(Role::Planner, name, |lib| {
             (lib.module.new_planner())(RStr::from_str(name), RStr::from_str(params))
         })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn binary_folders_skip_fixtures_and_hashed_artefacts_only() {
+        let bin = SearchDir {
+            path: PathBuf::from("target/debug"),
+            source: DirSource::BinaryFolder,
+        };
+        assert!(bin.skips("libnavlab_test_panicking.so"));
+        assert!(bin.skips("libclap_derive-c093c689f78c1819.so"));
+        assert!(!bin.skips("libfrontier.so"));
+        // A plugin whose name merely has a dash is not a cargo artefact.
+        assert!(!bin.skips("libmy-planner.so"));
+        let explicit = SearchDir::from(PathBuf::from("target/debug"));
+        assert!(!explicit.skips("libnavlab_test_panicking.so"));
+        assert!(!explicit.skips("libclap_derive-c093c689f78c1819.so"));
     }
 }
