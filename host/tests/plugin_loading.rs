@@ -248,6 +248,16 @@ fn text_file_is_not_a_library() {
 }
 
 #[test]
+fn missing_file_says_so() {
+    let p = scratch("missing").join("libnavlab_missing.so");
+    let msg = loader::load(&p).map(|_| ()).unwrap_err().to_string();
+    assert!(
+        msg.contains("libnavlab_missing.so") && msg.contains("no such file"),
+        "{msg}"
+    );
+}
+
+#[test]
 fn library_without_the_header_is_not_a_plugin() {
     match load_err("navlab_test_no_header") {
         e @ LoadError::NotAPlugin { .. } => {

@@ -345,7 +345,7 @@ impl World {
             .map_err(anyhow::Error::msg)
             .with_context(|| format!("{}", lib.root.join("detector.toml").display()))?;
         let agent = AgentConfig::default();
-        let start = roomiest_free_point(&scene).with_context(|| {
+        let start = roomiest_free_point(&scene, agent.radius).with_context(|| {
             format!(
                 "{}: no free position for the agent to start from",
                 scene_path.display()
@@ -422,7 +422,7 @@ fn default_scene(lib: &SceneLibrary) -> Result<PathBuf> {
 
 /// The free cell farthest from any blocked cell (ties: the first in row order), so
 /// that the scripted actions have room to move.
-fn roomiest_free_point(scene: &LoadedScene) -> Option<[f64; 2]> {
+fn roomiest_free_point(scene: &LoadedScene, radius: f64) -> Option<[f64; 2]> {
     let t = &scene.trav;
     let (w, h) = (t.geom.width, t.geom.height);
     // Breadth-first distance (in 4-connected steps) from the blocked cells.
@@ -460,11 +460,7 @@ fn roomiest_free_point(scene: &LoadedScene) -> Option<[f64; 2]> {
         .filter(|&k| t.free[k])
         .max_by_key(|&k| (dist[k], std::cmp::Reverse(k)))?;
     let p = t.geom.center(best % w, best / w);
-    agent::disc_fits(p, scene_radius(), &scene.solids, t).then_some(p)
-}
-
-fn scene_radius() -> f64 {
-    AgentConfig::default().radius
+    agent::disc_fits(p, radius, &scene.solids, t).then_some(p)
 }
 
 /// Loads `path` and checks every component it declares (see the module doc).
@@ -633,7 +629,8 @@ impl fmt::Display for MapShape {
 /// (and against the shape of the first step, when given).
 fn map_problems(v: &MapView<'_>, first: Option<&MapShape>) -> Vec<String> {
     let mut out = Vec::new();
-    let cells = v.width as u64 * v.height as u64;
+    // u128: a malformed map may claim sizes whose product overflows u64.
+    let cells = v.width as u128 * v.height as u128;
     if cells == 0 {
         out.push(format!("map is {}×{}: it has no cells", v.width, v.height));
     }
@@ -646,7 +643,7 @@ fn map_problems(v: &MapView<'_>, first: Option<&MapShape>) -> Vec<String> {
     if !v.origin.iter().all(|o| o.is_finite()) {
         out.push(format!("origin {:?} is not finite", v.origin));
     }
-    let arrays: [(&str, &RSlice<'_, f32>, u64, String, bool); 3] = [
+    let arrays: [(&str, &RSlice<'_, f32>, u128, String, bool); 3] = [
         (
             "obstacle",
             &v.obstacle,
@@ -664,13 +661,13 @@ fn map_problems(v: &MapView<'_>, first: Option<&MapShape>) -> Vec<String> {
         (
             "semantic",
             &v.semantic,
-            cells * v.channels as u64,
+            cells * v.channels as u128,
             format!("channels × width × height = {} × {cells}", v.channels),
             false,
         ),
     ];
     for (name, values, expected, how, unit_range) in arrays {
-        if values.len() as u64 != expected {
+        if values.len() as u128 != expected {
             out.push(format!(
                 "{name} has {} values; expected {how} = {expected}",
                 values.len()
@@ -706,7 +703,7 @@ fn map_problems(v: &MapView<'_>, first: Option<&MapShape>) -> Vec<String> {
 /// The map given to exploration policies and planners: `side × side` cells of 5 cm
 /// centred on the episode start; explored and free within 2.5 m of the start,
 /// unexplored beyond (so that there are frontiers), and a wall 1 m behind the start.
-/// Returns the three arrays; [`synthetic_view`] borrows them.
+/// Built by [`synthetic_map`]; [`synthetic_view`] borrows it as a `MapView`.
 pub struct SyntheticMap {
     pub side: u32,
     pub channels: u32,

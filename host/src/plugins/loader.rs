@@ -57,6 +57,21 @@ impl std::fmt::Debug for LoadedLibrary {
 /// Loads a plugin library file.
 pub fn load(path: &Path) -> Result<LoadedLibrary, LoadError> {
     let p = path.to_path_buf();
+    if !path.is_file() {
+        return Err(LoadError::NotALibrary {
+            path: p,
+            reason: if path.exists() {
+                "not a file".into()
+            } else {
+                "no such file".into()
+            },
+        });
+    }
+    // dlopen searches the library path for a name without a slash (`libx.so`)
+    // instead of opening the file in the working directory; an absolute path is
+    // always opened as given.
+    let abs = std::path::absolute(path).unwrap_or_else(|_| p.clone());
+    let path = abs.as_path();
     // Probe with libloading first so that "not a library" and "not a navlab plugin"
     // get messages of their own instead of abi_stable's generic ones.
     {
