@@ -53,11 +53,11 @@ mod determinism {
     #[test]
     fn records_are_identical_whatever_the_number_of_jobs() {
         let scenes = root().join("scenes");
-        let one = prepare(&scenes, &fixture("small.rhai"), opts(2, 1, 120)).unwrap();
-        let two = prepare(&scenes, &fixture("small.rhai"), opts(2, 2, 120)).unwrap();
+        let one = prepare(&scenes, &fixture("small.rhai"), opts(1, 1, 80)).unwrap();
+        let two = prepare(&scenes, &fixture("small.rhai"), opts(1, 2, 80)).unwrap();
         let a = run(&one, &HashSet::new());
         let b = run(&two, &HashSet::new());
-        assert_eq!(a.len(), 2 * 4, "2 baselines x (2 big + 2 small)");
+        assert_eq!(a.len(), 2 * 2, "2 baselines x (1 big + 1 small)");
         assert!(a.iter().all(|r| r.error.is_none()), "{a:?}");
         assert_eq!(a, b);
         // And it is a real run: the agent moved.

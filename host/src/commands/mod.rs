@@ -3,6 +3,7 @@
 
 pub mod episode;
 pub mod episodes;
+pub mod plugins;
 pub mod render;
 pub mod run;
 pub mod scenes;

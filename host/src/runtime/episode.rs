@@ -10,20 +10,21 @@
 use std::collections::VecDeque;
 use std::sync::Arc;
 
-use abi_stable::std_types::{RResult, RSlice, RString, RVec};
+use abi_stable::std_types::RResult;
 use navlab_plugin_api as api;
 use navlab_plugin_api::{ExplorationBox, MapperBox, PlannerBox};
 
 use super::baseline::BaselineSpec;
+use super::ffi_bridge;
 use crate::episodes::EpisodeSpec;
 use crate::eval::EpisodeRecord;
 use crate::plugins::Registry;
 use crate::scene::library::LoadedScene;
 use crate::scene::{ClassId, ClassTable};
 use crate::script::{Decision, DecisionState, GoalPolicy, MapSnapshot};
-use crate::sim::agent::{Action, AgentConfig};
+use crate::sim::agent::AgentConfig;
 use crate::sim::detector::Detector;
-use crate::sim::episode::{Observation, SimEpisode};
+use crate::sim::episode::SimEpisode;
 use crate::sim::render::Renderer;
 
 /// A scene with its renderer, shared by every worker.
@@ -103,41 +104,6 @@ fn ok<T>(r: RResult<T, api::PluginError>, what: &str) -> Result<T, String> {
     r.into_result().map_err(|e| format!("{what}: {e}"))
 }
 
-/// The FFI episode info for a goal.
-pub fn episode_info(inp: &EpisodeInputs<'_>) -> api::EpisodeInfo {
-    let cam = inp.ctx.renderer.camera();
-    api::EpisodeInfo {
-        classes: inp
-            .class_names
-            .iter()
-            .map(|s| RString::from(s.as_str()))
-            .collect::<RVec<_>>(),
-        class_groups: inp
-            .classes
-            .ids()
-            .map(|c| match inp.classes.group(c) {
-                crate::scene::Group::Big => 0u8,
-                crate::scene::Group::Small => 1,
-                crate::scene::Group::Context => 2,
-            })
-            .collect(),
-        goal_class: inp.goal.0,
-        camera: api::CameraInfo {
-            width: cam.width as u32,
-            height: cam.height as u32,
-            hfov_deg: cam.hfov_deg as f32,
-            height_m: cam.height_m as f32,
-            min_depth: cam.min_depth as f32,
-            max_depth: cam.max_depth as f32,
-        },
-        forward_step: inp.agent.forward_step as f32,
-        turn_deg: inp.agent.turn_deg as f32,
-        agent_radius: inp.agent.radius as f32,
-        max_steps: inp.agent.max_steps,
-        seed: inp.seed,
-    }
-}
-
 /// Runs one episode. `comps` is `None` when the components could not be built (the
 /// episode is then recorded as errored); after an error the caller should rebuild
 /// them, since a failed component may be in any state.
@@ -191,7 +157,7 @@ fn drive(
     sim: &mut SimEpisode<'_>,
     mut trace: Option<&mut Trace>,
 ) -> Result<(), String> {
-    let info = episode_info(inp);
+    let info = ffi_bridge::episode_info(inp.classes, inp.goal, inp.ctx.renderer.camera(), inp.agent, inp.seed);
     ok(c.mapper.reset(&info), "mapper reset")?;
     ok(c.exploration.reset(&info), "exploration reset")?;
     ok(c.planner.reset(&info), "planner reset")?;
@@ -200,14 +166,11 @@ fn drive(
     let mut last_action = api::Action::TurnLeft;
     let mut recent: VecDeque<(u16, f32, u32, u32)> = VecDeque::new();
     let mut shape: Option<(u32, u32, u32)> = None;
+    let mut dets: Vec<api::Detection> = Vec::new();
     while !sim.is_done() {
         let obs = sim.observe();
         let step = obs.step;
-        let pose = api::Pose2 {
-            x: obs.gps_compass.gps[0] as f32,
-            y: obs.gps_compass.gps[1] as f32,
-            yaw: obs.gps_compass.compass as f32,
-        };
+        let pose = ffi_bridge::pose(&obs.gps_compass);
         for d in &obs.detections.detections {
             recent.push_back((d.class.0, d.confidence, d.pixels, step));
             if recent.len() > 64 {
@@ -225,18 +188,7 @@ fn drive(
                 t.detections.push((step, d.class.0, d.confidence));
             }
         }
-        let dets: Vec<api::Detection> = obs
-            .detections
-            .detections
-            .iter()
-            .map(|d| api::Detection {
-                class: d.class.0,
-                confidence: d.confidence,
-                pixels: d.pixels,
-                bbox: d.bbox,
-            })
-            .collect();
-        let o = ffi_observation(&obs, &dets, pose);
+        let o = ffi_bridge::observation(&obs, &mut dets);
         ok(c.mapper.update(&o), "mapper update")?;
         let map = ok(c.mapper.map(), "mapper map")?;
         check_map(&map, &mut shape, inp.class_names.len())?;
@@ -343,12 +295,7 @@ fn drive(
             current = None;
         }
         last_action = action;
-        collided = sim.act(match action {
-            api::Action::Stop => Action::Stop,
-            api::Action::MoveForward => Action::MoveForward,
-            api::Action::TurnLeft => Action::TurnLeft,
-            api::Action::TurnRight => Action::TurnRight,
-        });
+        collided = sim.act(ffi_bridge::to_sim_action(action));
     }
     if let Some(t) = trace {
         let map = ok(c.mapper.map(), "mapper map")?;
@@ -369,24 +316,6 @@ fn drive(
         });
     }
     Ok(())
-}
-
-fn ffi_observation<'a>(
-    obs: &'a Observation<'a>,
-    dets: &'a [api::Detection],
-    pose: api::Pose2,
-) -> api::Observation<'a> {
-    api::Observation {
-        width: obs.frame.width as u32,
-        height: obs.frame.height as u32,
-        rgb: RSlice::from_slice(&obs.frame.rgb),
-        depth: RSlice::from_slice(&obs.frame.depth),
-        labels: RSlice::from_slice(&obs.detections.labels),
-        detections: RSlice::from_slice(dets),
-        pose,
-        goal_class: obs.goal.0,
-        step: obs.step,
-    }
 }
 
 /// The map contract (`plugin_api::Mapper`): consistent lengths, a fixed shape over

@@ -2,9 +2,11 @@
 //! runs across cores.
 //!
 //! * [`baseline`] — [`baseline::ExperimentSpec`] from `scripts/experiments/*.rhai`.
+//! * [`ffi_bridge`] — simulator data as plugin-API values (borrowed, no copy).
 //! * [`episode`] — one episode: simulator + components + goal script.
 //! * [`run`] — a whole run across cores, resumable.
 
 pub mod baseline;
 pub mod episode;
+pub mod ffi_bridge;
 pub mod run;
