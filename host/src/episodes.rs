@@ -49,10 +49,19 @@ impl EpisodeSet {
     /// Loads a set and checks every episode against its house: known house and goal
     /// class, a free start, and a recorded geodesic that still matches the house.
     pub fn load(path: &Path, lib: &SceneLibrary) -> Result<Self, SceneError> {
+        Self::load_with_scenes(path, lib).map(|(set, _)| set)
+    }
+
+    /// [`EpisodeSet::load`], also handing back the houses it loaded to check the
+    /// episodes (building a house's ground truth is the costly part of loading).
+    pub fn load_with_scenes(
+        path: &Path,
+        lib: &SceneLibrary,
+    ) -> Result<(Self, BTreeMap<String, LoadedScene>), SceneError> {
         let text = read(path)?;
         let set: EpisodeSet =
             toml::from_str(&text).map_err(|e| SceneError::from_toml(path, &text, e))?;
-        let mut scenes: BTreeMap<&str, LoadedScene> = BTreeMap::new();
+        let mut scenes: BTreeMap<String, LoadedScene> = BTreeMap::new();
         let mut ids = std::collections::HashSet::new();
         for ep in &set.episodes {
             if !ids.insert(ep.id.as_str()) {
@@ -65,13 +74,13 @@ impl EpisodeSet {
                 let s = lib
                     .load(&ep.scene)
                     .map_err(|e| SceneError::invalid(path, format!("episode `{}`: {e}", ep.id)))?;
-                scenes.insert(&ep.scene, s);
+                scenes.insert(ep.scene.clone(), s);
             }
             let scene = &scenes[ep.scene.as_str()];
             ep.check(scene, lib)
                 .map_err(|what| SceneError::invalid(path, what))?;
         }
-        Ok(set)
+        Ok((set, scenes))
     }
 
     pub fn save(&self, path: &Path) -> std::io::Result<()> {

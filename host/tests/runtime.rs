@@ -77,7 +77,9 @@ mod resume {
         let prep1 = prepare(&scenes, &fixture("small.rhai"), opts(1, 2, 60)).unwrap();
         let (mut log, prev) = RecordLog::open(&dir, false).unwrap();
         assert!(prev.is_empty());
-        prep1.run_all(&HashSet::new(), |r| Ok(log.append(r)?)).unwrap();
+        prep1
+            .run_all(&HashSet::new(), |r| Ok(log.append(r)?))
+            .unwrap();
         drop(log);
         // Simulate a kill in the middle of writing a line.
         let path = dir.join("episodes.jsonl");
@@ -126,27 +128,42 @@ mod bad_experiments {
     fn unknown_plugin_and_wrong_parameter_type_are_reported_together() {
         let e = error_of("missing_plugin.rhai");
         assert!(e.contains("missing_plugin.rhai"), "{e}");
-        assert!(e.contains("no mapper named `semantic_maper`") && e.contains("semantic_mapper"), "{e}");
-        assert!(e.contains("obstacle_dilation") && e.contains("integer"), "{e}");
+        assert!(
+            e.contains("no mapper named `semantic_maper`") && e.contains("semantic_mapper"),
+            "{e}"
+        );
+        assert!(
+            e.contains("obstacle_dilation") && e.contains("integer"),
+            "{e}"
+        );
     }
 
     #[test]
     fn missing_goal_script_names_the_field_and_the_known_ones() {
         let e = error_of("missing_script.rhai");
-        assert!(e.contains("baselines[0].goal_policy") && e.contains("does_not_exist.rhai"), "{e}");
+        assert!(
+            e.contains("baselines[0].goal_policy") && e.contains("does_not_exist.rhai"),
+            "{e}"
+        );
         assert!(e.contains("detected_or_frontier"), "{e}");
     }
 
     #[test]
     fn a_goal_script_without_decide_is_rejected() {
         let e = error_of("no_decide.rhai");
-        assert!(e.contains("no_decide.rhai") && e.contains("fn decide(state)"), "{e}");
+        assert!(
+            e.contains("no_decide.rhai") && e.contains("fn decide(state)"),
+            "{e}"
+        );
     }
 
     #[test]
     fn an_unknown_field_is_named() {
         let e = error_of("bad_field.rhai");
-        assert!(e.contains("bad_field.rhai") && e.contains("unknown field `baselines[0].decide_evry`"), "{e}");
+        assert!(
+            e.contains("bad_field.rhai") && e.contains("unknown field `baselines[0].decide_evry`"),
+            "{e}"
+        );
     }
 }
 
@@ -155,7 +172,12 @@ mod script_failures {
 
     #[test]
     fn a_runaway_or_failing_script_ends_only_its_episode() {
-        let prep = prepare(&root().join("scenes"), &fixture("faulty_scripts.rhai"), opts(1, 2, 40)).unwrap();
+        let prep = prepare(
+            &root().join("scenes"),
+            &fixture("faulty_scripts.rhai"),
+            opts(1, 2, 40),
+        )
+        .unwrap();
         let recs = run(&prep, &HashSet::new());
         assert_eq!(recs.len(), 3 * 2);
         for r in &recs {
@@ -163,7 +185,10 @@ mod script_failures {
                 "good" => assert!(r.error.is_none(), "{r:?}"),
                 "endless" => {
                     let e = r.error.as_deref().unwrap();
-                    assert!(e.contains("endless.rhai") && e.contains("too many operations"), "{e}");
+                    assert!(
+                        e.contains("endless.rhai") && e.contains("too many operations"),
+                        "{e}"
+                    );
                     assert!(!r.success);
                 }
                 "bad class" => {

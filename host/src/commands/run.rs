@@ -77,7 +77,7 @@ pub fn run(root: &Path, a: &RunArgs, plugin_dirs: &[PathBuf]) -> Result<()> {
         .chain(fresh)
         .filter(|r| wanted.contains(&r.episode))
         .collect();
-    records.sort_by(|x, y| x.key().cmp(&y.key()));
+    records.sort_by_key(|r| r.key());
     let names: Vec<String> = prep.exp.baselines.iter().map(|b| b.name.clone()).collect();
     let report = Report::build(&records, &names, a.bootstrap, prep.seed);
     let table = render_table(&report);

@@ -324,7 +324,7 @@ pub fn to_toml(m: &Map) -> Result<String, String> {
             to_toml_value(v).map_err(|e| format!("{k}: {e}"))?,
         );
     }
-    Ok(toml::to_string(&toml::Value::Table(table)).map_err(|e| e.to_string())?)
+    toml::to_string(&toml::Value::Table(table)).map_err(|e| e.to_string())
 }
 
 fn to_toml_value(v: &Dynamic) -> Result<toml::Value, String> {

@@ -62,6 +62,10 @@ impl Components {
     }
 }
 
+/// How far beyond the explored rows the goal script's map queries see, metres: a
+/// learned mapper may predict a little past what the camera saw.
+pub const SNAPSHOT_MARGIN_M: f32 = 3.0;
+
 /// What a traced episode keeps for pictures (see `navlab episode`).
 #[derive(Debug, Clone, Default)]
 pub struct Trace {
@@ -157,7 +161,13 @@ fn drive(
     sim: &mut SimEpisode<'_>,
     mut trace: Option<&mut Trace>,
 ) -> Result<(), String> {
-    let info = ffi_bridge::episode_info(inp.classes, inp.goal, inp.ctx.renderer.camera(), inp.agent, inp.seed);
+    let info = ffi_bridge::episode_info(
+        inp.classes,
+        inp.goal,
+        inp.ctx.renderer.camera(),
+        inp.agent,
+        inp.seed,
+    );
     ok(c.mapper.reset(&info), "mapper reset")?;
     ok(c.exploration.reset(&info), "exploration reset")?;
     ok(c.planner.reset(&info), "planner reset")?;
@@ -376,8 +386,25 @@ fn decision_state(
     reason: &str,
     current: Option<&Current>,
 ) -> DecisionState {
-    let explored = map.explored.iter().filter(|&&v| v >= 0.5).count();
-    let n = (map.width as usize * map.height as usize).max(1);
+    let w = map.width as usize;
+    let mut explored = 0;
+    let (mut top, mut bottom) = (usize::MAX, 0);
+    for (j, row) in map.explored.chunks(w.max(1)).enumerate() {
+        let c = row.iter().filter(|&&v| v >= 0.5).count();
+        if c > 0 {
+            explored += c;
+            top = top.min(j);
+            bottom = j;
+        }
+    }
+    let n = (w * map.height as usize).max(1);
+    // Map queries see semantic values within SNAPSHOT_MARGIN_M of the explored rows.
+    let margin = (SNAPSHOT_MARGIN_M / map.resolution).ceil() as usize;
+    let rows = if top == usize::MAX {
+        0..0
+    } else {
+        top.saturating_sub(margin)..bottom + 1 + margin
+    };
     DecisionState {
         goal: inp.spec.goal.clone(),
         goal_class: inp.goal.0 as i64,
@@ -403,6 +430,7 @@ fn decision_state(
             map.origin,
             map.channels as usize,
             map.semantic.as_slice(),
+            rows,
         )),
         params: inp.baseline.goal_params.clone(),
     }

@@ -111,7 +111,7 @@ pub fn prepare(scenes_root: &Path, experiment: &Path, opts: RunOptions) -> Resul
             set_path.display()
         );
     }
-    let set = EpisodeSet::load(&set_path, &lib)?;
+    let (set, mut loaded) = EpisodeSet::load_with_scenes(&set_path, &lib)?;
     let episodes = select(&set.episodes, opts.episodes_per_group);
     opts.camera.validate()?;
     opts.agent.validate().map_err(anyhow::Error::msg)?;
@@ -147,8 +147,11 @@ pub fn prepare(scenes_root: &Path, experiment: &Path, opts: RunOptions) -> Resul
     let mut contexts = BTreeMap::new();
     for e in &episodes {
         if !contexts.contains_key(&e.scene) {
-            let scene = lib.load(&e.scene)?;
-            let renderer = Renderer::new(&scene.solids, &lib.classes, opts.camera.clone())?;
+            let scene = match loaded.remove(&e.scene) {
+                Some(s) => s,
+                None => lib.load(&e.scene)?,
+            };
+            let renderer = Renderer::new(&scene.solids, &lib.classes, opts.camera)?;
             contexts.insert(e.scene.clone(), SceneContext { scene, renderer });
         }
     }
@@ -296,7 +299,7 @@ impl Progress {
             }
             None => {
                 let every = (self.total / 20).max(1);
-                if k % every == 0 || k == self.total || rec.error.is_some() {
+                if k.is_multiple_of(every) || k == self.total || rec.error.is_some() {
                     eprintln!(
                         "[{k}/{}] {:.0}s  {} {}: success {} spl {:.2}{}",
                         self.total,

@@ -50,7 +50,9 @@ pub struct MapSnapshot {
 }
 
 impl MapSnapshot {
-    /// Snapshots `semantic` (`channels × height × width`).
+    /// Snapshots `semantic` (`channels × height × width`) within the rows
+    /// `rows` (the explored area plus a margin, so that a snapshot costs what
+    /// the agent has seen rather than the whole map).
     pub fn sparse(
         width: u32,
         height: u32,
@@ -58,18 +60,33 @@ impl MapSnapshot {
         origin: [f32; 2],
         channels: usize,
         semantic: &[f32],
+        rows: std::ops::Range<usize>,
     ) -> Self {
-        let n = width as usize * height as usize;
+        let (w, n) = (width as usize, width as usize * height as usize);
+        let rows = rows.start.min(height as usize)..rows.end.min(height as usize);
         let channels = (0..channels)
             .map(|c| {
-                semantic
-                    .get(c * n..(c + 1) * n)
-                    .unwrap_or(&[])
-                    .iter()
+                let Some(ch) = semantic.get(c * n..(c + 1) * n) else {
+                    return Vec::new();
+                };
+                let base = rows.start * w;
+                let mut out = Vec::new();
+                // Maps are mostly zero: skip zero blocks with a test the compiler
+                // vectorises, look at single cells only in blocks with something.
+                for (b, block) in ch[base..rows.end.max(rows.start) * w]
+                    .chunks(64)
                     .enumerate()
-                    .filter(|(_, &v)| v > 0.0)
-                    .map(|(k, &v)| (k as u32, v))
-                    .collect()
+                {
+                    if block.iter().fold(0.0f32, |m, &v| m.max(v)) <= 0.0 {
+                        continue;
+                    }
+                    for (o, &v) in block.iter().enumerate() {
+                        if v > 0.0 {
+                            out.push(((base + b * 64 + o) as u32, v));
+                        }
+                    }
+                }
+                out
             })
             .collect();
         MapSnapshot {
@@ -457,7 +474,15 @@ mod tests {
             frontiers: vec![([1.0, 2.0], 12, 3.5), ([-1.0, 0.5], 40, 5.0)],
             detections: vec![],
             class_names: Arc::new(names),
-            map: Arc::new(MapSnapshot::sparse(10, 10, 0.5, [-2.5, -2.5], 2, &sem)),
+            map: Arc::new(MapSnapshot::sparse(
+                10,
+                10,
+                0.5,
+                [-2.5, -2.5],
+                2,
+                &sem,
+                0..10,
+            )),
             params: Map::new(),
         }
     }

@@ -115,9 +115,6 @@ pub struct FmmPlanner {
     passable: Vec<bool>,
     seeds: Vec<(usize, f32)>,
     agent_radius: f32,
-    /// Width of the map of the current call.
-    map_width: usize,
-    offsets_seed: Vec<(usize, f32)>,
     forward_step: f32,
     /// Consecutive calls with no clear step closer to the goal.
     stuck: u32,
@@ -140,8 +137,6 @@ impl Component for FmmPlanner {
             passable: Vec::new(),
             seeds: Vec::new(),
             agent_radius: 0.18,
-            map_width: 0,
-            offsets_seed: Vec::new(),
             forward_step: 0.25,
             stuck: 0,
         })
@@ -173,7 +168,6 @@ impl Planner for FmmPlanner {
                 map.explored.len()
             )));
         }
-        self.map_width = w;
         if self.collisions.len() != n {
             self.collisions = vec![false; n];
         }
@@ -211,65 +205,77 @@ impl Planner for FmmPlanner {
         extra.push(ac);
         let win = grow_window(known, self.params.window_margin as usize, &extra, w, h);
 
-        // Obstacles (map + collision marks), dilated, within the window.
+        // Everything below works on the window only, in local row-major arrays of
+        // ww × wh cells, so that a step costs what the agent has seen, not the map.
+        let (i0, j0) = (win[0], win[1]);
+        let (ww, wh) = (win[2] - win[0], win[3] - win[1]);
+        let nl = ww * wh;
+        let local = |i: usize, j: usize| (j - j0) * ww + (i - i0);
+        // Obstacles (map + collision marks), dilated.
         self.raw.clear();
-        self.raw.resize(n, false);
+        self.raw.resize(nl, false);
+        for j in win[1]..win[3] {
+            for i in win[0]..win[2] {
+                let k = j * w + i;
+                self.raw[local(i, j)] = obstacle[k] >= 0.5 || self.collisions[k];
+            }
+        }
         self.blocked.clear();
-        self.blocked.resize(n, false);
-        for j in win[1]..win[3] {
-            for i in win[0]..win[2] {
-                let k = j * w + i;
-                self.raw[k] = obstacle[k] >= 0.5 || self.collisions[k];
-            }
-        }
-        dilate_into(&self.raw, w, win, &self.offsets, &mut self.blocked);
+        self.blocked.resize(nl, false);
+        dilate_into(
+            &self.raw,
+            ww,
+            [0, 0, ww, wh],
+            &self.offsets,
+            &mut self.blocked,
+        );
         self.passable.clear();
-        self.passable.resize(n, false);
-        for j in win[1]..win[3] {
-            for i in win[0]..win[2] {
-                let k = j * w + i;
-                self.passable[k] = !self.blocked[k];
-            }
-        }
+        self.passable.extend(self.blocked.iter().map(|&b| !b));
         // The agent's own disc is passable unless an obstacle is really there.
         let ar = (self.agent_radius / res).ceil() as i64;
-        self.for_disc(ac, ar, win, |k, s| {
-            if !s.raw[k] {
-                s.passable[k] = true;
+        for k in disc_cells(ac, ar, win) {
+            if !self.raw[k] {
+                self.passable[k] = true;
             }
-        });
+        }
         self.seeds.clear();
         if goal.stop_on_arrival {
             // Goal objects stand on or in furniture that is obstacle. Every cell within
             // goal_radius of a goal cell that is not itself an obstacle is a seed
-            // carrying its straight-line distance to the nearest goal cell (reaching
-            // over the table), and passable even inside the dilation band.
+            // carrying its straight-line distance to the goal cell (reaching over the
+            // table), and passable even inside the dilation band.
             let gr = (self.params.goal_radius as f32 / res).round() as i64;
-            self.offsets_seed.clear();
             for &g in &goals {
-                self.for_disc(g, gr, win, |k, s| {
-                    if !s.raw[k] {
-                        s.passable[k] = true;
-                        let (i, j) = ((k % s.map_width) as f32, (k / s.map_width) as f32);
+                for k in disc_cells(g, gr, win) {
+                    if !self.raw[k] {
+                        self.passable[k] = true;
+                        let (li, lj) = ((k % ww + i0) as f32, (k / ww + j0) as f32);
                         let e =
-                            ((i - g[0] as f32).powi(2) + (j - g[1] as f32).powi(2)).sqrt() * res;
-                        s.offsets_seed.push((k, e));
+                            ((li - g[0] as f32).powi(2) + (lj - g[1] as f32).powi(2)).sqrt() * res;
+                        self.seeds.push((k, e));
                     }
-                });
+                }
             }
-            self.seeds.append(&mut self.offsets_seed);
         } else {
             for &g in &goals {
-                let k = g[1] as usize * w + g[0] as usize;
+                let k = local(g[0] as usize, g[1] as usize);
                 self.passable[k] = true;
                 self.seeds.push((k, 0.0));
             }
         }
+        let a = local(ac[0] as usize, ac[1] as usize);
         let field = self
             .fmm
-            .solve(&self.passable, w, h, res, &self.seeds)
+            .solve_near(
+                &self.passable,
+                ww,
+                wh,
+                res,
+                &self.seeds,
+                a,
+                self.forward_step + 2.0 * res,
+            )
             .map_err(|e| PluginError::failed(e.to_string()))?;
-        let a = ac[1] as usize * w + ac[0] as usize;
         let d_agent = field[a];
         if !d_agent.is_finite() {
             return Ok(Plan {
@@ -310,7 +316,11 @@ impl Planner for FmmPlanner {
             let Some(ec) = map.cell(end[0], end[1]) else {
                 continue;
             };
-            let v = field[map.index(ec[0], ec[1])];
+            let (ei, ej) = (ec[0] as usize, ec[1] as usize);
+            if ei < win[0] || ej < win[1] || ei >= win[2] || ej >= win[3] {
+                continue;
+            }
+            let v = field[local(ei, ej)];
             if !v.is_finite() || v >= d_agent - 1e-3 {
                 continue;
             }
@@ -364,32 +374,6 @@ impl Planner for FmmPlanner {
 }
 
 impl FmmPlanner {
-    fn for_disc(
-        &mut self,
-        c: [u32; 2],
-        r: i64,
-        win: [usize; 4],
-        mut f: impl FnMut(usize, &mut Self),
-    ) {
-        for dj in -r..=r {
-            for di in -r..=r {
-                if di * di + dj * dj > r * r {
-                    continue;
-                }
-                let (i, j) = (c[0] as i64 + di, c[1] as i64 + dj);
-                if i < win[0] as i64
-                    || j < win[1] as i64
-                    || i >= win[2] as i64
-                    || j >= win[3] as i64
-                {
-                    continue;
-                }
-                let k = j as usize * self.map_width + i as usize;
-                f(k, self);
-            }
-        }
-    }
-
     fn mark_collision(&mut self, map: &MapView<'_>, agent: &AgentState) {
         let (s, c) = agent.pose.yaw.sin_cos();
         let ahead = self.agent_radius + map.resolution;
@@ -404,6 +388,23 @@ impl FmmPlanner {
             }
         }
     }
+}
+
+/// Local (window) indices of the cells of a disc of `r` cells around `c`, clipped
+/// to the window `win` = [i0, j0, i1, j1).
+fn disc_cells(c: [u32; 2], r: i64, win: [usize; 4]) -> impl Iterator<Item = usize> {
+    let ww = (win[2] - win[0]) as i64;
+    (-r..=r)
+        .flat_map(move |dj| (-r..=r).map(move |di| (di, dj)))
+        .filter_map(move |(di, dj)| {
+            let (i, j) = (c[0] as i64 + di, c[1] as i64 + dj);
+            let inside = di * di + dj * dj <= r * r
+                && i >= win[0] as i64
+                && j >= win[1] as i64
+                && i < win[2] as i64
+                && j < win[3] as i64;
+            inside.then(|| ((j - win[1] as i64) * ww + (i - win[0] as i64)) as usize)
+        })
 }
 
 /// Whether the agent's disc (radius `r`), swept `len` metres along `dir` from `p`,
@@ -463,4 +464,135 @@ export_plugin! {
     mappers: [],
     explorations: [],
     planners: [FmmPlanner],
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use navlab_plugin_api::abi_stable::std_types::{RSlice, RVec};
+    use navlab_plugin_api::{CameraInfo, Pose2};
+
+    fn info() -> EpisodeInfo {
+        EpisodeInfo {
+            classes: RVec::new(),
+            class_groups: RVec::new(),
+            goal_class: 0,
+            camera: CameraInfo {
+                width: 160,
+                height: 120,
+                hfov_deg: 79.0,
+                height_m: 0.88,
+                min_depth: 0.5,
+                max_depth: 5.0,
+            },
+            forward_step: 0.25,
+            turn_deg: 30.0,
+            agent_radius: 0.18,
+            max_steps: 500,
+            seed: 0,
+        }
+    }
+
+    /// A 100×100 map at 5 cm, all explored; `wall` cells are obstacles.
+    fn map(wall: &dyn Fn(usize, usize) -> bool) -> (Vec<f32>, Vec<f32>) {
+        let n = 100;
+        let obstacle = (0..n * n)
+            .map(|k| if wall(k % n, k / n) { 1.0 } else { 0.0 })
+            .collect();
+        (obstacle, vec![1.0; n * n])
+    }
+
+    fn view<'a>(o: &'a [f32], e: &'a [f32]) -> MapView<'a> {
+        MapView {
+            width: 100,
+            height: 100,
+            channels: 0,
+            resolution: 0.05,
+            origin: [0.0, 0.0],
+            obstacle: RSlice::from_slice(o),
+            explored: RSlice::from_slice(e),
+            semantic: RSlice::from_slice(&[]),
+        }
+    }
+
+    fn agent(x: f32, y: f32, yaw: f32) -> AgentState {
+        AgentState {
+            pose: Pose2 { x, y, yaw },
+            step: 0,
+            collided: false,
+            last_action: Action::TurnLeft,
+        }
+    }
+
+    fn planner() -> FmmPlanner {
+        let mut p = FmmPlanner::new(PlannerParams::default()).unwrap();
+        p.reset(&info()).unwrap();
+        p
+    }
+
+    #[test]
+    fn drives_toward_a_goal_ahead_and_turns_toward_one_behind() {
+        let (o, e) = map(&|_, _| false);
+        let mut p = planner();
+        let goal = Goal {
+            cells: vec![[80, 50]].into(),
+            stop_on_arrival: true,
+        };
+        let plan = p.plan(&view(&o, &e), &agent(1.0, 2.5, 0.0), &goal).unwrap();
+        assert_eq!(
+            (plan.action, plan.status),
+            (Action::MoveForward, PlanStatus::Planning)
+        );
+        // Facing +y with the goal along +x: the goal is to the right.
+        let plan = p
+            .plan(
+                &view(&o, &e),
+                &agent(1.0, 2.5, std::f32::consts::FRAC_PI_2),
+                &goal,
+            )
+            .unwrap();
+        assert_eq!(plan.action, Action::TurnRight);
+        // Within stop_distance of the goal: STOP, reached.
+        let plan = p
+            .plan(&view(&o, &e), &agent(3.75, 2.5, 0.0), &goal)
+            .unwrap();
+        assert_eq!(
+            (plan.action, plan.status),
+            (Action::Stop, PlanStatus::Reached)
+        );
+    }
+
+    #[test]
+    fn goes_around_a_wall_not_into_it_and_reports_unreachable_goals() {
+        // A wall at x = 2.5 m from y = 0 to 4 m, open above y = 4 m.
+        let (o, e) = map(&|i, j| i == 50 && j < 80);
+        let mut p = planner();
+        let goal = Goal {
+            cells: vec![[80, 20]].into(),
+            stop_on_arrival: false,
+        };
+        // 0.3 m in front of the wall, facing it: forward would touch it.
+        let plan = p.plan(&view(&o, &e), &agent(2.2, 1.0, 0.0), &goal).unwrap();
+        assert_ne!(plan.action, Action::MoveForward);
+        assert_eq!(plan.status, PlanStatus::Planning);
+        // A goal enclosed by obstacles is unreachable.
+        let (o, e) = map(&|i, j| {
+            (i == 70 || i == 90) && (10..=30).contains(&j)
+                || (j == 10 || j == 30) && (70..=90).contains(&i)
+        });
+        let plan = p.plan(&view(&o, &e), &agent(1.0, 1.0, 0.0), &goal).unwrap();
+        assert_eq!(plan.status, PlanStatus::Unreachable);
+    }
+
+    #[test]
+    fn parameters_are_checked() {
+        let e =
+            navlab_plugin_api::parse_params::<PlannerParams>("fmm_planner", "stop_distance = -1.0")
+                .unwrap_err();
+        assert!(e.message.contains("stop_distance"), "{e}");
+        let e =
+            navlab_plugin_api::parse_params::<PlannerParams>("fmm_planner", "stop_distanse = 1.0")
+                .unwrap_err();
+        assert!(e.message.contains("stop_distanse"), "{e}");
+    }
 }

@@ -5,11 +5,14 @@
 //! regions and regions smaller than `min_size` cells are dropped. Each region is
 //! reported with its geodesic distance from the agent, computed by fast marching
 //! over the known-free cells, nearest first; unreachable regions are dropped.
+//! Only the `max_proposals` nearest usable regions are reported: the distance
+//! field is marched only as far as they are (cells are accepted in increasing
+//! distance), which is what keeps a proposal cheap on a large map.
 //! Regions the host gave up on (`reject`) are blacklisted for the episode: any
 //! later region whose target lies within `blacklist_radius` of a rejected one is
 //! not proposed again.
 
-use nav_common::fmm::Fmm;
+use nav_common::fmm::{Fmm, Order};
 use nav_common::frontier::FrontierExtractor;
 use nav_common::morph::{dilate_into, disc_offsets};
 use navlab_plugin_api::abi_stable::std_types::RVec;
@@ -41,7 +44,7 @@ impl Default for FrontierParams {
             min_size: 8,
             obstacle_dilation: 4,
             blacklist_radius: 0.5,
-            max_proposals: 32,
+            max_proposals: 8,
             min_distance: 0.5,
         }
     }
@@ -102,6 +105,8 @@ pub struct FrontierExploration {
     passable: Vec<bool>,
     blocked: Vec<bool>,
     raw: Vec<bool>,
+    blocked_f: Vec<f32>,
+    region_of: Vec<u32>,
     offsets: Vec<(i32, i32)>,
     blacklist: Vec<[f32; 2]>,
     /// Origin and resolution of the last map proposed on.
@@ -118,10 +123,14 @@ impl Component for FrontierExploration {
             offsets: disc_offsets(params.obstacle_dilation as i32),
             params,
             extractor: FrontierExtractor::default(),
-            fmm: Fmm::new(),
+            // First order: frontier ranking needs no sub-cell accuracy, and it is
+            // about twice as cheap per cell.
+            fmm: Fmm::with_order(Order::First),
             passable: Vec::new(),
             blocked: Vec::new(),
             raw: Vec::new(),
+            blocked_f: Vec::new(),
+            region_of: Vec::new(),
             blacklist: Vec::new(),
             last_geom: [0.0, 0.0, 1.0],
         })
@@ -177,47 +186,82 @@ impl ExplorationPolicy for FrontierExploration {
             }
         }
         let start = agent_cell[1] as usize * w + agent_cell[0] as usize;
-        let dist = self
-            .fmm
-            .solve(&self.passable, w, h, map.resolution, &[(start, 0.0)])
-            .map_err(|e| PluginError::failed(e.to_string()))?;
         // Frontier regions over the dilated map, so that targets are cells the agent
         // can stand on.
-        let blocked_f: Vec<f32> = self
-            .blocked
-            .iter()
-            .map(|&b| if b { 1.0 } else { 0.0 })
-            .collect();
+        self.blocked_f.clear();
+        self.blocked_f
+            .extend(self.blocked.iter().map(|&b| if b { 1.0f32 } else { 0.0 }));
         let regions = self.extractor.extract(
             w,
             h,
-            &blocked_f,
+            &self.blocked_f,
             explored,
             self.params.min_size as usize,
-            Some(dist),
+            None,
         );
+        // Which region each frontier cell belongs to.
+        self.region_of.clear();
+        self.region_of.resize(n, u32::MAX);
+        for (r, reg) in regions.iter().enumerate() {
+            for &k in &reg.cells {
+                self.region_of[k as usize] = r as u32;
+            }
+        }
+        // Geodesic distances from the agent, marching only until the nearest
+        // `max_proposals` usable regions have been reached (cells are accepted in
+        // increasing distance, so the first usable cell of a region is its target).
         let br2 = (self.params.blacklist_radius as f32).powi(2);
+        let blacklisted = |k: usize| {
+            let c = map.center([(k % w) as u32, (k / w) as u32]);
+            self.blacklist
+                .iter()
+                .any(|b| (b[0] - c[0]).powi(2) + (b[1] - c[1]).powi(2) <= br2)
+        };
+        let mut target: Vec<Option<(u32, f32)>> = vec![None; regions.len()];
+        let mut reached = 0usize;
+        let want = (self.params.max_proposals as usize).min(regions.len());
+        let min_d = self.params.min_distance as f32;
+        if want > 0 {
+            let region_of = &self.region_of;
+            self.fmm
+                .solve_until(
+                    &self.passable,
+                    w,
+                    h,
+                    map.resolution,
+                    &[(start, 0.0)],
+                    &mut |k, d| {
+                        if reached >= want {
+                            return true;
+                        }
+                        let r = region_of[k];
+                        if r != u32::MAX
+                            && d >= min_d
+                            && target[r as usize].is_none()
+                            && !blacklisted(k)
+                        {
+                            target[r as usize] = Some((k as u32, d));
+                            reached += 1;
+                        }
+                        false
+                    },
+                )
+                .map_err(|e| PluginError::failed(e.to_string()))?;
+        }
         let mut out: Vec<Frontier> = regions
-            .into_iter()
-            .filter(|r| r.distance.is_finite() && r.distance as f64 >= self.params.min_distance)
-            .map(|r| {
-                let t = [r.target % w as u32, r.target / w as u32];
-                Frontier {
+            .iter()
+            .zip(&target)
+            .filter_map(|(r, t)| {
+                let (k, d) = (*t)?;
+                Some(Frontier {
                     centroid: [
                         map.origin[0] + (r.centroid[0] + 0.5) * map.resolution,
                         map.origin[1] + (r.centroid[1] + 0.5) * map.resolution,
                     ],
-                    target: t,
+                    target: [k % w as u32, k / w as u32],
                     size: r.cells.len() as u32,
-                    distance: r.distance,
-                }
-            })
-            .filter(|f| {
-                let c = map.center(f.target);
-                !self
-                    .blacklist
-                    .iter()
-                    .any(|b| (b[0] - c[0]).powi(2) + (b[1] - c[1]).powi(2) <= br2)
+                    distance: d,
+                })
             })
             .collect();
         out.sort_by(|a, b| {
@@ -225,7 +269,6 @@ impl ExplorationPolicy for FrontierExploration {
                 .total_cmp(&b.distance)
                 .then(a.target.cmp(&b.target))
         });
-        out.truncate(self.params.max_proposals as usize);
         Ok(out.into())
     }
 

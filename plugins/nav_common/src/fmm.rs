@@ -126,6 +126,58 @@ impl Fmm {
         cell_size: f32,
         seeds: &[(usize, f32)],
     ) -> Result<&[f32], FmmError> {
+        self.solve_impl(passable, width, height, cell_size, seeds, &mut |_, _| false)
+    }
+
+    /// Like [`Fmm::solve`], but stops marching once every cell closer than
+    /// `T(target) + margin` is accepted: what a planner needs to pick a step from
+    /// `target` (the agent's cell), at a cost that grows with the distance to the
+    /// goal rather than with the map. Cells within that bound are exact (as
+    /// `solve` would give them); farther cells hold an upper bound or infinity.
+    #[allow(clippy::too_many_arguments)] // solve's arguments plus the stop rule
+    pub fn solve_near(
+        &mut self,
+        passable: &[bool],
+        width: usize,
+        height: usize,
+        cell_size: f32,
+        seeds: &[(usize, f32)],
+        target: usize,
+        margin: f32,
+    ) -> Result<&[f32], FmmError> {
+        let mut limit = f32::INFINITY;
+        self.solve_impl(passable, width, height, cell_size, seeds, &mut |k, v| {
+            if k == target {
+                limit = v + margin.max(0.0);
+            }
+            v > limit
+        })
+    }
+
+    /// Like [`Fmm::solve`], but calls `stop(index, value)` for every cell as it is
+    /// accepted (in increasing value) and stops marching when it returns true. Cells
+    /// accepted before that are exact; the others hold an upper bound or infinity.
+    pub fn solve_until(
+        &mut self,
+        passable: &[bool],
+        width: usize,
+        height: usize,
+        cell_size: f32,
+        seeds: &[(usize, f32)],
+        stop: &mut dyn FnMut(usize, f32) -> bool,
+    ) -> Result<&[f32], FmmError> {
+        self.solve_impl(passable, width, height, cell_size, seeds, stop)
+    }
+
+    fn solve_impl(
+        &mut self,
+        passable: &[bool],
+        width: usize,
+        height: usize,
+        cell_size: f32,
+        seeds: &[(usize, f32)],
+        stop: &mut dyn FnMut(usize, f32) -> bool,
+    ) -> Result<&[f32], FmmError> {
         let n = width
             .checked_mul(height)
             .ok_or(FmmError::TooLarge { width, height })?;
@@ -187,6 +239,11 @@ impl Fmm {
             let k = (item & 0xffff_ffff) as usize;
             if self.state[k] == KNOWN {
                 continue;
+            }
+            // Unpadded index of the cell, for the caller's stop rule.
+            let (pj, pi) = (k / pw, k % pw);
+            if stop((pj - PAD) * width + (pi - PAD), self.dist[k]) {
+                break;
             }
             self.state[k] = KNOWN;
             for nk in [k - 1, k + 1, k - pw, k + pw] {
@@ -522,5 +579,33 @@ mod tests {
         for w in vals.windows(2) {
             assert!(key(w[0], 5) <= key(w[1], 5), "{} {}", w[0], w[1]);
         }
+    }
+
+    /// `solve_near` agrees with `solve` on every cell within the bound.
+    #[test]
+    fn solve_near_is_exact_within_its_bound() {
+        let (w, h) = (60usize, 40usize);
+        let mut passable = vec![true; w * h];
+        for j in 5..35 {
+            passable[j * w + 30] = false; // a wall with gaps at both ends
+        }
+        let seeds = [(20 * w + 50, 0.0f32)];
+        let full = distance_field(&passable, w, h, 0.05, &seeds).unwrap();
+        let target = 20 * w + 5;
+        let mut fmm = Fmm::new();
+        let near = fmm
+            .solve_near(&passable, w, h, 0.05, &seeds, target, 0.3)
+            .unwrap();
+        let bound = full[target] + 0.3;
+        let mut exact = 0;
+        for k in 0..w * h {
+            if full[k] <= bound {
+                assert_eq!(near[k], full[k], "cell {k}");
+                exact += 1;
+            } else {
+                assert!(near[k] >= full[k] || near[k].is_infinite(), "cell {k}");
+            }
+        }
+        assert!(exact > 100);
     }
 }
