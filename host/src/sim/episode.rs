@@ -197,3 +197,84 @@ impl<'s> SimEpisode<'s> {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::scene::library::SceneLibrary;
+    use crate::scene::Group;
+    use crate::sim::camera::CameraConfig;
+    use std::path::Path;
+
+    /// The same scene, seed and actions give byte-identical observations (RGB,
+    /// depth, instances, detector labels and detections, GPS + compass) and the same
+    /// result; another seed changes the detector's draws.
+    #[test]
+    fn same_scene_seed_and_actions_give_identical_observations() {
+        let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../scenes");
+        let lib = SceneLibrary::open(&root).unwrap();
+        let scene = lib.load("train_00").unwrap();
+        let renderer = Renderer::new(&scene.solids, &lib.classes, CameraConfig::default()).unwrap();
+        let detector = Detector::new(lib.detector.clone(), &lib.classes).unwrap();
+        let goal = lib.classes.id("chair").unwrap();
+        let (i, j) = scene
+            .trav
+            .geom
+            .cell_of_index(scene.trav.free.iter().position(|&f| f).unwrap());
+        let start = scene.trav.geom.center(i, j);
+        let spec = EpisodeSpec {
+            id: "t".into(),
+            scene: "train_00".into(),
+            goal: "chair".into(),
+            group: Group::Big,
+            start,
+            start_yaw: 30.0,
+            geodesic: 0.0,
+        };
+        let actions = [
+            Action::TurnLeft,
+            Action::MoveForward,
+            Action::TurnLeft,
+            Action::MoveForward,
+            Action::TurnRight,
+        ];
+        let cfg = AgentConfig {
+            gps_noise_std: 0.05,
+            ..AgentConfig::default()
+        };
+        let record = |seed: u64| {
+            let mut ep =
+                SimEpisode::new(&scene, &renderer, &detector, cfg.clone(), &spec, goal, seed);
+            let mut frames = Vec::new();
+            for a in actions.iter().cycle().take(40) {
+                let o = ep.observe();
+                frames.push((
+                    o.frame.rgb.clone(),
+                    o.frame
+                        .depth
+                        .iter()
+                        .map(|d| d.to_bits())
+                        .collect::<Vec<_>>(),
+                    o.frame.instance.clone(),
+                    o.detections.clone(),
+                    o.gps_compass,
+                ));
+                ep.act(*a);
+            }
+            (frames, ep.result())
+        };
+        let (a, ra) = record(11);
+        let (b, rb) = record(11);
+        assert!(a == b, "observations differ between identical runs");
+        assert_eq!(ra, rb);
+        let (c, _) = record(12);
+        assert!(
+            a.iter().zip(&c).any(|(x, y)| x.3 != y.3 || x.4 != y.4),
+            "the seed must matter"
+        );
+        assert!(
+            a.iter().zip(&c).all(|(x, y)| x.0 == y.0),
+            "rendering does not depend on the seed"
+        );
+    }
+}
