@@ -62,10 +62,6 @@ impl Components {
     }
 }
 
-/// How far beyond the explored rows the goal script's map queries see, metres: a
-/// learned mapper may predict a little past what the camera saw.
-pub const SNAPSHOT_MARGIN_M: f32 = 3.0;
-
 /// What a traced episode keeps for pictures (see `navlab episode`).
 #[derive(Debug, Clone, Default)]
 pub struct Trace {
@@ -217,16 +213,29 @@ fn drive(
         for _attempt in 0..3 {
             if let Some(why) = reason.take() {
                 let frontiers = ok(c.exploration.propose(&map, &agent), "exploration propose")?;
-                let state = decision_state(
-                    inp,
-                    &map,
-                    &agent,
-                    &frontiers,
-                    &recent,
-                    why,
-                    current.as_ref(),
-                );
-                let d = inp.policy.decide(state).map_err(|e| e.to_string())?;
+                // The script reads the mapper's map in place, for this call only.
+                let d = MapSnapshot::scoped(
+                    map.width,
+                    map.height,
+                    map.resolution,
+                    map.origin,
+                    map.channels as usize,
+                    map.semantic.as_slice(),
+                    |snap| {
+                        let state = decision_state(
+                            inp,
+                            &map,
+                            &agent,
+                            &frontiers,
+                            &recent,
+                            why,
+                            current.as_ref(),
+                            snap,
+                        );
+                        inp.policy.decide(state)
+                    },
+                )
+                .map_err(|e| e.to_string())?;
                 let next = match &d {
                     Decision::Stop => None,
                     Decision::LookAround => None,
@@ -377,6 +386,7 @@ fn check_map(
     Ok(())
 }
 
+#[allow(clippy::too_many_arguments)] // one field of the state each
 fn decision_state(
     inp: &EpisodeInputs<'_>,
     map: &api::MapView<'_>,
@@ -385,26 +395,13 @@ fn decision_state(
     recent: &VecDeque<(u16, f32, u32, u32)>,
     reason: &str,
     current: Option<&Current>,
+    snap: Arc<MapSnapshot>,
 ) -> DecisionState {
-    let w = map.width as usize;
-    let mut explored = 0;
-    let (mut top, mut bottom) = (usize::MAX, 0);
-    for (j, row) in map.explored.chunks(w.max(1)).enumerate() {
-        let c = row.iter().filter(|&&v| v >= 0.5).count();
-        if c > 0 {
-            explored += c;
-            top = top.min(j);
-            bottom = j;
-        }
-    }
-    let n = (w * map.height as usize).max(1);
-    // Map queries see semantic values within SNAPSHOT_MARGIN_M of the explored rows.
-    let margin = (SNAPSHOT_MARGIN_M / map.resolution).ceil() as usize;
-    let rows = if top == usize::MAX {
-        0..0
-    } else {
-        top.saturating_sub(margin)..bottom + 1 + margin
-    };
+    let explored = map
+        .explored
+        .iter()
+        .fold(0usize, |c, &v| c + (v >= 0.5) as usize);
+    let n = (map.width as usize * map.height as usize).max(1);
     DecisionState {
         goal: inp.spec.goal.clone(),
         goal_class: inp.goal.0 as i64,
@@ -423,15 +420,7 @@ fn decision_state(
             .collect(),
         detections: recent.iter().copied().collect(),
         class_names: inp.class_names.clone(),
-        map: Arc::new(MapSnapshot::sparse(
-            map.width,
-            map.height,
-            map.resolution,
-            map.origin,
-            map.channels as usize,
-            map.semantic.as_slice(),
-            rows,
-        )),
+        map: snap,
         params: inp.baseline.goal_params.clone(),
     }
 }

@@ -21,7 +21,7 @@
 //! `prob_at(class, x, y)`, `max_prob(class)`.
 
 use std::path::{Path, PathBuf};
-use std::sync::Arc;
+use std::sync::{Arc, Mutex};
 
 use rhai::{Array, Dynamic, Engine, Map, Scope, AST};
 
@@ -37,76 +37,164 @@ pub enum Decision {
     LookAround,
 }
 
-/// The semantic channels of a map at decision time, stored sparsely (only cells
-/// above zero) so that a snapshot costs what the map holds, not its size.
-#[derive(Debug, Clone, Default)]
+/// The semantic channels of the mapper's map, as the goal script reads them.
+///
+/// Nothing is copied up front: a channel is read (and kept, sparsely: only cells
+/// above zero) the first time a query asks for it, so a decision costs the channels
+/// the script uses, not the map's size. The map itself stays with the mapper;
+/// [`MapSnapshot::scoped`] lends it for the duration of one `decide` call only, and
+/// a query after that finds it gone (an error, never a dangling read).
+#[derive(Debug)]
 pub struct MapSnapshot {
     pub width: u32,
     pub height: u32,
     pub resolution: f32,
     pub origin: [f32; 2],
-    /// Per channel: (row-major cell index, value), ascending index.
-    pub channels: Vec<Vec<(u32, f32)>>,
+    pub channels: usize,
+    source: Source,
+    cache: Mutex<Vec<Option<SparseChannel>>>,
 }
 
+/// One channel, sparsely: (row-major cell index, value > 0), ascending index.
+pub type SparseChannel = Arc<Vec<(u32, f32)>>;
+
+#[derive(Debug)]
+enum Source {
+    /// Borrowed for the duration of `scoped` (None afterwards).
+    Lent(Mutex<Option<Lent>>),
+    Owned(Vec<f32>),
+}
+
+/// A `&[f32]` whose lifetime `MapSnapshot::scoped` guarantees by clearing it before
+/// the borrow ends.
+#[derive(Debug, Clone, Copy)]
+struct Lent {
+    ptr: *const f32,
+    len: usize,
+}
+
+// SAFETY: `Lent` is only dereferenced under the `Source::Lent` mutex while
+// `MapSnapshot::scoped` holds the borrow of the slice it came from; the slice is
+// plain `f32` data, safe to read from any thread.
+unsafe impl Send for Lent {}
+unsafe impl Sync for Lent {}
+
 impl MapSnapshot {
-    /// Snapshots `semantic` (`channels × height × width`) within the rows
-    /// `rows` (the explored area plus a margin, so that a snapshot costs what
-    /// the agent has seen rather than the whole map).
-    pub fn sparse(
+    /// Runs `f` with a snapshot that reads `semantic` (`channels × height × width`)
+    /// on demand while `f` runs.
+    pub fn scoped<R>(
         width: u32,
         height: u32,
         resolution: f32,
         origin: [f32; 2],
         channels: usize,
         semantic: &[f32],
-        rows: std::ops::Range<usize>,
-    ) -> Self {
-        let (w, n) = (width as usize, width as usize * height as usize);
-        let rows = rows.start.min(height as usize)..rows.end.min(height as usize);
-        let channels = (0..channels)
-            .map(|c| {
-                let Some(ch) = semantic.get(c * n..(c + 1) * n) else {
-                    return Vec::new();
-                };
-                let base = rows.start * w;
-                let mut out = Vec::new();
-                // Maps are mostly zero: skip zero blocks with a test the compiler
-                // vectorises, look at single cells only in blocks with something.
-                for (b, block) in ch[base..rows.end.max(rows.start) * w]
-                    .chunks(64)
-                    .enumerate()
-                {
-                    if block.iter().fold(0.0f32, |m, &v| m.max(v)) <= 0.0 {
-                        continue;
-                    }
-                    for (o, &v) in block.iter().enumerate() {
-                        if v > 0.0 {
-                            out.push(((base + b * 64 + o) as u32, v));
-                        }
-                    }
+        f: impl FnOnce(Arc<MapSnapshot>) -> R,
+    ) -> R {
+        let snap = Arc::new(MapSnapshot {
+            width,
+            height,
+            resolution,
+            origin,
+            channels,
+            source: Source::Lent(Mutex::new(Some(Lent {
+                ptr: semantic.as_ptr(),
+                len: semantic.len(),
+            }))),
+            cache: Mutex::new(vec![None; channels]),
+        });
+        // Ends the loan however `f` ends, panics included.
+        struct EndLoan<'a>(&'a MapSnapshot);
+        impl Drop for EndLoan<'_> {
+            fn drop(&mut self) {
+                if let Source::Lent(m) = &self.0.source {
+                    *m.lock().unwrap_or_else(|e| e.into_inner()) = None;
                 }
-                out
-            })
-            .collect();
+            }
+        }
+        let _end = EndLoan(&snap);
+        f(snap.clone())
+    }
+
+    /// A snapshot that owns its data (tests, tools).
+    pub fn owned(
+        width: u32,
+        height: u32,
+        resolution: f32,
+        origin: [f32; 2],
+        channels: usize,
+        semantic: Vec<f32>,
+    ) -> Self {
         MapSnapshot {
             width,
             height,
             resolution,
             origin,
             channels,
+            source: Source::Owned(semantic),
+            cache: Mutex::new(vec![None; channels]),
         }
     }
 
-    fn value(&self, c: usize, k: u32) -> f32 {
-        let ch = &self.channels[c];
-        ch.binary_search_by_key(&k, |e| e.0)
-            .map_or(0.0, |i| ch[i].1)
+    fn with_data<R>(&self, f: impl FnOnce(&[f32]) -> R) -> Result<R, String> {
+        match &self.source {
+            Source::Owned(v) => Ok(f(v)),
+            Source::Lent(m) => {
+                let guard = m.lock().unwrap_or_else(|e| e.into_inner());
+                let lent = guard.ok_or("the map can only be read while decide() runs")?;
+                // SAFETY: see `Lent`: the loan is live while it is Some under the lock.
+                let data = unsafe { std::slice::from_raw_parts(lent.ptr, lent.len) };
+                Ok(f(data))
+            }
+        }
+    }
+
+    /// Channel `c`, sparsely: (row-major cell index, value > 0), ascending index.
+    pub fn channel(&self, c: usize) -> Result<SparseChannel, String> {
+        if c >= self.channels {
+            return Err(format!(
+                "channel {c} is not in the map ({} channels)",
+                self.channels
+            ));
+        }
+        if let Some(ch) = &self.cache.lock().unwrap_or_else(|e| e.into_inner())[c] {
+            return Ok(ch.clone());
+        }
+        let n = self.width as usize * self.height as usize;
+        let sparse = self.with_data(|data| {
+            let mut out = Vec::new();
+            let Some(ch) = data.get(c * n..(c + 1) * n) else {
+                return out;
+            };
+            // Maps are mostly zero: skip zero blocks with a test the compiler
+            // vectorises, and look at single cells only in blocks with something.
+            for (b, block) in ch.chunks(64).enumerate() {
+                if block.iter().fold(0.0f32, |m, &v| m.max(v)) <= 0.0 {
+                    continue;
+                }
+                for (o, &v) in block.iter().enumerate() {
+                    if v > 0.0 {
+                        out.push(((b * 64 + o) as u32, v));
+                    }
+                }
+            }
+            out
+        })?;
+        let sparse = Arc::new(sparse);
+        self.cache.lock().unwrap_or_else(|e| e.into_inner())[c] = Some(sparse.clone());
+        Ok(sparse)
+    }
+
+    fn value(&self, c: usize, k: u32) -> Result<f32, String> {
+        let ch = self.channel(c)?;
+        Ok(ch
+            .binary_search_by_key(&k, |e| e.0)
+            .map_or(0.0, |i| ch[i].1))
     }
 }
 
 /// The data behind `state` (shared, so cloning the rhai value is cheap).
-#[derive(Debug, Clone, Default)]
+#[derive(Debug, Clone)]
 pub struct DecisionState {
     pub goal: String,
     pub goal_class: i64,
@@ -133,7 +221,7 @@ impl State {
             .class_names
             .iter()
             .position(|c| c == name)
-            .filter(|&c| c < self.0.map.channels.len())
+            .filter(|&c| c < self.0.map.channels)
             .ok_or_else(|| {
                 format!(
                     "unknown class `{name}` (or not in the map); known classes: {}",
@@ -146,7 +234,10 @@ impl State {
     fn cells_of(&mut self, class: &str, threshold: f64) -> Result<Array, Box<rhai::EvalAltResult>> {
         let c = self.class(class)?;
         let w = self.0.map.width;
-        Ok(self.0.map.channels[c]
+        Ok(self
+            .0
+            .map
+            .channel(c)?
             .iter()
             .filter(|e| e.1 as f64 >= threshold)
             .map(|&(k, _)| cell_value([k % w, k / w]))
@@ -162,7 +253,8 @@ impl State {
         let c = self.class(class)?;
         let m = &self.0.map;
         let (w, h) = (m.width as i64, m.height as i64);
-        let cells: Vec<(u32, f32)> = m.channels[c]
+        let cells: Vec<(u32, f32)> = m
+            .channel(c)?
             .iter()
             .copied()
             .filter(|e| e.1 as f64 >= threshold)
@@ -240,12 +332,15 @@ impl State {
         if i < 0.0 || j < 0.0 || i >= m.width as f32 || j >= m.height as f32 {
             return Ok(0.0);
         }
-        Ok(m.value(c, j as u32 * m.width + i as u32) as f64)
+        Ok(m.value(c, j as u32 * m.width + i as u32)? as f64)
     }
 
     fn max_prob(&mut self, class: &str) -> Result<f64, Box<rhai::EvalAltResult>> {
         let c = self.class(class)?;
-        Ok(self.0.map.channels[c]
+        Ok(self
+            .0
+            .map
+            .channel(c)?
             .iter()
             .map(|e| e.1)
             .fold(0.0f32, f32::max) as f64)
@@ -474,15 +569,7 @@ mod tests {
             frontiers: vec![([1.0, 2.0], 12, 3.5), ([-1.0, 0.5], 40, 5.0)],
             detections: vec![],
             class_names: Arc::new(names),
-            map: Arc::new(MapSnapshot::sparse(
-                10,
-                10,
-                0.5,
-                [-2.5, -2.5],
-                2,
-                &sem,
-                0..10,
-            )),
+            map: Arc::new(MapSnapshot::owned(10, 10, 0.5, [-2.5, -2.5], 2, sem)),
             params: Map::new(),
         }
     }
@@ -560,5 +647,21 @@ mod tests {
             e.message.contains("size limit") || e.message.contains("operations"),
             "{e}"
         );
+    }
+
+    /// A lent map is readable during the call and gone after it.
+    #[test]
+    fn a_lent_map_is_readable_only_while_lent() {
+        let sem = vec![0.0, 0.7, 0.0, 0.0];
+        let kept = MapSnapshot::scoped(2, 2, 1.0, [0.0, 0.0], 1, &sem, |m| {
+            assert_eq!(m.channel(0).unwrap().as_slice(), &[(1, 0.7)]);
+            assert_eq!(m.value(0, 1).unwrap(), 0.7);
+            let fresh = MapSnapshot::scoped(2, 2, 1.0, [0.0, 0.0], 1, &sem, |m| m);
+            assert!(fresh.channel(0).is_err());
+            m
+        });
+        // Cached channels stay readable; nothing else is.
+        assert!(kept.channel(0).is_ok());
+        assert!(kept.channel(1).is_err());
     }
 }

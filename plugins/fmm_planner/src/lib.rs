@@ -118,6 +118,91 @@ pub struct FmmPlanner {
     forward_step: f32,
     /// Consecutive calls with no clear step closer to the goal.
     stuck: u32,
+    cache: FieldCache,
+}
+
+/// The last distance field, kept while it is provably what a new solve would give
+/// near the agent.
+///
+/// `solve_near` makes the field exact for every cell below `bound`. A fast-marching
+/// value depends only on cells of smaller value, so the field stays exact below a
+/// new bound `b ≤ bound` if no cell whose passability changed since touches the
+/// region below `b`: a newly blocked cell must have had a value above `b`, and a
+/// newly passable one must have no neighbour below `b`. Same goal and window are
+/// required too. Most steps of a long drive pass that test, and skip the march.
+#[derive(Debug, Default)]
+struct FieldCache {
+    win: [usize; 4],
+    goal: Vec<[u32; 2]>,
+    stop: bool,
+    passable: Vec<bool>,
+    field: Vec<f32>,
+    bound: f32,
+    valid: bool,
+}
+
+impl FieldCache {
+    fn reusable(
+        &self,
+        win: [usize; 4],
+        goal: &Goal,
+        passable: &[bool],
+        agent: usize,
+        margin: f32,
+    ) -> bool {
+        if !self.valid
+            || self.win != win
+            || self.stop != goal.stop_on_arrival
+            || self.goal.as_slice() != goal.cells.as_slice()
+            || self.passable.len() != passable.len()
+        {
+            return false;
+        }
+        let b = self.field[agent] + margin;
+        if b.is_nan() || b > self.bound {
+            return false;
+        }
+        let ww = win[2] - win[0];
+        let n = passable.len();
+        for (k, (&now, &before)) in passable.iter().zip(&self.passable).enumerate() {
+            if now == before {
+                continue;
+            }
+            if !now {
+                // Newly blocked: must lie beyond the new bound.
+                if self.field[k] <= b {
+                    return false;
+                }
+            } else {
+                // Newly passable: no neighbour may be inside the new bound.
+                let near = [k.wrapping_sub(1), k + 1, k.wrapping_sub(ww), k + ww];
+                if near.iter().any(|&m| m < n && self.field[m] <= b) {
+                    return false;
+                }
+            }
+        }
+        true
+    }
+
+    fn store(
+        &mut self,
+        win: [usize; 4],
+        goal: &Goal,
+        passable: &[bool],
+        field: &[f32],
+        bound: f32,
+    ) {
+        self.win = win;
+        self.goal.clear();
+        self.goal.extend_from_slice(goal.cells.as_slice());
+        self.stop = goal.stop_on_arrival;
+        self.passable.clear();
+        self.passable.extend_from_slice(passable);
+        self.field.clear();
+        self.field.extend_from_slice(field);
+        self.bound = bound;
+        self.valid = true;
+    }
 }
 
 impl Component for FmmPlanner {
@@ -139,6 +224,7 @@ impl Component for FmmPlanner {
             agent_radius: 0.18,
             forward_step: 0.25,
             stuck: 0,
+            cache: FieldCache::default(),
         })
     }
 }
@@ -150,6 +236,7 @@ impl Planner for FmmPlanner {
         self.agent_radius = ep.agent_radius;
         self.collisions.clear();
         self.stuck = 0;
+        self.cache.valid = false;
         Ok(())
     }
 
@@ -204,6 +291,21 @@ impl Planner for FmmPlanner {
         let mut extra = goals.clone();
         extra.push(ac);
         let win = grow_window(known, self.params.window_margin as usize, &extra, w, h);
+        // Snapped outward to multiples of 32 cells, so that the window (and with it
+        // the cached field) changes only now and then as the explored area grows.
+        let snap = |v: usize, up: bool, max: usize| {
+            if up {
+                v.div_ceil(32).saturating_mul(32).min(max)
+            } else {
+                v / 32 * 32
+            }
+        };
+        let win = [
+            snap(win[0], false, w),
+            snap(win[1], false, h),
+            snap(win[2], true, w),
+            snap(win[3], true, h),
+        ];
 
         // Everything below works on the window only, in local row-major arrays of
         // ww × wh cells, so that a step costs what the agent has seen, not the map.
@@ -264,18 +366,16 @@ impl Planner for FmmPlanner {
             }
         }
         let a = local(ac[0] as usize, ac[1] as usize);
-        let field = self
-            .fmm
-            .solve_near(
-                &self.passable,
-                ww,
-                wh,
-                res,
-                &self.seeds,
-                a,
-                self.forward_step + 2.0 * res,
-            )
-            .map_err(|e| PluginError::failed(e.to_string()))?;
+        let margin = self.forward_step + 2.0 * res;
+        if !self.cache.reusable(win, goal, &self.passable, a, margin) {
+            let field = self
+                .fmm
+                .solve_near(&self.passable, ww, wh, res, &self.seeds, a, margin)
+                .map_err(|e| PluginError::failed(e.to_string()))?;
+            self.cache
+                .store(win, goal, &self.passable, field, field[a] + margin);
+        }
+        let field = &self.cache.field;
         let d_agent = field[a];
         if !d_agent.is_finite() {
             return Ok(Plan {
