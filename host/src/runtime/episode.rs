@@ -69,7 +69,7 @@ pub struct Trace {
     pub poses: Vec<api::Pose2>,
     /// Goals chosen, with the step they were chosen at.
     pub goals: Vec<(u32, Decision, Vec<[u32; 2]>)>,
-    /// Detections of the goal class: (step, episode-frame x, y of the agent).
+    /// Detections of the goal class: (step, class, confidence).
     pub detections: Vec<(u32, u16, f32)>,
     /// The final map: width, height, resolution, origin, obstacle, explored, goal channel.
     pub final_map: Option<FinalMap>,

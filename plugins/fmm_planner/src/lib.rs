@@ -20,7 +20,7 @@
 //!   own collision layer for the rest of the episode.
 
 use nav_common::fmm::Fmm;
-use nav_common::morph::{bbox, dilate_into, disc_offsets, grow_window};
+use nav_common::morph::{bbox_at_least, dilate_into, disc_offsets, grow_window};
 use navlab_plugin_api::{
     export_plugin, Action, AgentState, Component, EpisodeInfo, Goal, MapView, Params, Plan,
     PlanStatus, Planner, PluginError,
@@ -282,7 +282,7 @@ impl Planner for FmmPlanner {
         let res = map.resolution;
         let explored = map.explored.as_slice();
         let obstacle = map.obstacle.as_slice();
-        let known = bbox(w, h, |k| explored[k] >= 0.5).unwrap_or([
+        let known = bbox_at_least(w, h, explored, 0.5).unwrap_or([
             ac[0] as usize,
             ac[1] as usize,
             ac[0] as usize + 1,

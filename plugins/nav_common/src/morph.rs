@@ -64,6 +64,22 @@ pub fn bbox(
     any.then_some(b)
 }
 
+/// Bounding box [i0, j0, i1, j1) of the cells of `values` at or above `threshold`,
+/// or `None`. The same as `bbox` with that predicate, but row by row with a test
+/// the compiler vectorises: it runs every planning step over the whole map.
+pub fn bbox_at_least(width: usize, height: usize, values: &[f32], threshold: f32) -> Option<[usize; 4]> {
+    let mut b = [usize::MAX, usize::MAX, 0, 0];
+    for (j, row) in values.chunks(width.max(1)).take(height).enumerate() {
+        if row.iter().fold(f32::MIN, |m, &v| m.max(v)) < threshold {
+            continue;
+        }
+        let first = row.iter().position(|&v| v >= threshold).unwrap_or(0);
+        let last = row.iter().rposition(|&v| v >= threshold).unwrap_or(0);
+        b = [b[0].min(first), b[1].min(j), b[2].max(last + 1), b[3].max(j + 1)];
+    }
+    (b[0] != usize::MAX).then_some(b)
+}
+
 /// Grows a window by `margin` cells and includes the cells `extra`, clamped.
 pub fn grow_window(
     b: [usize; 4],
@@ -120,5 +136,11 @@ mod tests {
         assert_eq!(b, [3, 2, 8, 6]);
         assert_eq!(grow_window(b, 2, &[[9, 0]], w, h), [1, 0, 10, 8]);
         assert!(bbox(w, h, |_| false).is_none());
+        let mut v = vec![0f32; w * h];
+        v[2 * w + 3] = 0.7;
+        v[5 * w + 7] = 0.5;
+        v[4 * w + 1] = 0.2;
+        assert_eq!(bbox_at_least(w, h, &v, 0.5), bbox(w, h, |k| v[k] >= 0.5));
+        assert!(bbox_at_least(w, h, &[0.0; 80], 0.5).is_none());
     }
 }
