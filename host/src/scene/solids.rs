@@ -85,6 +85,38 @@ impl Solid {
             .max(0.0)
     }
 
+    /// Whether the segment a → b passes through the footprint shrunk by `tolerance`
+    /// on every side (so that touching a face does not count): Liang–Barsky
+    /// clipping in the solid's frame.
+    pub fn segment_crosses(&self, a: [f64; 2], b: [f64; 2], tolerance: f64) -> bool {
+        let la = self.to_local(a);
+        let lb = self.to_local(b);
+        let d = [lb[0] - la[0], lb[1] - la[1]];
+        let (mut t0, mut t1) = (0.0f64, 1.0f64);
+        for axis in 0..2 {
+            let h = self.half[axis] - tolerance;
+            if h <= 0.0 {
+                return false;
+            }
+            if d[axis].abs() < 1e-12 {
+                if la[axis].abs() >= h {
+                    return false;
+                }
+                continue;
+            }
+            let (mut ta, mut tb) = ((-h - la[axis]) / d[axis], (h - la[axis]) / d[axis]);
+            if ta > tb {
+                std::mem::swap(&mut ta, &mut tb);
+            }
+            t0 = t0.max(ta);
+            t1 = t1.min(tb);
+            if t0 >= t1 {
+                return false;
+            }
+        }
+        true
+    }
+
     /// Axis-aligned bounds of the footprint: [min_x, min_y, max_x, max_y].
     pub fn bounds(&self) -> [f64; 4] {
         let ex = self.half[0] * self.cos.abs() + self.half[1] * self.sin.abs();

@@ -392,32 +392,7 @@ fn point_segment_distance(p: [f64; 2], a: [f64; 2], b: [f64; 2]) -> f64 {
 /// (shrunk by [`TOUCH_TOLERANCE`], so grazing a face does not count). Liang–Barsky
 /// clipping in the solid's frame.
 pub fn segment_hits(s: &Solid, p: [f64; 2], q: [f64; 2]) -> bool {
-    let a = s.to_local(p);
-    let b = s.to_local(q);
-    let d = [b[0] - a[0], b[1] - a[1]];
-    let (mut t0, mut t1) = (0.0f64, 1.0f64);
-    for k in 0..2 {
-        let h = s.half[k] - TOUCH_TOLERANCE;
-        if h <= 0.0 {
-            return false;
-        }
-        if d[k].abs() < 1e-12 {
-            if a[k].abs() >= h {
-                return false;
-            }
-            continue;
-        }
-        let (mut ta, mut tb) = ((-h - a[k]) / d[k], (h - a[k]) / d[k]);
-        if ta > tb {
-            std::mem::swap(&mut ta, &mut tb);
-        }
-        t0 = t0.max(ta);
-        t1 = t1.min(tb);
-        if t0 >= t1 {
-            return false;
-        }
-    }
-    true
+    s.segment_crosses(p, q, TOUCH_TOLERANCE)
 }
 
 /// Distance from `target`'s footprint to the nearest free cell of the main component

@@ -368,30 +368,7 @@ pub fn nearest_footprint_point(s: &Solid, p: [f64; 2]) -> [f64; 2] {
 /// Whether segment `a`–`b` passes through the interior of `s`'s footprint shrunk by
 /// [`WALL_TOLERANCE`] (Liang–Barsky clipping in the solid's frame).
 pub fn segment_crosses(s: &Solid, a: [f64; 2], b: [f64; 2]) -> bool {
-    let la = s.to_local(a);
-    let lb = s.to_local(b);
-    let d = [lb[0] - la[0], lb[1] - la[1]];
-    let (mut t0, mut t1) = (0.0f64, 1.0f64);
-    for axis in 0..2 {
-        let h = (s.half[axis] - WALL_TOLERANCE).max(0.0);
-        let (lo, hi) = (-h - la[axis], h - la[axis]);
-        if d[axis].abs() < 1e-12 {
-            if lo >= 0.0 || hi <= 0.0 {
-                return false;
-            }
-            continue;
-        }
-        let (mut ta, mut tb) = (lo / d[axis], hi / d[axis]);
-        if ta > tb {
-            std::mem::swap(&mut ta, &mut tb);
-        }
-        t0 = t0.max(ta);
-        t1 = t1.min(tb);
-        if t0 >= t1 {
-            return false;
-        }
-    }
-    true
+    s.segment_crosses(a, b, WALL_TOLERANCE)
 }
 
 #[cfg(test)]

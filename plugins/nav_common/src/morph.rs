@@ -67,7 +67,12 @@ pub fn bbox(
 /// Bounding box [i0, j0, i1, j1) of the cells of `values` at or above `threshold`,
 /// or `None`. The same as `bbox` with that predicate, but row by row with a test
 /// the compiler vectorises: it runs every planning step over the whole map.
-pub fn bbox_at_least(width: usize, height: usize, values: &[f32], threshold: f32) -> Option<[usize; 4]> {
+pub fn bbox_at_least(
+    width: usize,
+    height: usize,
+    values: &[f32],
+    threshold: f32,
+) -> Option<[usize; 4]> {
     let mut b = [usize::MAX, usize::MAX, 0, 0];
     for (j, row) in values.chunks(width.max(1)).take(height).enumerate() {
         if row.iter().fold(f32::MIN, |m, &v| m.max(v)) < threshold {
@@ -75,7 +80,12 @@ pub fn bbox_at_least(width: usize, height: usize, values: &[f32], threshold: f32
         }
         let first = row.iter().position(|&v| v >= threshold).unwrap_or(0);
         let last = row.iter().rposition(|&v| v >= threshold).unwrap_or(0);
-        b = [b[0].min(first), b[1].min(j), b[2].max(last + 1), b[3].max(j + 1)];
+        b = [
+            b[0].min(first),
+            b[1].min(j),
+            b[2].max(last + 1),
+            b[3].max(j + 1),
+        ];
     }
     (b[0] != usize::MAX).then_some(b)
 }
