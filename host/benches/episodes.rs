@@ -1,0 +1,113 @@
+//! Whole-episode throughput on one thread: steps per second per core of complete
+//! episodes through the real runtime (`runtime::run::prepare` + `Prepared::run_one`:
+//! components built from the plugin libraries, rendering, detector, mapper,
+//! exploration, goal script, planner, metrics), one episode after another on the
+//! calling thread.
+//!
+//! Cases:
+//! * "nearest frontier" of `scripts/experiments/exploration.rhai` (Neural SLAM + FBE
+//!   on the *training* houses);
+//! * "Random" and "Neural SLAM + FBE" of `scripts/experiments/baselines.rhai` (test
+//!   houses), for comparison.
+//!
+//! Each case runs [`PER_GROUP`] episodes per goal group (big, small), round-robin
+//! over the houses; one warm-up episode, then [`ROUNDS`] timed passes over all of
+//! them. Reported: total steps / wall time per pass, median and range over passes.
+//!
+//! Not a criterion bench (one sample is tens of seconds). Build the plugin libraries
+//! first (`cargo build --release`), then `cargo bench -p navlab --bench episodes
+//! --no-run` and run the printed executable with `--bench`. Without `--bench` (as
+//! under `cargo test --benches`) it runs one short episode per case as a smoke test.
+
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+use navlab::runtime::run::{prepare, RunOptions};
+use navlab::sim::agent::AgentConfig;
+use navlab::sim::CameraConfig;
+
+const PER_GROUP: usize = 12;
+const ROUNDS: usize = 3;
+
+fn main() {
+    let full = std::env::args().any(|a| a == "--bench");
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
+    // target/release/, where `cargo build --release` puts the plugin libraries; the
+    // bench itself runs from target/release/deps/.
+    let libs: PathBuf = std::env::current_exe()
+        .ok()
+        .and_then(|e| e.parent()?.parent().map(Path::to_path_buf))
+        .expect("target folder");
+    let cases = [
+        ("exploration.rhai", "nearest frontier"),
+        ("baselines.rhai", "Random"),
+        ("baselines.rhai", "Neural SLAM + FBE"),
+    ];
+    for (script, baseline) in cases {
+        let mut agent = AgentConfig::default();
+        if !full {
+            agent.max_steps = 20;
+        }
+        let opts = RunOptions {
+            episodes_per_group: Some(if full { PER_GROUP } else { 1 }),
+            jobs: 1,
+            seed: None,
+            plugin_dirs: vec![libs.clone()],
+            camera: CameraConfig::default(),
+            agent,
+        };
+        let t = Instant::now();
+        let prep = prepare(
+            &root.join("scenes"),
+            &root.join("scripts/experiments").join(script),
+            opts,
+        )
+        .unwrap_or_else(|e| panic!("{script}: {e:#} (run `cargo build --release` first)"));
+        let prepare_s = t.elapsed().as_secs_f64();
+        let b = prep
+            .exp
+            .baselines
+            .iter()
+            .position(|b| b.name == baseline)
+            .unwrap_or_else(|| panic!("{script}: no baseline `{baseline}`"));
+        let run_pass = || {
+            let t = Instant::now();
+            let (mut steps, mut errors, mut success) = (0u64, 0usize, 0usize);
+            for e in &prep.episodes {
+                let r = prep.run_one(b, e, None);
+                steps += r.steps as u64;
+                errors += r.error.is_some() as usize;
+                success += r.success as usize;
+            }
+            (steps, t.elapsed().as_secs_f64(), errors, success)
+        };
+        if !full {
+            let (steps, _, errors, _) = run_pass();
+            assert_eq!(errors, 0, "{script} / {baseline}: episodes errored");
+            println!("{script} / {baseline}: smoke test, {steps} steps, ok");
+            continue;
+        }
+        // Warm-up: caches, page faults, the first library calls.
+        let warm = prep.run_one(b, &prep.episodes[0], None);
+        assert!(warm.error.is_none(), "warm-up errored: {:?}", warm.error);
+        let mut rates = Vec::new();
+        let mut last = (0, 0.0, 0, 0);
+        for _ in 0..ROUNDS {
+            last = run_pass();
+            rates.push(last.0 as f64 / last.1);
+        }
+        let (steps, secs, errors, success) = last;
+        rates.sort_by(f64::total_cmp);
+        println!(
+            "{script} / {baseline} ({} set): {} episodes, {steps} steps, {secs:.2} s per pass; \
+             {:.0} steps/s per core (median of {ROUNDS} passes, range {:.0}..{:.0}); \
+             {:.1} ms per step; {success} successes, {errors} errors; prepare {prepare_s:.1} s",
+            prep.exp.episodes,
+            prep.episodes.len(),
+            rates[ROUNDS / 2],
+            rates[0],
+            rates[ROUNDS - 1],
+            1e3 / rates[ROUNDS / 2],
+        );
+    }
+}
