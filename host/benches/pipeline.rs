@@ -37,7 +37,7 @@ use std::time::Instant;
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use navlab::plugins::Registry;
-use navlab::runtime::episode::{episode_info, EpisodeInputs};
+use navlab::runtime::ffi_bridge::episode_info;
 use navlab::runtime::run::{episode_seed, prepare, Prepared, RunOptions};
 use navlab::sim::agent::{Action, AgentConfig};
 use navlab::sim::episode::SimEpisode;
@@ -48,7 +48,7 @@ use navlab_plugin_api::{
     PlannerBox,
 };
 
-use fmm_planner::FmmPlanner;
+use fmm_planner::{FmmPlanner, PlannerParams};
 use frontier::FrontierExploration;
 use semantic_mapper::SemanticMapper;
 
@@ -185,30 +185,30 @@ fn same_map(a: &MapView<'_>, b: &MapView<'_>) -> bool {
 /// if it ended earlier (the agent stopped at its goal).
 fn drive(prep: &Prepared, reg: &Registry, e: &navlab::episodes::EpisodeSpec) -> Option<Fixture> {
     let b = &prep.exp.baselines[0];
-    let inputs = EpisodeInputs {
-        ctx: &prep.contexts[&e.scene],
-        classes: &prep.lib.classes,
-        class_names: &prep.class_names,
-        detector: &prep.detector,
-        agent: &prep.opts.agent,
-        spec: e,
-        goal: prep.goal_class(e),
-        baseline: b,
-        policy: &prep.policies[0],
-        seed: episode_seed(prep.seed, &e.id),
-    };
-    let info = episode_info(&inputs);
+    let info = episode_info(
+        &prep.lib.classes,
+        prep.goal_class(e),
+        prep.contexts[&e.scene].renderer.camera(),
+        &prep.opts.agent,
+        episode_seed(prep.seed, &e.id),
+    );
     let mut s = Static {
         mapper: SemanticMapper::new(Default::default()).unwrap(),
         exploration: FrontierExploration::new(Default::default()).unwrap(),
-        planner: FmmPlanner::new(Default::default()).unwrap(),
+        // Field reuse off: the bench calls plan again and again on one state, which
+        // a reused field would answer without solving; a step is measured whole.
+        planner: FmmPlanner::new(PlannerParams {
+            reuse_field: false,
+            ..Default::default()
+        })
+        .unwrap(),
     };
     let mut d = Dynamic {
         mapper: reg.mapper(&b.mapper.name, &b.mapper.params).unwrap(),
         exploration: reg
             .exploration(&b.exploration.name, &b.exploration.params)
             .unwrap(),
-        planner: reg.planner(&b.planner.name, &b.planner.params).unwrap(),
+        planner: reg.planner(&b.planner.name, "reuse_field = false").unwrap(),
     };
     s.mapper.reset(&info).unwrap();
     s.exploration.reset(&info).unwrap();
@@ -218,13 +218,13 @@ fn drive(prep: &Prepared, reg: &Registry, e: &navlab::episodes::EpisodeSpec) -> 
     ok(d.planner.reset(&info));
 
     let mut sim = SimEpisode::new(
-        &inputs.ctx.scene,
-        &inputs.ctx.renderer,
-        inputs.detector,
-        inputs.agent.clone(),
+        &prep.contexts[&e.scene].scene,
+        &prep.contexts[&e.scene].renderer,
+        &prep.detector,
+        prep.opts.agent.clone(),
         e,
-        inputs.goal,
-        inputs.seed,
+        prep.goal_class(e),
+        episode_seed(prep.seed, &e.id),
     );
     let mut goal: Option<(api::Goal, Option<api::Frontier>, u32)> = None;
     let mut collided = false;

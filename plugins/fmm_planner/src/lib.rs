@@ -40,6 +40,9 @@ pub struct PlannerParams {
     pub arrive_distance: f64,
     /// Extra cells around the planning window.
     pub window_margin: u32,
+    /// Keep the distance field between steps while it is provably unchanged near
+    /// the agent (see `FieldCache`); off, every step solves afresh.
+    pub reuse_field: bool,
 }
 
 impl Default for PlannerParams {
@@ -50,6 +53,7 @@ impl Default for PlannerParams {
             stop_distance: 0.8,
             arrive_distance: 0.4,
             window_margin: 20,
+            reuse_field: true,
         }
     }
 }
@@ -80,6 +84,11 @@ impl Params for PlannerParams {
             "window_margin",
             "integer",
             "cells of margin around the planning window",
+        ),
+        (
+            "reuse_field",
+            "bool",
+            "keep the distance field between steps while provably unchanged near the agent",
         ),
     ];
     fn check(&self) -> Result<(), String> {
@@ -367,7 +376,7 @@ impl Planner for FmmPlanner {
         }
         let a = local(ac[0] as usize, ac[1] as usize);
         let margin = self.forward_step + 2.0 * res;
-        if !self.cache.reusable(win, goal, &self.passable, a, margin) {
+        if !(self.params.reuse_field && self.cache.reusable(win, goal, &self.passable, a, margin)) {
             let field = self
                 .fmm
                 .solve_near(&self.passable, ww, wh, res, &self.seeds, a, margin)
