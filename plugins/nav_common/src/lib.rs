@@ -6,6 +6,7 @@
 //! * [`projection`] — depth → point cloud → height-binned obstacle / explored maps
 //!   ([`projection::GeometricMap`]), as Neural SLAM and SemExp build them.
 //! * [`frontier`] — frontier regions (Yamauchi 1997).
+//! * [`semantic`] — per-class voting of labelled points into semantic channels.
 //! * [`morph`] — disc dilation, bounding boxes and windows on grids.
 
 pub mod fmm;
@@ -13,6 +14,7 @@ pub mod frontier;
 pub mod grid;
 pub mod morph;
 pub mod projection;
+pub mod semantic;
 
 pub use fmm::{distance_field, Fmm, FmmError, Order};
 pub use grid::GridGeom;

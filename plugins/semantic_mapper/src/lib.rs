@@ -9,6 +9,7 @@
 //! SemExp's full map).
 
 use nav_common::projection::{GeometricMap, MapGeom, ProjectionConfig};
+use nav_common::semantic::{SemanticVotes, VoteRule};
 use navlab_plugin_api::abi_stable::std_types::RSlice;
 use navlab_plugin_api::{
     export_plugin, Component, EpisodeInfo, MapView, Mapper, Observation, Params, PluginError,
@@ -125,10 +126,8 @@ pub struct SemanticMapper {
     geo: Option<GeometricMap>,
     channels: usize,
     semantic: Vec<f32>,
-    /// Labelled point counts of the current frame, `channels × cells`, reset through
-    /// `touched`.
-    votes: Vec<u16>,
-    touched: Vec<u32>,
+    /// Labelled point counts of the current frame (nav_common::semantic).
+    votes: SemanticVotes,
     label_ok: Vec<bool>,
     empty: Vec<f32>,
 }
@@ -144,8 +143,7 @@ impl Component for SemanticMapper {
             geo: None,
             channels: 0,
             semantic: Vec::new(),
-            votes: Vec::new(),
-            touched: Vec::new(),
+            votes: SemanticVotes::default(),
             label_ok: Vec::new(),
             empty: Vec::new(),
         })
@@ -184,9 +182,7 @@ impl Mapper for SemanticMapper {
         let n = geom.len() * self.channels;
         self.semantic.clear();
         self.semantic.resize(n, 0.0);
-        self.votes.clear();
-        self.votes.resize(n, 0);
-        self.touched.clear();
+        self.votes = SemanticVotes::default();
         self.label_ok = vec![true; self.channels + 1];
         Ok(())
     }
@@ -223,35 +219,21 @@ impl Mapper for SemanticMapper {
                 self.label_ok[d.class as usize + 1] = true;
             }
         }
-        for &k in &self.touched {
-            self.votes[k as usize] = 0;
-        }
-        self.touched.clear();
-        let n = geo.geom.len();
-        let labels = obs.labels.as_slice();
-        let geom = geo.geom;
-        let (votes, touched, label_ok) = (&mut self.votes, &mut self.touched, &self.label_ok);
-        let max_h = self.params.obstacle_max_h as f32;
-        geo.projector
-            .for_each_point(obs.depth.as_slice(), pose, |u, v, x, y, ht| {
-                let l = labels[v * w + u] as usize;
-                if l == 0 || l > c || !label_ok[l] || ht > max_h {
-                    return;
-                }
-                if let Some(k) = geom.index_of(x, y) {
-                    let idx = (l - 1) * n + k;
-                    if votes[idx] == 0 {
-                        touched.push(idx as u32);
-                    }
-                    votes[idx] = votes[idx].saturating_add(1);
-                }
-            });
-        let thr = self.params.class_votes as u16;
-        for &idx in &self.touched {
-            if self.votes[idx as usize] >= thr {
-                self.semantic[idx as usize] = 1.0;
-            }
-        }
+        let rule = VoteRule {
+            channels: c,
+            label_ok: &self.label_ok,
+            max_height: self.params.obstacle_max_h as f32,
+            class_votes: self.params.class_votes as u16,
+        };
+        self.votes.integrate(
+            &geo.projector,
+            obs.depth.as_slice(),
+            obs.labels.as_slice(),
+            pose,
+            &geo.geom,
+            rule,
+            &mut self.semantic,
+        );
         Ok(())
     }
 
