@@ -2,6 +2,7 @@
 //! `navlab` binary glues together.
 
 pub mod commands;
+pub mod dataset;
 pub mod episodes;
 pub mod eval;
 pub mod imaging;

@@ -37,6 +37,8 @@ enum Command {
     /// Render the sensors at one pose: rgb.png, depth.png (16-bit mm),
     /// instances.png (16-bit ids), detections.png.
     Render(commands::render::RenderArgs),
+    /// Training samples for the contextual mapper (train houses only).
+    Dataset(commands::dataset::DatasetArgs),
     /// Run every baseline of an experiment on the same episodes and compare them.
     Run(commands::run::RunArgs),
     /// Run one episode of one baseline and draw its maps and trajectory.
@@ -123,6 +125,7 @@ fn main() -> ExitCode {
                     commands::plugins::check_command(&root()?, &path, &opts)
                 }
             },
+            Command::Dataset(args) => commands::dataset::dataset(&root()?, &args),
             Command::Run(args) => commands::run::run(&root()?, &args, &cli.plugin_dirs),
             Command::Episode(args) => commands::episode::episode(&root()?, &args, &cli.plugin_dirs),
         }

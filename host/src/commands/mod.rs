@@ -1,6 +1,7 @@
 //! The CLI commands' work, one module per command group. Each takes the scenes
 //! root and its parsed arguments and prints or writes its results.
 
+pub mod dataset;
 pub mod episode;
 pub mod episodes;
 pub mod plugins;

@@ -122,7 +122,15 @@ mod tests {
             class_votes: 1000,
             ..rule
         };
-        v.integrate(&p, &depth, &labels, [0.0, 0.0, 0.0], &geom, never, &mut sem2);
+        v.integrate(
+            &p,
+            &depth,
+            &labels,
+            [0.0, 0.0, 0.0],
+            &geom,
+            never,
+            &mut sem2,
+        );
         assert!(sem2.iter().all(|&x| x == 0.0));
     }
 }
