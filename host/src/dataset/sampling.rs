@@ -138,7 +138,7 @@ impl PrioritySampler {
             SamplingMode::Priority => {
                 let w = self.weights();
                 let total: f64 = w.iter().sum();
-                if !(total > 0.0) {
+                if total.is_nan() || total <= 0.0 {
                     self.rng.random_range(0..self.len())
                 } else {
                     let mut t = self.rng.random::<f64>() * total;
