@@ -115,7 +115,7 @@ mod tests {
         v.integrate(&p, &depth, &labels, [0.0, 0.0, 0.0], &geom, rule, &mut sem);
         let n = geom.len();
         assert!(sem[..n].iter().all(|&x| x == 0.0));
-        assert!(sem[n..].iter().any(|&x| x == 1.0));
+        assert!(sem[n..].contains(&1.0));
         // Untrusted labels vote for nothing; a huge threshold marks nothing.
         let mut sem2 = vec![0.0f32; 2 * n];
         let never = VoteRule {
