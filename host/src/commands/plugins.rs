@@ -28,6 +28,7 @@ use navlab_plugin_api::{
 use crate::episodes::EpisodeSpec;
 use crate::plugins::loader::{self, LoadedLibrary};
 use crate::plugins::registry::{search_dirs, DirSource, Registry};
+use crate::runtime::contract::{structure_problems, MapShape};
 use crate::runtime::ffi_bridge;
 use crate::scene::library::{LoadedScene, SceneLibrary};
 use crate::scene::ClassId;
@@ -593,86 +594,18 @@ fn check_mapper(
     Ok(())
 }
 
-/// The part of a map that must stay fixed within an episode.
-#[derive(Debug, Clone, Copy, PartialEq)]
-struct MapShape {
-    width: u32,
-    height: u32,
-    channels: u32,
-    resolution: f32,
-    origin: [f32; 2],
-}
-
-impl MapShape {
-    fn of(v: &MapView<'_>) -> Self {
-        MapShape {
-            width: v.width,
-            height: v.height,
-            channels: v.channels,
-            resolution: v.resolution,
-            origin: v.origin,
-        }
-    }
-}
-
-impl fmt::Display for MapShape {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        write!(
-            f,
-            "{}×{} cells × {} channels at {} m, origin ({}, {})",
-            self.width, self.height, self.channels, self.resolution, self.origin[0], self.origin[1]
-        )
-    }
-}
-
 /// Everything wrong with a mapper's map against the contract of `Mapper::map`
-/// (and against the shape of the first step, when given).
+/// (and against the shape of the first step, when given): the structure the
+/// runtime checks every step, plus every value (finite; obstacle and explored in
+/// [0, 1]), which is too costly to scan every step of a run.
 fn map_problems(v: &MapView<'_>, first: Option<&MapShape>) -> Vec<String> {
-    let mut out = Vec::new();
-    // u128: a malformed map may claim sizes whose product overflows u64.
-    let cells = v.width as u128 * v.height as u128;
-    if cells == 0 {
-        out.push(format!("map is {}×{}: it has no cells", v.width, v.height));
-    }
-    if !(v.resolution.is_finite() && v.resolution > 0.0) {
-        out.push(format!(
-            "resolution is {}; it must be a positive number of metres",
-            v.resolution
-        ));
-    }
-    if !v.origin.iter().all(|o| o.is_finite()) {
-        out.push(format!("origin {:?} is not finite", v.origin));
-    }
-    let arrays: [(&str, &RSlice<'_, f32>, u128, String, bool); 3] = [
-        (
-            "obstacle",
-            &v.obstacle,
-            cells,
-            "width × height".into(),
-            true,
-        ),
-        (
-            "explored",
-            &v.explored,
-            cells,
-            "width × height".into(),
-            true,
-        ),
-        (
-            "semantic",
-            &v.semantic,
-            cells * v.channels as u128,
-            format!("channels × width × height = {} × {cells}", v.channels),
-            false,
-        ),
+    let mut out = structure_problems(v, first);
+    let arrays: [(&str, &RSlice<'_, f32>, bool); 3] = [
+        ("obstacle", &v.obstacle, true),
+        ("explored", &v.explored, true),
+        ("semantic", &v.semantic, false),
     ];
-    for (name, values, expected, how, unit_range) in arrays {
-        if values.len() as u128 != expected {
-            out.push(format!(
-                "{name} has {} values; expected {how} = {expected}",
-                values.len()
-            ));
-        }
+    for (name, values, unit_range) in arrays {
         let values = values.as_slice();
         if let Some(k) = values.iter().position(|x| !x.is_finite()) {
             let n = values.iter().filter(|x| !x.is_finite()).count();
@@ -687,14 +620,6 @@ fn map_problems(v: &MapView<'_>, first: Option<&MapShape>) -> Vec<String> {
                     values[k]
                 ));
             }
-        }
-    }
-    if let Some(first) = first {
-        let now = MapShape::of(v);
-        if now != *first {
-            out.push(format!(
-                "the map's shape changed within the episode: {first} at the first step, {now} now"
-            ));
         }
     }
     out

@@ -15,6 +15,7 @@ use navlab_plugin_api as api;
 use navlab_plugin_api::{ExplorationBox, MapperBox, PlannerBox};
 
 use super::baseline::BaselineSpec;
+use super::contract::{structure_problems, MapShape};
 use super::ffi_bridge;
 use crate::episodes::EpisodeSpec;
 use crate::eval::EpisodeRecord;
@@ -171,7 +172,7 @@ fn drive(
     let mut collided = false;
     let mut last_action = api::Action::TurnLeft;
     let mut recent: VecDeque<(u16, f32, u32, u32)> = VecDeque::new();
-    let mut shape: Option<(u32, u32, u32)> = None;
+    let mut shape: Option<MapShape> = None;
     let mut dets: Vec<api::Detection> = Vec::new();
     while !sim.is_done() {
         let obs = sim.observe();
@@ -337,52 +338,24 @@ fn drive(
     Ok(())
 }
 
-/// The map contract (`plugin_api::Mapper`): consistent lengths, a fixed shape over
-/// the episode, finite values. Checked every step because a wrong length would
-/// make every later reader index out of bounds.
+/// The map contract's structure (`runtime::contract`), every step, plus enough
+/// semantic channels for the class list.
 fn check_map(
     map: &api::MapView<'_>,
-    shape: &mut Option<(u32, u32, u32)>,
+    shape: &mut Option<MapShape>,
     classes: usize,
 ) -> Result<(), String> {
-    let n = map.width as usize * map.height as usize;
-    if map.obstacle.len() != n
-        || map.explored.len() != n
-        || map.semantic.len() != n * map.channels as usize
-    {
-        return Err(format!(
-            "mapper map: a {}x{} map with {} channels needs {n} obstacle, {n} explored and {} semantic values, got {}, {}, {}",
-            map.width,
-            map.height,
-            map.channels,
-            n * map.channels as usize,
-            map.obstacle.len(),
-            map.explored.len(),
-            map.semantic.len()
-        ));
-    }
+    let mut problems = structure_problems(map, shape.as_ref());
     if (map.channels as usize) < classes {
-        return Err(format!(
-            "mapper map: {} semantic channels for {classes} classes",
+        problems.push(format!(
+            "{} semantic channels for {classes} classes",
             map.channels
         ));
     }
-    if !(map.resolution.is_finite() && map.resolution > 0.0) {
-        return Err(format!(
-            "mapper map: resolution {} is not a positive number",
-            map.resolution
-        ));
+    if !problems.is_empty() {
+        return Err(format!("mapper map: {}", problems.join("; ")));
     }
-    let s = (map.width, map.height, map.channels);
-    match shape {
-        None => *shape = Some(s),
-        Some(prev) if *prev != s => {
-            return Err(format!(
-                "mapper map: shape changed within the episode from {prev:?} to {s:?}"
-            ));
-        }
-        Some(_) => {}
-    }
+    shape.get_or_insert_with(|| MapShape::of(map));
     Ok(())
 }
 

@@ -2,11 +2,13 @@
 //! runs across cores.
 //!
 //! * [`baseline`] — [`baseline::ExperimentSpec`] from `scripts/experiments/*.rhai`.
+//! * [`contract`] — the map contract of `Mapper::map`, checked in one place.
 //! * [`ffi_bridge`] — simulator data as plugin-API values (borrowed, no copy).
 //! * [`episode`] — one episode: simulator + components + goal script.
 //! * [`run`] — a whole run across cores, resumable.
 
 pub mod baseline;
+pub mod contract;
 pub mod episode;
 pub mod ffi_bridge;
 pub mod run;
