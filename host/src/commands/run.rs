@@ -6,6 +6,7 @@ use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use anyhow::{Context, Result};
+use navlab_plugin_api::Role;
 
 use crate::eval::stats::DEFAULT_RESAMPLES;
 use crate::eval::{render_table, write_summary_csv, write_summary_md, RecordLog, Report};
@@ -130,27 +131,17 @@ fn run_toml(prep: &crate::runtime::run::Prepared, a: &RunArgs) -> Result<String>
         let mut m = toml::map::Map::new();
         m.insert("name".into(), Value::String(b.name.clone()));
         for (role, c) in [
-            ("mapper", &b.mapper),
-            ("exploration", &b.exploration),
-            ("planner", &b.planner),
+            (Role::Mapper, &b.mapper),
+            (Role::Exploration, &b.exploration),
+            (Role::Planner, &b.planner),
         ] {
-            m.insert(role.into(), Value::String(c.name.clone()));
-            m.insert(format!("{role}_params"), Value::String(c.params.clone()));
-            if let Ok(e) = prep
-                .registry
-                .find(navlab_plugin_api::Role::Mapper, &c.name)
-                .or_else(|_| {
-                    prep.registry
-                        .find(navlab_plugin_api::Role::Exploration, &c.name)
-                })
-                .or_else(|_| {
-                    prep.registry
-                        .find(navlab_plugin_api::Role::Planner, &c.name)
-                })
-            {
+            let name = role.name();
+            m.insert(name.into(), Value::String(c.name.clone()));
+            m.insert(format!("{name}_params"), Value::String(c.params.clone()));
+            if let Ok(e) = prep.registry.find(role, &c.name) {
                 let lib = &prep.registry.libraries[e.library];
                 m.insert(
-                    format!("{role}_library"),
+                    format!("{name}_library"),
                     Value::String(format!(
                         "{} {} ({})",
                         lib.manifest.name,
