@@ -22,7 +22,7 @@ use crate::eval::EpisodeRecord;
 use crate::plugins::Registry;
 use crate::scene::library::LoadedScene;
 use crate::scene::{ClassId, ClassTable};
-use crate::script::{Decision, DecisionState, GoalPolicy, MapSnapshot};
+use crate::script::{Decision, DecisionState, GoalPolicy, MapSnapshot, Memory};
 use crate::sim::agent::AgentConfig;
 use crate::sim::detector::Detector;
 use crate::sim::episode::SimEpisode;
@@ -172,6 +172,7 @@ fn drive(
     let mut collided = false;
     let mut last_action = api::Action::TurnLeft;
     let mut recent: VecDeque<(u16, f32, u32, u32)> = VecDeque::new();
+    let memory = Memory::default();
     let mut shape: Option<MapShape> = None;
     let mut dets: Vec<api::Detection> = Vec::new();
     while !sim.is_done() {
@@ -232,6 +233,7 @@ fn drive(
                             why,
                             current.as_ref(),
                             snap,
+                            &memory,
                         );
                         inp.policy.decide(state)
                     },
@@ -369,6 +371,7 @@ fn decision_state(
     reason: &str,
     current: Option<&Current>,
     snap: Arc<MapSnapshot>,
+    memory: &Memory,
 ) -> DecisionState {
     let explored = map
         .explored
@@ -395,5 +398,6 @@ fn decision_state(
         class_names: inp.class_names.clone(),
         map: snap,
         params: inp.baseline.goal_params.clone(),
+        memory: memory.clone(),
     }
 }

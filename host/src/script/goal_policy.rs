@@ -19,6 +19,11 @@
 //! `params` (the baseline's `goal_params` map), and the map queries
 //! `cells_of(class, threshold)`, `regions_of(class, threshold)`,
 //! `prob_at(class, x, y)`, `max_prob(class)`.
+//!
+//! Memory across calls: `state.remember(key, value)` keeps a value for the rest of
+//! the episode and `state.recall(key)` returns it (or `()` if never set) — e.g. the
+//! places a policy has already searched. At most [`MEMORY_KEYS`] keys; each value is
+//! bounded by the sandbox's size limits like any script value.
 
 use std::path::{Path, PathBuf};
 use std::sync::{Arc, Mutex};
@@ -210,6 +215,34 @@ pub struct DecisionState {
     pub class_names: Arc<Vec<String>>,
     pub map: Arc<MapSnapshot>,
     pub params: Map,
+    /// The episode's script memory ([`Memory::default`] for a fresh episode).
+    pub memory: Memory,
+}
+
+/// Most keys a policy's memory holds.
+pub const MEMORY_KEYS: usize = 64;
+
+/// What a goal policy remembers between `decide` calls of one episode.
+#[derive(Debug, Clone, Default)]
+pub struct Memory(Arc<Mutex<Map>>);
+
+impl Memory {
+    fn remember(&self, key: &str, value: Dynamic) -> Result<(), Box<rhai::EvalAltResult>> {
+        let mut m = self.0.lock().unwrap_or_else(|e| e.into_inner());
+        if !m.contains_key(key) && m.len() >= MEMORY_KEYS {
+            return Err(format!(
+                "remember(\"{key}\"): the memory already holds {MEMORY_KEYS} keys, the most it takes"
+            )
+            .into());
+        }
+        m.insert(key.into(), value);
+        Ok(())
+    }
+
+    fn recall(&self, key: &str) -> Dynamic {
+        let m = self.0.lock().unwrap_or_else(|e| e.into_inner());
+        m.get(key).cloned().unwrap_or(Dynamic::UNIT)
+    }
 }
 
 #[derive(Debug, Clone)]
@@ -471,6 +504,10 @@ pub fn register(engine: &mut Engine) {
         .register_fn("regions_of", State::regions_of)
         .register_fn("prob_at", State::prob_at)
         .register_fn("max_prob", State::max_prob)
+        .register_fn("remember", |s: &mut State, k: &str, v: Dynamic| {
+            s.0.memory.remember(k, v)
+        })
+        .register_fn("recall", |s: &mut State, k: &str| s.0.memory.recall(k))
         .register_fn("go_to", go_to)
         .register_fn("go_to", |cells: Array| go_to(cells, true))
         .register_fn("explore", explore)
@@ -571,6 +608,7 @@ mod tests {
             class_names: Arc::new(names),
             map: Arc::new(MapSnapshot::owned(10, 10, 0.5, [-2.5, -2.5], 2, sem)),
             params: Map::new(),
+            memory: Memory::default(),
         }
     }
 
@@ -601,6 +639,28 @@ mod tests {
                 stop: false
             }
         );
+    }
+
+    #[test]
+    fn memory_persists_across_calls_of_one_episode_only() {
+        let p = GoalPolicy::compile(
+            Path::new("m.rhai"),
+            "fn decide(s) { let n = s.recall(\"n\"); if n == () { n = 0; } s.remember(\"n\", n + 1); if n >= 2 { stop() } else { look_around() } }",
+        )
+        .unwrap();
+        let mem = Memory::default();
+        let call = |m: &Memory| {
+            let mut st = state();
+            st.memory = m.clone();
+            p.decide(st).unwrap()
+        };
+        assert_eq!(call(&mem), Decision::LookAround);
+        assert_eq!(call(&mem), Decision::LookAround);
+        assert_eq!(call(&mem), Decision::Stop);
+        // A new episode starts with an empty memory.
+        assert_eq!(call(&Memory::default()), Decision::LookAround);
+        let e = run("fn decide(s) { for i in 0..100 { s.remember(`k${i}`, i); } stop() }").unwrap_err();
+        assert!(e.message.contains("64 keys"), "{e}");
     }
 
     #[test]

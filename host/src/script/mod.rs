@@ -11,4 +11,4 @@ pub mod goal_policy;
 pub mod sandbox;
 
 pub use error::ScriptError;
-pub use goal_policy::{Decision, DecisionState, GoalPolicy, MapSnapshot};
+pub use goal_policy::{Decision, DecisionState, GoalPolicy, MapSnapshot, Memory};
