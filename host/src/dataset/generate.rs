@@ -16,11 +16,121 @@ use super::sampling::{ConfigSpace, PrioritySampler};
 use super::writer::{
     write_manifest, write_shard, Manifest, Sample, Shapes, ShardEntry, ShardHeader,
 };
-use crate::scene::library::SceneLibrary;
+use crate::scene::library::{LoadedScene, SceneLibrary};
 use crate::scene::Split;
 use crate::sim::camera::CameraConfig;
 use crate::sim::detector::{step_seed, Detector};
 use crate::sim::render::Renderer;
+
+/// One house's sample stream: its configuration space, its sampler and the
+/// rendering machinery, so that a trainer can draw samples one at a time and feed
+/// losses back between draws ([`HouseStream::sampler`]`.update(config, loss)`).
+///
+/// Sample `k` (counting from 0) of a stream is, exactly as `navlab dataset` writes
+/// it: configuration `sampler.draw()`, rollout and detector seed
+/// `step_seed(house_seed, k + 1)`, with `house_seed = step_seed(cfg.seed,
+/// house_index)` and `house_index` the house's position in [`SceneLibrary::names`].
+pub struct HouseStream {
+    pub name: String,
+    pub scene: LoadedScene,
+    pub space: ConfigSpace,
+    pub sampler: PrioritySampler,
+    renderer: Renderer,
+    detector: Detector,
+    cam: CameraConfig,
+    cfg: DatasetConfig,
+    channels: usize,
+    house_seed: u64,
+    drawn: u32,
+}
+
+impl HouseStream {
+    /// The stream of house `name`; `cfg.sampling`, `cfg.gamma` and `cfg.seed` set
+    /// its sampler. Refuses test houses: they are never used for training.
+    pub fn new(lib: &SceneLibrary, name: &str, cfg: &DatasetConfig) -> Result<Self> {
+        cfg.validate().map_err(anyhow::Error::msg)?;
+        let house_index = lib
+            .names()
+            .position(|n| n == name)
+            .with_context(|| format!("no house named `{name}`"))?;
+        let scene = lib.load(name)?;
+        if scene.house.split == Split::Test {
+            bail!("house {name} is a test house; test houses are never used for training");
+        }
+        let cam = CameraConfig::default();
+        let renderer = Renderer::new(&scene.solids, &lib.classes, cam)?;
+        let detector =
+            Detector::new(lib.detector.clone(), &lib.classes).map_err(anyhow::Error::msg)?;
+        let space = ConfigSpace::build(&scene, cfg.config_step, cfg.config_turn_deg);
+        if space.is_empty() {
+            bail!("house {name} has no free configuration");
+        }
+        let house_seed = step_seed(cfg.seed, house_index as u32);
+        let sampler = PrioritySampler::new(space.len(), cfg.sampling, cfg.gamma, house_seed);
+        Ok(HouseStream {
+            name: name.to_string(),
+            scene,
+            space,
+            sampler,
+            renderer,
+            detector,
+            cam,
+            cfg: cfg.clone(),
+            channels: lib.classes.len(),
+            house_seed,
+            drawn: 0,
+        })
+    }
+
+    /// Samples drawn so far.
+    pub fn drawn(&self) -> u32 {
+        self.drawn
+    }
+
+    /// Draws the next configuration from the sampler and renders its sample.
+    pub fn draw(&mut self) -> Sample {
+        let idx = self.sampler.draw().expect("non-empty configuration space");
+        self.drawn += 1;
+        let seed = step_seed(self.house_seed, self.drawn);
+        self.sample_at(idx, seed)
+    }
+
+    /// The sample of configuration `index` with rollout/detector seed `seed`
+    /// (does not touch the sampler).
+    pub fn sample_at(&self, index: usize, seed: u64) -> Sample {
+        let builder = ContextBuilder::new(
+            &self.scene,
+            &self.renderer,
+            &self.detector,
+            &self.cam,
+            self.channels,
+            self.cfg.crop_res,
+        );
+        let pose = self.space.pose(index);
+        let cs = builder.build(pose, &self.cfg, seed);
+        let f = &cs.frame;
+        let mut rgb = vec![0u8; 3 * f.width * f.height];
+        for (p, px) in f.rgb.chunks_exact(3).enumerate() {
+            for ch in 0..3 {
+                rgb[ch * f.width * f.height + p] = px[ch];
+            }
+        }
+        Sample {
+            config: index as u32,
+            pose: [pose.x as f32, pose.y as f32, pose.yaw as f32],
+            rgb,
+            depth: f.depth.clone(),
+            context: cs.context,
+            target: egocentric_map(
+                &self.scene,
+                self.channels,
+                &pose,
+                self.cfg.map_size,
+                self.cfg.map_res,
+            ),
+        }
+    }
+}
 
 pub fn generate(
     lib: &SceneLibrary,
@@ -48,42 +158,17 @@ pub fn generate(
         context_res: cfg.crop_res,
         target_res: cfg.map_res,
     };
-    let detector = Detector::new(lib.detector.clone(), &lib.classes).map_err(anyhow::Error::msg)?;
     let mut shards = Vec::new();
     let names: Vec<String> = lib.names().map(String::from).collect();
-    for (hi, name) in names.iter().enumerate() {
-        let scene = lib.load(name)?;
-        if scene.house.split != split {
+    for name in &names {
+        let split_of = crate::scene::House::load(lib.path_of(name)?, &lib.classes)?.split;
+        if split_of != split {
             continue;
         }
-        let renderer = Renderer::new(&scene.solids, &lib.classes, cam)?;
-        let builder = ContextBuilder::new(&scene, &renderer, &detector, &cam, c, cfg.crop_res);
-        let space = ConfigSpace::build(&scene, cfg.config_step, cfg.config_turn_deg);
-        if space.is_empty() {
-            bail!("house {name} has no free configuration");
-        }
-        let house_seed = step_seed(cfg.seed, hi as u32);
-        let mut sampler = PrioritySampler::new(space.len(), cfg.sampling, cfg.gamma, house_seed);
+        let mut stream = HouseStream::new(lib, name, cfg)?;
         let mut batch = Vec::new();
         for k in 0..cfg.samples_per_house {
-            let idx = sampler.draw().expect("non-empty");
-            let pose = space.pose(idx);
-            let cs = builder.build(pose, cfg, step_seed(house_seed, k as u32 + 1));
-            let f = &cs.frame;
-            let mut rgb = vec![0u8; 3 * f.width * f.height];
-            for (p, px) in f.rgb.chunks_exact(3).enumerate() {
-                for ch in 0..3 {
-                    rgb[ch * f.width * f.height + p] = px[ch];
-                }
-            }
-            batch.push(Sample {
-                config: idx as u32,
-                pose: [pose.x as f32, pose.y as f32, pose.yaw as f32],
-                rgb,
-                depth: f.depth.clone(),
-                context: cs.context,
-                target: egocentric_map(&scene, c, &pose, cfg.map_size, cfg.map_res),
-            });
+            batch.push(stream.draw());
             if batch.len() == cfg.shard_size || k + 1 == cfg.samples_per_house {
                 let file = format!("shard_{:04}.bin", shards.len());
                 let header = ShardHeader {
@@ -160,6 +245,33 @@ mod tests {
         let (h, s) = r.read_shard(0).unwrap();
         assert_eq!((h.split.as_str(), s.len()), ("train", 2));
         assert!(s[0].target.iter().all(|&v| v <= 1));
+        // The stream gives exactly what the generator wrote.
+        let mut stream = HouseStream::new(&lib, &h.house, &cfg).unwrap();
+        assert_eq!(stream.draw(), s[0]);
+        assert_eq!(stream.drawn(), 1);
         std::fs::remove_dir_all(&dir).ok();
+    }
+
+    #[test]
+    fn a_stream_refuses_test_houses_and_feeds_losses_back() {
+        let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../scenes");
+        let lib = SceneLibrary::open(&root).unwrap();
+        let cfg = DatasetConfig {
+            rollout_frames: 2,
+            ..Default::default()
+        };
+        let test_house = lib.names().find(|n| n.starts_with("test")).unwrap();
+        let e = HouseStream::new(&lib, test_house, &cfg).err().unwrap();
+        assert!(e.to_string().contains("never used for training"), "{e}");
+        let mut s = HouseStream::new(&lib, "train_00", &cfg).unwrap();
+        let a = s.draw();
+        assert_eq!(a.context.len(), lib.classes.len() * 128 * 128);
+        // A huge loss on one configuration makes the priority sampler pick it next.
+        let n = s.sampler.len();
+        for i in 0..n {
+            s.sampler.update(i, 1e-9);
+        }
+        s.sampler.update(7, 1e9);
+        assert_eq!(s.draw().config, 7);
     }
 }

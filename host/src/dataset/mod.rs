@@ -9,7 +9,8 @@
 //! * [`context`] — the C×S×S context crop from a detector rollout.
 //! * [`sampling`] — the configuration space and the priority replay buffer.
 //! * [`writer`] — shards + manifest, and the checking reader.
-//! * [`generate`] — the whole generator behind `navlab dataset`.
+//! * [`generate`] — the whole generator behind `navlab dataset`, and
+//!   [`HouseStream`], one house's samples drawn one at a time (for a trainer).
 
 pub mod config;
 pub mod context;
@@ -19,3 +20,4 @@ pub mod sampling;
 pub mod writer;
 
 pub use config::{Anchor, DatasetConfig, SamplingMode};
+pub use generate::HouseStream;
