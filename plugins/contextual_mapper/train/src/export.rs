@@ -7,7 +7,7 @@ use std::path::Path;
 use anyhow::{anyhow, Result};
 use onnx_graph::{Attr, Graph};
 
-use crate::model::{LayerKind, LayerSpec, Net, CTX, OUT, RGB_H, RGB_W, SKIP_COL};
+use crate::model::{LayerKind, LayerSpec, NamedParam, Net, CTX, OUT, RGB_H, RGB_W, SKIP_COL};
 
 fn layer(g: &mut Graph, spec: &LayerSpec, params: &Params, x: &str) -> String {
     let w = params.init(g, &format!("{}.weight", spec.name));
@@ -37,7 +37,7 @@ fn layer(g: &mut Graph, spec: &LayerSpec, params: &Params, x: &str) -> String {
     }
 }
 
-struct Params(Vec<(String, Vec<usize>, Vec<f32>)>);
+struct Params(Vec<NamedParam>);
 
 impl Params {
     fn init(&self, g: &mut Graph, name: &str) -> String {

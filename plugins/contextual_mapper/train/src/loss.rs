@@ -4,10 +4,12 @@
 //! `−log(1 − σ(x)) = relu(x) + log(1 + e^{−|x|})`, per sample b and class c over the
 //! M × M cells:
 //!
-//! * **size-normalised BCE** (the paper's): `L_bc = (1 / N⁺) Σ_pos −log σ(x)
-//!   + β · (1 / N⁻) Σ_neg −log(1 − σ(x))`; the positive term is left out when the
-//!   class has no positive cell (N⁺ = 0). A mug covering two cells weighs as much
-//!   as a bed covering four hundred, and neither is drowned by the empty cells.
+//! * **size-normalised BCE** (the paper's):
+//!   `L_bc = (1 / N⁺) Σ_pos −log σ(x) + β · (1 / N⁻) Σ_neg −log(1 − σ(x))`;
+//!   the positive term is left out when the
+//!   class has no positive cell (N⁺ = 0). A mug covering two cells weighs as
+//!   much as a bed covering four hundred, and neither is drowned by the empty
+//!   cells.
 //! * **plain BCE** (the ablation): the mean of the per-cell BCE over all cells.
 //!
 //! The loss is the mean of `L_bc` over classes and batch. [`LossOut`] also gives

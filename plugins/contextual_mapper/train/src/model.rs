@@ -223,9 +223,13 @@ impl Layer {
     }
 }
 
+/// `(name, shape, row-major values)` of one parameter tensor.
+pub type NamedParam = (String, Vec<usize>, Vec<f32>);
+
 /// im2col of a `[C, H, W]` channel-major image for a `k × k` convolution with
 /// `stride` and zero padding `pad`: `[Ho·Wo, C·k·k]` row-major, column index
 /// `(c·k + ky)·k + kx` (the order of a flattened `[C_out, C, k, k]` weight).
+#[allow(clippy::too_many_arguments)]
 pub fn im2col(
     src: &[f32],
     c: usize,
@@ -384,7 +388,7 @@ impl Net {
     }
 
     /// `(name, shape, values)` of every layer's weight and bias, in layer order.
-    pub fn named_params(&self) -> Result<Vec<(String, Vec<usize>, Vec<f32>)>> {
+    pub fn named_params(&self) -> Result<Vec<NamedParam>> {
         let mut out = Vec::new();
         for l in &self.layers {
             for (suffix, v) in [("weight", &l.w), ("bias", &l.b)] {

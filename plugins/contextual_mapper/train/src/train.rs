@@ -287,7 +287,7 @@ pub fn train(cfg: &TrainConfig) -> Result<TrainResult> {
         .with_context(|| format!("creating {}", cfg.run_dir.display()))?;
     let lib = SceneLibrary::open(&cfg.scenes)?;
     let classes = Classes::from_table(&lib.classes)?;
-    if cfg.houses.iter().any(|h| *h == cfg.held_out) {
+    if cfg.houses.contains(&cfg.held_out) {
         anyhow::bail!(
             "the held-out house {} is also a training house",
             cfg.held_out

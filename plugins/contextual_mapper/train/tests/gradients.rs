@@ -27,10 +27,22 @@ fn autograd_matches_finite_differences_for_every_layer() {
     let x = Batch::new(rgb, depth, ctx, c_in).unwrap();
     let y = Tensor::from_vec(tgt, (b, c_out, OUT, OUT), &Device::Cpu).unwrap();
     let f = |net: &Net| -> f64 {
-        let l = loss(&net.forward(&x).unwrap(), &y, LossKind::SizeNormalisedBce, 1.0).unwrap();
+        let l = loss(
+            &net.forward(&x).unwrap(),
+            &y,
+            LossKind::SizeNormalisedBce,
+            1.0,
+        )
+        .unwrap();
         l.total.to_scalar::<f32>().unwrap() as f64
     };
-    let l = loss(&net.forward(&x).unwrap(), &y, LossKind::SizeNormalisedBce, 1.0).unwrap();
+    let l = loss(
+        &net.forward(&x).unwrap(),
+        &y,
+        LossKind::SizeNormalisedBce,
+        1.0,
+    )
+    .unwrap();
     let grads = l.total.backward().unwrap();
     let vars = net.vars();
     let mut bad = Vec::new();
@@ -41,8 +53,19 @@ fn autograd_matches_finite_differences_for_every_layer() {
         let n = w0.elem_count();
         let d: Vec<f32> = (0..n).map(|_| rng.random_range(-1.0f32..1.0)).collect();
         let d = Tensor::from_vec(d, w0.shape(), &Device::Cpu).unwrap();
-        let analytic = (g * &d).unwrap().sum_all().unwrap().to_scalar::<f32>().unwrap() as f64;
-        let eps = 1e-3 * w0.abs().unwrap().mean_all().unwrap().to_scalar::<f32>().unwrap() as f64;
+        let analytic = (g * &d)
+            .unwrap()
+            .sum_all()
+            .unwrap()
+            .to_scalar::<f32>()
+            .unwrap() as f64;
+        let eps = 1e-3
+            * w0.abs()
+                .unwrap()
+                .mean_all()
+                .unwrap()
+                .to_scalar::<f32>()
+                .unwrap() as f64;
         let eps = eps.max(1e-5);
         v.set(&(&w0 + (&d * eps).unwrap()).unwrap()).unwrap();
         let lp = f(&net);
@@ -55,7 +78,10 @@ fn autograd_matches_finite_differences_for_every_layer() {
         // (the plain Linear layers, whose autograd is a matmul, show the same
         // scatter); a wrong gradient is off by far more.
         let ok = err <= 0.05 * analytic.abs().max(numeric.abs()) + 1e-2;
-        println!("var {k}: analytic {analytic:.6} numeric {numeric:.6}{}", if ok { "" } else { "  <-- BAD" });
+        println!(
+            "var {k}: analytic {analytic:.6} numeric {numeric:.6}{}",
+            if ok { "" } else { "  <-- BAD" }
+        );
         if !ok {
             bad.push(k);
         }

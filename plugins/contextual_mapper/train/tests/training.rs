@@ -5,7 +5,7 @@ use std::path::Path;
 
 use contextual_train::data::{Classes, Sample};
 use contextual_train::loss::LossKind;
-use contextual_train::model::Net;
+use contextual_train::model::{NamedParam, Net};
 use contextual_train::train::Trainer;
 use navlab::dataset::{DatasetConfig, HouseStream};
 use navlab::scene::library::SceneLibrary;
@@ -26,11 +26,7 @@ fn samples(n: usize) -> (Classes, Vec<Sample>) {
     (classes, v)
 }
 
-fn run(
-    classes: &Classes,
-    data: &[Sample],
-    seed: u64,
-) -> (Vec<f64>, Vec<(String, Vec<usize>, Vec<f32>)>) {
+fn run(classes: &Classes, data: &[Sample], seed: u64) -> (Vec<f64>, Vec<NamedParam>) {
     let net = Net::new(classes.c_in(), classes.c_out(), seed).unwrap();
     let mut t = Trainer::new(net, 1e-3, LossKind::SizeNormalisedBce, 1.0, false).unwrap();
     let refs: Vec<&Sample> = data.iter().collect();
