@@ -39,7 +39,56 @@ pub struct Card {
     pub classes: Classes,
     pub context_res: f64,
     pub map_res: f64,
+    /// The model's mean predicted probability per output class on the held-out
+    /// samples (`map.prior`, the fusion's L_prior).
+    pub prior: Option<Vec<f64>>,
     pub training: TrainingInfo,
+}
+
+/// The `prior = [...]` line of `[map]`.
+pub fn prior_line(prior: &[f64]) -> String {
+    let v: Vec<String> = prior
+        .iter()
+        .map(|&p| format!("{:.6e}", p.clamp(1e-9, 1.0 - 1e-9)))
+        .collect();
+    format!("prior = [{}]", v.join(", "))
+}
+
+/// `text` (a card) with its `[map]` `prior` line set to `prior`.
+pub fn with_prior(text: &str, prior: &[f64]) -> String {
+    let mut out = Vec::new();
+    let mut section = String::new();
+    let mut done = false;
+    for line in text.lines() {
+        let t = line.trim();
+        if t.starts_with('[') {
+            if section == "[map]" && !done {
+                out.push(prior_line(prior));
+                done = true;
+            }
+            section = t.to_string();
+        }
+        if section == "[map]" && t.starts_with("prior") && t[5..].trim_start().starts_with('=') {
+            if !done {
+                out.push(prior_line(prior));
+                done = true;
+            }
+            continue;
+        }
+        out.push(line.to_string());
+    }
+    if !done {
+        out.push(prior_line(prior));
+    }
+    // Keep a blank line before the next section.
+    let mut s = out.join("\n");
+    s = s.replace(
+        &format!("{}\n[", prior_line(prior)),
+        &format!("{}\n\n[", prior_line(prior)),
+    );
+    s = s.replace("\n\n\n", "\n\n");
+    s.push('\n');
+    s
 }
 
 fn q(s: &str) -> String {
@@ -117,6 +166,9 @@ impl Card {
         writeln!(s, "output_classes = {}", list(&self.classes.output)).unwrap();
         writeln!(s, "context_res = {}", float(self.context_res)).unwrap();
         writeln!(s, "map_res = {}", float(self.map_res)).unwrap();
+        if let Some(p) = &self.prior {
+            writeln!(s, "{}", prior_line(p)).unwrap();
+        }
         writeln!(s).unwrap();
         writeln!(s, "[training]").unwrap();
         for n in &t.notes {
@@ -194,6 +246,7 @@ mod tests {
             classes,
             context_res: 0.05,
             map_res: 0.05,
+            prior: Some(vec![0.25, 0.001]),
             training: TrainingInfo {
                 command: "contextual-train --out 'a b'".into(),
                 seed: 3,
@@ -231,5 +284,25 @@ mod tests {
         assert!(t["held_out"]["per_class_ap"].get("mug").is_none());
         assert!(text.contains("AP undefined): mug"));
         assert_eq!(v["description"].as_str(), Some("a \"quoted\" description"));
+        assert_eq!(
+            v["map"]["prior"].as_array().unwrap()[1].as_float(),
+            Some(0.001)
+        );
+        // Replacing the prior keeps everything else.
+        let t2 = with_prior(&text, &[0.5, 0.002]);
+        let v2: toml::Value = toml::from_str(&t2).unwrap();
+        assert_eq!(
+            v2["map"]["prior"].as_array().unwrap()[0].as_float(),
+            Some(0.5)
+        );
+        assert_eq!(v2["training"], v["training"]);
+        assert_eq!(v2["map"]["output_classes"], v["map"]["output_classes"]);
+        assert!(t2.contains("\n\n[training]"));
+        // And adds one where there was none.
+        let mut c2 = card.clone();
+        c2.prior = None;
+        let t3 = with_prior(&c2.to_toml(), &[0.5, 0.002]);
+        let v3: toml::Value = toml::from_str(&t3).unwrap();
+        assert_eq!(v3["map"]["prior"], v2["map"]["prior"]);
     }
 }

@@ -80,6 +80,11 @@ pub struct Args {
     /// Start from these weights (a checkpoint of an earlier run).
     #[arg(long)]
     pub resume: Option<PathBuf>,
+    /// Instead of training: load `--resume` weights, evaluate them on the held-out
+    /// samples and set this card's `map.prior` (re-exporting its ONNX file with the
+    /// updated card; the weights must be the ones the card describes).
+    #[arg(long, requires = "resume")]
+    pub recard: Option<PathBuf>,
     /// Worker threads (rendering and candle).
     #[arg(long, default_value_t = 2)]
     pub threads: usize,
@@ -111,6 +116,9 @@ pub fn run(args: &Args) -> Result<()> {
         .run_dir
         .clone()
         .unwrap_or_else(|| PathBuf::from("out/train").join(&args.name));
+    if let Some(card) = &args.recard {
+        return recard(args, card);
+    }
     let cfg = TrainConfig {
         scenes: args.scenes.clone().unwrap_or_else(default_scenes),
         houses: args.houses.clone(),
@@ -190,6 +198,7 @@ pub fn run(args: &Args) -> Result<()> {
         classes: r.classes.clone(),
         context_res: 0.05,
         map_res: 0.05,
+        prior: Some(r.held.prior.clone()),
         training: TrainingInfo {
             command: command_line(),
             seed: args.seed,
@@ -227,5 +236,90 @@ pub fn run(args: &Args) -> Result<()> {
         card_path.display(),
         out.join(&png).display()
     );
+    Ok(())
+}
+
+/// `--recard`: see [`Args::recard`].
+fn recard(args: &Args, card_path: &Path) -> Result<()> {
+    use crate::data::Classes;
+    use crate::train::{evaluate, held_out_samples, HELD_OUT_SEED};
+    use navlab::dataset::{DatasetConfig, HouseStream};
+    use navlab::scene::library::SceneLibrary;
+
+    let text = std::fs::read_to_string(card_path)
+        .with_context(|| format!("reading {}", card_path.display()))?;
+    let v: toml::Value =
+        toml::from_str(&text).with_context(|| format!("parsing {}", card_path.display()))?;
+    let get = |k: &str| {
+        v.get(k)
+            .and_then(|x| x.as_str())
+            .unwrap_or_default()
+            .to_string()
+    };
+    let zero_context = get("context_input") == "zeros";
+    let t = v
+        .get("training")
+        .cloned()
+        .unwrap_or(toml::Value::Table(Default::default()));
+    let loss = if t.get("loss").and_then(|x| x.as_str()) == Some("bce") {
+        LossKind::Bce
+    } else {
+        LossKind::SizeNormalisedBce
+    };
+    let beta = t
+        .get("beta")
+        .and_then(|x| x.as_float())
+        .unwrap_or(args.beta);
+    let held_out = t
+        .get("held_out_house")
+        .and_then(|x| x.as_str())
+        .unwrap_or(&args.held_out)
+        .to_string();
+    let lib = SceneLibrary::open(&args.scenes.clone().unwrap_or_else(default_scenes))?;
+    let classes = Classes::from_table(&lib.classes)?;
+    let dcfg = DatasetConfig {
+        seed: HELD_OUT_SEED,
+        sampling: SamplingMode::Uniform,
+        gamma: args.gamma,
+        rollout_frames: args.rollout_frames,
+        ..Default::default()
+    };
+    let mut stream = HouseStream::new(&lib, &held_out, &dcfg)?;
+    let held = held_out_samples(&mut stream, args.held_out_samples, &classes);
+    let net = crate::model::Net::new(classes.c_in(), classes.c_out(), 0)?;
+    let weights = args.resume.as_ref().expect("clap requires --resume");
+    let mut vm = net.varmap.clone();
+    vm.load(weights)
+        .with_context(|| format!("loading weights from {}", weights.display()))?;
+    let e = evaluate(&net, &held, loss, beta, zero_context, args.batch.max(1))?;
+    let card_ap = t
+        .get("held_out")
+        .and_then(|h| h.get("per_class_ap"))
+        .and_then(|a| a.as_table())
+        .cloned()
+        .unwrap_or_default();
+    for ((c, ap), p) in classes.output.iter().zip(&e.ap).zip(&e.prior) {
+        let was = card_ap.get(c).and_then(|x| x.as_float());
+        println!(
+            "  {c:>12}: AP {:.4} (card {:?}), prior {p:.6}",
+            ap.unwrap_or(f64::NAN),
+            was
+        );
+        if let (Some(a), Some(w)) = (ap, was) {
+            if (a - w).abs() > 1e-3 {
+                anyhow::bail!(
+                    "{}: AP of class {c} is {a:.4} with these weights but {w} in the card: not the card's weights",
+                    weights.display()
+                );
+            }
+        }
+    }
+    let new_text = crate::card::with_prior(&text, &e.prior);
+    let dir = card_path.parent().unwrap_or(Path::new("."));
+    let onnx = dir.join(get("onnx"));
+    crate::export::save(&net, &onnx, &[("navlab.card", &new_text)])?;
+    std::fs::write(card_path, &new_text)
+        .with_context(|| format!("writing {}", card_path.display()))?;
+    println!("updated {} and {}", card_path.display(), onnx.display());
     Ok(())
 }

@@ -81,6 +81,9 @@ pub struct Eval {
     pub ap: Vec<Option<f64>>,
     /// Fraction of positive cells per class (the AP of a random ranking).
     pub base_rate: Vec<f64>,
+    /// Mean predicted probability per class over all cells: the model's own base
+    /// rate (the card's `map.prior`).
+    pub prior: Vec<f64>,
 }
 
 pub fn evaluate(
@@ -128,12 +131,20 @@ pub fn evaluate(
         .iter()
         .map(|l| l.iter().filter(|&&v| v != 0).count() as f64 / l.len().max(1) as f64)
         .collect();
+    let prior = scores
+        .iter()
+        .map(|s| {
+            let sum: f64 = s.iter().map(|&x| 1.0 / (1.0 + (-(x as f64)).exp())).sum();
+            sum / s.len().max(1) as f64
+        })
+        .collect();
     Ok(Eval {
         loss: l_sum / n,
         bce: bce_sum / n,
         per_class_loss: pc.iter().map(|v| v / n).collect(),
         ap,
         base_rate,
+        prior,
     })
 }
 
@@ -279,6 +290,22 @@ fn mean_ap(e: &Eval, classes: &Classes, small: bool) -> f64 {
     v.iter().sum::<f64>() / v.len().max(1) as f64
 }
 
+/// The fixed held-out samples: `n` uniform draws of the held-out house's stream
+/// (built with [`HELD_OUT_SEED`]), rendered in parallel.
+pub fn held_out_samples(s: &mut HouseStream, n: usize, classes: &Classes) -> Vec<Sample> {
+    let picks: Vec<(usize, u32)> = (0..n)
+        .map(|k| (s.sampler.draw().unwrap(), k as u32 + 1))
+        .collect();
+    let s = &*s;
+    picks
+        .par_iter()
+        .map(|&(idx, k)| {
+            let seed = navlab::sim::detector::step_seed(HELD_OUT_SEED ^ 0x5eed, k);
+            Sample::from_host(s.sample_at(idx, seed), usize::MAX, classes)
+        })
+        .collect()
+}
+
 /// The whole run. Logs to stdout and `run_dir/loss.csv`, checkpoints each epoch to
 /// `run_dir/epoch_NNN.safetensors` and `run_dir/last.safetensors`.
 pub fn train(cfg: &TrainConfig) -> Result<TrainResult> {
@@ -305,19 +332,7 @@ pub fn train(cfg: &TrainConfig) -> Result<TrainResult> {
         &cfg.held_out,
         &cfg.dataset_config(HELD_OUT_SEED, SamplingMode::Uniform),
     )?;
-    let held: Vec<Sample> = {
-        let s = &mut held_stream;
-        let picks: Vec<(usize, u32)> = (0..cfg.held_out_samples)
-            .map(|k| (s.sampler.draw().unwrap(), k as u32 + 1))
-            .collect();
-        picks
-            .par_iter()
-            .map(|&(idx, k)| {
-                let seed = navlab::sim::detector::step_seed(HELD_OUT_SEED ^ 0x5eed, k);
-                Sample::from_host(s.sample_at(idx, seed), usize::MAX, &classes)
-            })
-            .collect()
-    };
+    let held = held_out_samples(&mut held_stream, cfg.held_out_samples, &classes);
     let mut render_s = tr.elapsed().as_secs_f64();
     println!(
         "held-out {}: {} samples in {:.1}s; training houses: {}",
