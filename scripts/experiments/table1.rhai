@@ -1,0 +1,30 @@
+// Table 1 of "Small Object Navigation with Context Information" on the unseen test
+// houses: Random, Neural SLAM + FBE and the contextual mapper + FBE, the same
+// episodes (220 big-object and 220 small-object goals) for every baseline.
+// Run: navlab run scripts/experiments/table1.rhai --out out/table1
+
+let fbe = #{ exploration: "frontier", planner: "fmm_planner" };
+
+#{
+    episodes: "test",
+    seed: 0,
+    baselines: [
+        fbe + #{
+            name: "Random",
+            mapper: "semantic_mapper",
+            planner: "random_walk",
+            goal_policy: "detected_or_frontier",
+        },
+        fbe + #{
+            name: "Neural SLAM + FBE",
+            mapper: "semantic_mapper",
+            goal_policy: "detected_or_frontier",
+        },
+        fbe + #{
+            name: "Contextual + FBE",
+            mapper: "contextual_mapper",
+            goal_policy: "contextual",
+            params: #{ contextual_mapper: #{ model: "plugins/contextual_mapper/model/contextual.toml" } },
+        },
+    ],
+}
