@@ -201,3 +201,47 @@ mod script_failures {
         }
     }
 }
+
+mod shipped_policies {
+    use super::*;
+
+    /// On a detector-only map (0/1 channels, no beliefs) the contextual policy has
+    /// no region between its threshold and "seen", so it must drive exactly like
+    /// detected_or_frontier: same records, episode by episode.
+    #[test]
+    fn contextual_policy_equals_detected_or_frontier_on_a_binary_map() {
+        let dir = std::env::temp_dir().join(format!("navlab_pol_{}", std::process::id()));
+        std::fs::create_dir_all(dir.join("goal_policies")).unwrap();
+        std::fs::create_dir_all(dir.join("experiments")).unwrap();
+        for p in ["contextual", "detected_or_frontier"] {
+            std::fs::copy(
+                root().join(format!("scripts/goal_policies/{p}.rhai")),
+                dir.join(format!("goal_policies/{p}.rhai")),
+            )
+            .unwrap();
+        }
+        let exp = dir.join("experiments/cmp.rhai");
+        std::fs::write(
+            &exp,
+            r#"let m = #{ mapper: "semantic_mapper", exploration: "frontier", planner: "fmm_planner" };
+               #{ episodes: "train", seed: 5, baselines: [
+                   m + #{ name: "a", goal_policy: "detected_or_frontier" },
+                   m + #{ name: "b", goal_policy: "contextual" } ] }"#,
+        )
+        .unwrap();
+        let prep = prepare(&root().join("scenes"), &exp, opts(2, 2, 150)).unwrap();
+        let recs = run(&prep, &HashSet::new());
+        std::fs::remove_dir_all(&dir).ok();
+        let (a, b): (Vec<_>, Vec<_>) = recs.into_iter().partition(|r| r.baseline == "a");
+        assert_eq!(a.len(), 4);
+        for (x, y) in a.iter().zip(&b) {
+            assert_eq!(x.episode, y.episode);
+            assert_eq!(
+                (x.success, x.steps, x.path_length, x.error.as_deref()),
+                (y.success, y.steps, y.path_length, y.error.as_deref()),
+                "{}",
+                x.episode
+            );
+        }
+    }
+}

@@ -659,7 +659,8 @@ mod tests {
         assert_eq!(call(&mem), Decision::Stop);
         // A new episode starts with an empty memory.
         assert_eq!(call(&Memory::default()), Decision::LookAround);
-        let e = run("fn decide(s) { for i in 0..100 { s.remember(`k${i}`, i); } stop() }").unwrap_err();
+        let e =
+            run("fn decide(s) { for i in 0..100 { s.remember(`k${i}`, i); } stop() }").unwrap_err();
         assert!(e.message.contains("64 keys"), "{e}");
     }
 
