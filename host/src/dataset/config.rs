@@ -15,6 +15,9 @@
 //!
 //! World point = agent position + f·forward + s·right, with forward = (cos yaw,
 //! sin yaw) and right = (sin yaw, −cos yaw) ([`crate::sim::pose::Pose`]).
+//!
+//! The frames are [`nav_common::egocentric`]'s (shared with the `contextual_mapper`
+//! plugin); the functions here take the simulator's [`Pose`].
 
 use serde::{Deserialize, Serialize};
 
@@ -119,26 +122,10 @@ impl DatasetConfig {
     }
 }
 
-/// Where the agent stands in an egocentric square (see the module doc).
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Anchor {
-    BottomCentre,
-    Centre,
-}
+pub use nav_common::egocentric::{ego_cell_offset, Anchor};
 
-/// The agent-frame (forward, right) offset of cell (row, col)'s centre, metres.
-pub fn ego_cell_offset(row: usize, col: usize, size: usize, res: f64, anchor: Anchor) -> [f64; 2] {
-    let rows_ahead = match anchor {
-        Anchor::BottomCentre => size as f64,
-        Anchor::Centre => size as f64 / 2.0,
-    };
-    [
-        (rows_ahead - row as f64 - 0.5) * res,
-        (col as f64 + 0.5 - size as f64 / 2.0) * res,
-    ]
-}
-
-/// The world point of cell (row, col)'s centre for an agent at `pose`.
+/// The world point of cell (row, col)'s centre for an agent at `pose`
+/// ([`nav_common::egocentric::ego_cell_to_world`]).
 pub fn ego_cell_to_world(
     pose: &Pose,
     row: usize,
@@ -147,15 +134,11 @@ pub fn ego_cell_to_world(
     res: f64,
     anchor: Anchor,
 ) -> [f64; 2] {
-    let [f, s] = ego_cell_offset(row, col, size, res, anchor);
-    let (fw, rt) = (pose.forward(), pose.right());
-    [
-        pose.x + f * fw[0] + s * rt[0],
-        pose.y + f * fw[1] + s * rt[1],
-    ]
+    nav_common::egocentric::ego_cell_to_world(ego_pose(pose), row, col, size, res, anchor)
 }
 
-/// The inverse: the (row, col) cell a world point falls in, if inside the square.
+/// The inverse: the (row, col) cell a world point falls in, if inside the square
+/// ([`nav_common::egocentric::world_to_ego_cell`]).
 pub fn world_to_ego_cell(
     pose: &Pose,
     p: [f64; 2],
@@ -163,21 +146,12 @@ pub fn world_to_ego_cell(
     res: f64,
     anchor: Anchor,
 ) -> Option<(usize, usize)> {
-    let (dx, dy) = (p[0] - pose.x, p[1] - pose.y);
-    let (fw, rt) = (pose.forward(), pose.right());
-    let f = dx * fw[0] + dy * fw[1];
-    let s = dx * rt[0] + dy * rt[1];
-    let rows_ahead = match anchor {
-        Anchor::BottomCentre => size as f64,
-        Anchor::Centre => size as f64 / 2.0,
-    };
-    let r = rows_ahead - f / res;
-    let c = s / res + size as f64 / 2.0;
-    if r >= 0.0 && c >= 0.0 && r < size as f64 && c < size as f64 {
-        Some((r as usize, c as usize))
-    } else {
-        None
-    }
+    nav_common::egocentric::world_to_ego_cell(ego_pose(pose), p, size, res, anchor)
+}
+
+/// A pose as nav_common's egocentric functions take it.
+pub fn ego_pose(pose: &Pose) -> [f64; 3] {
+    [pose.x, pose.y, pose.yaw]
 }
 
 #[cfg(test)]

@@ -18,7 +18,7 @@
 //!    above 1.88 m ignored, 5 points per cell per frame. The map is world-aligned,
 //!    `crop_res` metres per cell, covering the house.
 //! 3. **Crop.** Cell (c, r, k) of the crop is the semantic map's channel c at the
-//!    world point of cell (r, k) in the [`Anchor::Centre`] frame (agent at the
+//!    world point of cell (r, k) in the [`super::config::Anchor::Centre`] frame (agent at the
 //!    centre, heading up, see [`super::config`]); nearest cell, 0 outside the map.
 
 use nav_common::projection::{MapGeom, ProjectionConfig, Projector};
@@ -26,7 +26,9 @@ use nav_common::semantic::{SemanticVotes, VoteRule};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
-use super::config::{ego_cell_to_world, Anchor, DatasetConfig};
+use nav_common::egocentric::crop_centred;
+
+use super::config::{ego_pose, DatasetConfig};
 use crate::scene::library::LoadedScene;
 use crate::sim::agent::{apply, Action, AgentConfig};
 use crate::sim::detector::{step_seed, Detections, Detector};
@@ -176,22 +178,20 @@ impl<'a> ContextBuilder<'a> {
         semantic
     }
 
-    /// Step 3: the centred, heading-up crop of a world-aligned map.
+    /// Step 3: the centred, heading-up crop of a world-aligned map
+    /// ([`nav_common::egocentric::crop_centred`], which the `contextual_mapper`
+    /// plugin crops its own map with).
     pub fn crop(&self, semantic: &[f32], pose: &Pose, size: usize, res: f64) -> Vec<u8> {
-        let n = self.geom.len();
         let mut out = vec![0u8; self.channels * size * size];
-        for r in 0..size {
-            for col in 0..size {
-                let p = ego_cell_to_world(pose, r, col, size, res, Anchor::Centre);
-                if let Some(k) = self.geom.index_of(p[0] as f32, p[1] as f32) {
-                    for ch in 0..self.channels {
-                        if semantic[ch * n + k] > 0.5 {
-                            out[ch * size * size + r * size + col] = 1;
-                        }
-                    }
-                }
-            }
-        }
+        crop_centred(
+            semantic,
+            self.channels,
+            &self.geom,
+            ego_pose(pose),
+            size,
+            res,
+            &mut out,
+        );
         out
     }
 

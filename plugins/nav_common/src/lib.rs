@@ -6,9 +6,12 @@
 //! * [`projection`] — depth → point cloud → height-binned obstacle / explored maps
 //!   ([`projection::GeometricMap`]), as Neural SLAM and SemExp build them.
 //! * [`frontier`] — frontier regions (Yamauchi 1997).
-//! * [`semantic`] — per-class voting of labelled points into semantic channels.
+//! * [`semantic`] — per-class voting of labelled points into semantic channels, and
+//!   [`semantic::DetectorMap`], the detector-based semantic map of the mappers.
+//! * [`egocentric`] — the learned mapper's egocentric frames and context crop.
 //! * [`morph`] — disc dilation, bounding boxes and windows on grids.
 
+pub mod egocentric;
 pub mod fmm;
 pub mod frontier;
 pub mod grid;

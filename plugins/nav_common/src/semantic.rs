@@ -6,7 +6,7 @@
 //! fall into it; the channels keep the maximum over frames. The semantic map is
 //! `channels × geom.len()`, channel-major.
 
-use crate::projection::{MapGeom, Projector};
+use crate::projection::{GeometricMap, MapGeom, ProjectionConfig, Projector};
 
 /// One frame's labelled-point counts, reused across frames (reset through the
 /// cells touched, not by clearing the whole buffer).
@@ -75,6 +75,245 @@ impl SemanticVotes {
                 semantic[idx as usize] = 1.0;
             }
         }
+    }
+}
+
+/// The camera, as the projection needs it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Camera {
+    pub width: usize,
+    pub height: usize,
+    pub hfov_deg: f32,
+    /// Height above the floor, metres.
+    pub height_m: f32,
+    pub min_depth: f32,
+    pub max_depth: f32,
+}
+
+/// The tunable settings of the detector-based map (the `semantic_mapper`'s
+/// parameters; the defaults are SemExp's).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct DetectorParams {
+    /// Map side in cells; the map is centred on the episode start.
+    pub map_size: u32,
+    /// Cell edge, metres.
+    pub resolution: f64,
+    pub obstacle_min_h: f64,
+    pub obstacle_max_h: f64,
+    pub obstacle_votes: u32,
+    pub explored_votes: u32,
+    pub class_votes: u32,
+    /// Detections below this confidence are ignored.
+    pub min_confidence: f64,
+    pub ray_fill: bool,
+}
+
+/// The footprint marked explored and free around the agent every frame, metres.
+pub const AGENT_FOOTPRINT_M: f32 = 0.18;
+
+impl Default for DetectorParams {
+    fn default() -> Self {
+        DetectorParams {
+            map_size: 480,
+            resolution: 0.05,
+            obstacle_min_h: 0.25,
+            obstacle_max_h: 1.88,
+            obstacle_votes: 1,
+            explored_votes: 1,
+            class_votes: 5,
+            min_confidence: 0.5,
+            ray_fill: true,
+        }
+    }
+}
+
+impl DetectorParams {
+    /// Ranges and relations the types cannot express.
+    pub fn check(&self) -> Result<(), String> {
+        if !(16..=4096).contains(&self.map_size) {
+            return Err(format!(
+                "map_size must be in 16..=4096, got {}",
+                self.map_size
+            ));
+        }
+        if !(self.resolution > 0.005 && self.resolution <= 1.0) {
+            return Err(format!(
+                "resolution must be in (0.005, 1] m, got {}",
+                self.resolution
+            ));
+        }
+        if self.obstacle_min_h >= self.obstacle_max_h || self.obstacle_min_h.is_nan() {
+            return Err("obstacle_min_h must be below obstacle_max_h".into());
+        }
+        if self.obstacle_votes == 0 || self.explored_votes == 0 || self.class_votes == 0 {
+            return Err("vote thresholds must be at least 1".into());
+        }
+        if self.obstacle_votes > u16::MAX as u32
+            || self.explored_votes > u16::MAX as u32
+            || self.class_votes > u16::MAX as u32
+        {
+            return Err(format!("vote thresholds must be at most {}", u16::MAX));
+        }
+        Ok(())
+    }
+
+    /// The map's grid: `map_size` cells of `resolution` centred on the start.
+    pub fn geom(&self) -> MapGeom {
+        MapGeom::centered(self.map_size as usize, self.resolution as f32)
+    }
+
+    /// The map's configuration for a camera (after [`DetectorParams::check`]).
+    pub fn config(&self, cam: Camera) -> DetectorMapConfig {
+        DetectorMapConfig {
+            geom: self.geom(),
+            projection: ProjectionConfig {
+                width: cam.width,
+                height: cam.height,
+                hfov_deg: cam.hfov_deg,
+                camera_height: cam.height_m,
+                min_depth: cam.min_depth,
+                max_depth: cam.max_depth,
+                obstacle_min_h: self.obstacle_min_h as f32,
+                obstacle_max_h: self.obstacle_max_h as f32,
+                obstacle_votes: self.obstacle_votes as u16,
+                explored_votes: self.explored_votes as u16,
+                ray_fill: self.ray_fill,
+            },
+            min_confidence: self.min_confidence,
+            class_votes: self.class_votes as u16,
+            agent_radius: AGENT_FOOTPRINT_M,
+        }
+    }
+}
+
+/// What a [`DetectorMap`] is built with.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct DetectorMapConfig {
+    pub geom: MapGeom,
+    pub projection: ProjectionConfig,
+    /// Detections below this confidence are not trusted (≤ 0: every label is).
+    pub min_confidence: f64,
+    /// Labelled points per cell per frame needed to mark a class.
+    pub class_votes: u16,
+    /// The agent's footprint marked explored and free every frame, metres.
+    pub agent_radius: f32,
+}
+
+/// The semantic mapping baseline's per-frame mapping, shared by the
+/// `semantic_mapper` and `contextual_mapper` plugins: the geometric map
+/// ([`GeometricMap`]) plus one binary channel per class from the detector's labels
+/// ([`SemanticVotes`]), labels trusted in a frame when their class has a detection of
+/// at least `min_confidence` in it; points above the obstacle band's top are ignored.
+#[derive(Debug, Clone)]
+pub struct DetectorMap {
+    pub cfg: DetectorMapConfig,
+    pub geo: GeometricMap,
+    pub channels: usize,
+    /// `channels × geom.len()`, channel-major, 0 / 1.
+    pub semantic: Vec<f32>,
+    votes: SemanticVotes,
+    label_ok: Vec<bool>,
+}
+
+impl DetectorMap {
+    pub fn new(cfg: DetectorMapConfig, channels: usize) -> Self {
+        DetectorMap {
+            geo: GeometricMap::new(cfg.geom, cfg.projection),
+            channels,
+            semantic: vec![0.0; channels * cfg.geom.len()],
+            votes: SemanticVotes::default(),
+            label_ok: vec![true; channels + 1],
+            cfg,
+        }
+    }
+
+    /// A blank map of `channels` classes for a new episode (reusing the buffers
+    /// when the configuration is unchanged).
+    pub fn reset(&mut self, cfg: DetectorMapConfig, channels: usize) {
+        if self.cfg.geom == cfg.geom && self.cfg.projection == cfg.projection {
+            self.geo.reset();
+        } else {
+            self.geo = GeometricMap::new(cfg.geom, cfg.projection);
+        }
+        self.cfg = cfg;
+        self.channels = channels;
+        self.semantic.clear();
+        self.semantic.resize(channels * cfg.geom.len(), 0.0);
+        self.votes = SemanticVotes::default();
+        self.label_ok = vec![true; channels + 1];
+    }
+
+    /// A new map, or `old` reset (see [`DetectorMap::reset`]).
+    pub fn reset_or_new(old: &mut Option<DetectorMap>, cfg: DetectorMapConfig, channels: usize) {
+        match old {
+            Some(m) => m.reset(cfg, channels),
+            None => *old = Some(DetectorMap::new(cfg, channels)),
+        }
+    }
+
+    /// Integrates one frame: depth (metres) and per-pixel labels (class + 1, 0 =
+    /// none) of the camera, the frame's detections as (class, confidence), taken at
+    /// `pose` = (x, y, yaw) in the map's frame. The caller checks the image sizes.
+    pub fn update(
+        &mut self,
+        depth: &[f32],
+        labels: &[u16],
+        detections: impl IntoIterator<Item = (u16, f32)>,
+        pose: [f32; 3],
+    ) {
+        self.geo.update(depth, pose, self.cfg.agent_radius);
+        // Which labels to trust this frame: classes with a detection above the
+        // confidence floor.
+        let c = self.channels;
+        let min = self.cfg.min_confidence;
+        self.label_ok.iter_mut().for_each(|v| *v = min <= 0.0);
+        for (class, confidence) in detections {
+            if (confidence as f64) >= min && (class as usize) < c {
+                self.label_ok[class as usize + 1] = true;
+            }
+        }
+        let rule = VoteRule {
+            channels: c,
+            label_ok: &self.label_ok,
+            max_height: self.cfg.projection.obstacle_max_h,
+            class_votes: self.cfg.class_votes,
+        };
+        self.votes.integrate(
+            &self.geo.projector,
+            depth,
+            labels,
+            pose,
+            &self.geo.geom,
+            rule,
+            &mut self.semantic,
+        );
+    }
+
+    /// Whether a frame of `width × height` pixels with `depth_len` depth and
+    /// `labels_len` label values is one of the camera's; the error says what differs.
+    pub fn check_frame(
+        &self,
+        width: usize,
+        height: usize,
+        depth_len: usize,
+        labels_len: usize,
+    ) -> Result<(), String> {
+        let cfg = &self.cfg.projection;
+        let (w, h) = (width, height);
+        if w != cfg.width || h != cfg.height || depth_len != w * h || labels_len != w * h {
+            return Err(format!(
+                "observation is {w}x{h} with {depth_len} depth and {labels_len} label values; \
+                 the camera is {}x{}",
+                cfg.width, cfg.height
+            ));
+        }
+        Ok(())
+    }
+
+    /// Channel `c` of the semantic map.
+    pub fn channel(&self, c: usize) -> &[f32] {
+        let n = self.cfg.geom.len();
+        &self.semantic[c * n..(c + 1) * n]
     }
 }
 

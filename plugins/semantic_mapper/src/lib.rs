@@ -8,11 +8,10 @@
 //! `resolution` metres centred on the episode start (480 × 480 at 5 cm by default,
 //! SemExp's full map).
 
-use nav_common::projection::{GeometricMap, MapGeom, ProjectionConfig};
-use nav_common::semantic::{SemanticVotes, VoteRule};
+use nav_common::semantic::{Camera, DetectorMap, DetectorParams};
 use navlab_plugin_api::abi_stable::std_types::RSlice;
 use navlab_plugin_api::{
-    export_plugin, Component, EpisodeInfo, MapView, Mapper, Observation, Params, PluginError,
+    export_plugin, CameraInfo, Component, EpisodeInfo, MapView, Mapper, Observation, Params, PluginError,
 };
 use serde::{Deserialize, Serialize};
 
@@ -34,16 +33,17 @@ pub struct SemanticParams {
 
 impl Default for SemanticParams {
     fn default() -> Self {
+        let d = DetectorParams::default();
         SemanticParams {
-            map_size: 480,
-            resolution: 0.05,
-            obstacle_min_h: 0.25,
-            obstacle_max_h: 1.88,
-            obstacle_votes: 1,
-            explored_votes: 1,
-            class_votes: 5,
-            min_confidence: 0.5,
-            ray_fill: true,
+            map_size: d.map_size,
+            resolution: d.resolution,
+            obstacle_min_h: d.obstacle_min_h,
+            obstacle_max_h: d.obstacle_max_h,
+            obstacle_votes: d.obstacle_votes,
+            explored_votes: d.explored_votes,
+            class_votes: d.class_votes,
+            min_confidence: d.min_confidence,
+            ray_fill: d.ray_fill,
         }
     }
 }
@@ -93,42 +93,14 @@ impl Params for SemanticParams {
         ),
     ];
     fn check(&self) -> Result<(), String> {
-        if !(16..=4096).contains(&self.map_size) {
-            return Err(format!(
-                "map_size must be in 16..=4096, got {}",
-                self.map_size
-            ));
-        }
-        if !(self.resolution > 0.005 && self.resolution <= 1.0) {
-            return Err(format!(
-                "resolution must be in (0.005, 1] m, got {}",
-                self.resolution
-            ));
-        }
-        if self.obstacle_min_h >= self.obstacle_max_h || self.obstacle_min_h.is_nan() {
-            return Err("obstacle_min_h must be below obstacle_max_h".into());
-        }
-        if self.obstacle_votes == 0 || self.explored_votes == 0 || self.class_votes == 0 {
-            return Err("vote thresholds must be at least 1".into());
-        }
-        if self.obstacle_votes > u16::MAX as u32
-            || self.explored_votes > u16::MAX as u32
-            || self.class_votes > u16::MAX as u32
-        {
-            return Err(format!("vote thresholds must be at most {}", u16::MAX));
-        }
-        Ok(())
+        self.detector().check()
     }
 }
 
 pub struct SemanticMapper {
     params: SemanticParams,
-    geo: Option<GeometricMap>,
-    channels: usize,
-    semantic: Vec<f32>,
-    /// Labelled point counts of the current frame (nav_common::semantic).
-    votes: SemanticVotes,
-    label_ok: Vec<bool>,
+    /// The detector-based map (nav_common::semantic), built at the first reset.
+    map: Option<DetectorMap>,
     empty: Vec<f32>,
 }
 
@@ -140,122 +112,84 @@ impl Component for SemanticMapper {
     fn new(params: SemanticParams) -> Result<Self, PluginError> {
         Ok(SemanticMapper {
             params,
-            geo: None,
-            channels: 0,
-            semantic: Vec::new(),
-            votes: SemanticVotes::default(),
-            label_ok: Vec::new(),
+            map: None,
             empty: Vec::new(),
         })
     }
 }
 
-impl SemanticMapper {
-    fn geom(&self) -> MapGeom {
-        MapGeom::centered(self.params.map_size as usize, self.params.resolution as f32)
+impl SemanticParams {
+    /// The shared detector map's settings.
+    pub fn detector(&self) -> DetectorParams {
+        DetectorParams {
+            map_size: self.map_size,
+            resolution: self.resolution,
+            obstacle_min_h: self.obstacle_min_h,
+            obstacle_max_h: self.obstacle_max_h,
+            obstacle_votes: self.obstacle_votes,
+            explored_votes: self.explored_votes,
+            class_votes: self.class_votes,
+            min_confidence: self.min_confidence,
+            ray_fill: self.ray_fill,
+        }
+    }
+}
+
+/// The projection's view of the episode's camera.
+fn camera(cam: &CameraInfo) -> Camera {
+    Camera {
+        width: cam.width as usize,
+        height: cam.height as usize,
+        hfov_deg: cam.hfov_deg,
+        height_m: cam.height_m,
+        min_depth: cam.min_depth,
+        max_depth: cam.max_depth,
     }
 }
 
 impl Mapper for SemanticMapper {
     fn reset(&mut self, ep: &EpisodeInfo) -> Result<(), PluginError> {
-        let p = &self.params;
-        let cam = ep.camera;
-        let cfg = ProjectionConfig {
-            width: cam.width as usize,
-            height: cam.height as usize,
-            hfov_deg: cam.hfov_deg,
-            camera_height: cam.height_m,
-            min_depth: cam.min_depth,
-            max_depth: cam.max_depth,
-            obstacle_min_h: p.obstacle_min_h as f32,
-            obstacle_max_h: p.obstacle_max_h as f32,
-            obstacle_votes: p.obstacle_votes as u16,
-            explored_votes: p.explored_votes as u16,
-            ray_fill: p.ray_fill,
-        };
-        let geom = self.geom();
-        match &mut self.geo {
-            Some(g) if g.geom == geom && g.projector.cfg == cfg => g.reset(),
-            _ => self.geo = Some(GeometricMap::new(geom, cfg)),
-        }
-        self.channels = ep.classes.len();
-        let n = geom.len() * self.channels;
-        self.semantic.clear();
-        self.semantic.resize(n, 0.0);
-        self.votes = SemanticVotes::default();
-        self.label_ok = vec![true; self.channels + 1];
+        let cfg = self.params.detector().config(camera(&ep.camera));
+        DetectorMap::reset_or_new(&mut self.map, cfg, ep.classes.len());
         Ok(())
     }
 
     fn update(&mut self, obs: &Observation<'_>) -> Result<(), PluginError> {
-        let Some(geo) = self.geo.as_mut() else {
+        let Some(map) = self.map.as_mut() else {
             return Err(PluginError::failed("update called before reset"));
         };
-        let (w, h) = (obs.width as usize, obs.height as usize);
-        if w != geo.projector.cfg.width
-            || h != geo.projector.cfg.height
-            || obs.depth.len() != w * h
-            || obs.labels.len() != w * h
-        {
-            return Err(PluginError::failed(format!(
-                "observation is {w}x{h} with {} depth and {} label values; the camera is {}x{}",
-                obs.depth.len(),
-                obs.labels.len(),
-                geo.projector.cfg.width,
-                geo.projector.cfg.height
-            )));
-        }
-        let pose = [obs.pose.x, obs.pose.y, obs.pose.yaw];
-        geo.update(obs.depth.as_slice(), pose, 0.18);
-
-        // Which labels to trust this frame: classes with a detection above the
-        // confidence floor.
-        let c = self.channels;
-        self.label_ok
-            .iter_mut()
-            .for_each(|v| *v = self.params.min_confidence <= 0.0);
-        for d in obs.detections.iter() {
-            if (d.confidence as f64) >= self.params.min_confidence && (d.class as usize) < c {
-                self.label_ok[d.class as usize + 1] = true;
-            }
-        }
-        let rule = VoteRule {
-            channels: c,
-            label_ok: &self.label_ok,
-            max_height: self.params.obstacle_max_h as f32,
-            class_votes: self.params.class_votes as u16,
-        };
-        self.votes.integrate(
-            &geo.projector,
+        map.check_frame(
+            obs.width as usize,
+            obs.height as usize,
+            obs.depth.len(),
+            obs.labels.len(),
+        )
+        .map_err(PluginError::failed)?;
+        map.update(
             obs.depth.as_slice(),
             obs.labels.as_slice(),
-            pose,
-            &geo.geom,
-            rule,
-            &mut self.semantic,
+            obs.detections.iter().map(|d| (d.class, d.confidence)),
+            [obs.pose.x, obs.pose.y, obs.pose.yaw],
         );
         Ok(())
     }
 
     fn map(&self) -> MapView<'_> {
-        let geom = self.geom();
-        let (obstacle, explored): (&[f32], &[f32]) = match &self.geo {
-            Some(g) => (&g.obstacle, &g.explored),
-            None => (&self.empty, &self.empty),
-        };
+        let geom = self.params.detector().geom();
+        let (channels, obstacle, explored, semantic): (usize, &[f32], &[f32], &[f32]) =
+            match &self.map {
+                Some(m) => (m.channels, &m.geo.obstacle, &m.geo.explored, &m.semantic),
+                None => (0, &self.empty, &self.empty, &self.empty),
+            };
         MapView {
             width: geom.width as u32,
             height: geom.height as u32,
-            channels: if self.geo.is_some() {
-                self.channels as u32
-            } else {
-                0
-            },
+            channels: channels as u32,
             resolution: geom.res,
             origin: geom.origin,
             obstacle: RSlice::from_slice(obstacle),
             explored: RSlice::from_slice(explored),
-            semantic: RSlice::from_slice(&self.semantic),
+            semantic: RSlice::from_slice(semantic),
         }
     }
 }
