@@ -30,6 +30,15 @@ pub struct VoteRule<'a> {
 }
 
 impl SemanticVotes {
+    /// The semantic-map indices (`channel × cells + cell`) the last frame marked:
+    /// those whose votes reached `class_votes`.
+    pub fn marked(&self, class_votes: u16) -> impl Iterator<Item = usize> + '_ {
+        self.touched
+            .iter()
+            .map(|&i| i as usize)
+            .filter(move |&i| self.votes[i] >= class_votes)
+    }
+
     /// Votes the labelled points of one frame (depth + per-pixel labels, taken at
     /// `pose` in the map's frame) and sets the cells that reach the threshold to 1
     /// in `semantic`.
@@ -308,6 +317,12 @@ impl DetectorMap {
             ));
         }
         Ok(())
+    }
+
+    /// The semantic-map indices (`channel × cells + cell`) marked by the last
+    /// [`DetectorMap::update`] (set to 1 then; they may have been 1 before).
+    pub fn marked(&self) -> impl Iterator<Item = usize> + '_ {
+        self.votes.marked(self.cfg.class_votes)
     }
 
     /// Channel `c` of the semantic map.

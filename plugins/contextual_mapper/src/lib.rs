@@ -1,0 +1,597 @@
+//! `contextual_mapper` — the contextual probabilistic mapper of "Small Object
+//! Navigation with Context Information": a network predicts, from the current RGB-D
+//! frame and a crop of the agent's own detector map (the *context*), where the goal
+//! classes are around the agent, and the predictions are fused over time into a
+//! global belief map. The network is an ONNX model run by ONNX Runtime
+//! ([`ort_runtime`]), described by a model card ([`card`]).
+//!
+//! Per frame:
+//!
+//! 1. The detector map is updated exactly as `semantic_mapper` does it
+//!    ([`nav_common::semantic::DetectorMap`]): obstacle, explored and one binary
+//!    channel per class.
+//! 2. Every `predict_every` frames (the first frame included) the network runs on
+//!    `rgb / 255`, the depth as observed, and the context: the centred,
+//!    heading-up crop of the detector map ([`nav_common::egocentric::crop_centred`],
+//!    the function the training data is cropped with), or zeros when the card says
+//!    `context_input = "zeros"`.
+//! 3. Its logits are fused into the global log-odds `L` of each output class
+//!    ([`fusion`]): `L ← clamp(L_obs + L_old − L_prior, −l_max, l_max)`,
+//!    `L_prior = logit(prior)`.
+//!
+//! # The map contract (what goal policies may rely on)
+//!
+//! `obstacle` and `explored` are the baseline's. The semantic map has one channel
+//! per episode class, in class order:
+//!
+//! * for a class the model predicts (the card's `output_classes`: the goal
+//!   classes), the value is `max(detected, σ(L))`: **exactly 1.0 means the detector
+//!   saw the class there**; any value below 1 is a belief, and beliefs never exceed
+//!   `σ(l_max)` < 1 (0.99 at the default `l_max` = 4.6); cells never predicted hold
+//!   `prior`;
+//! * for every other class, the detector's 0 / 1, as `semantic_mapper`.
+//!
+//! # Finding the model
+//!
+//! `model` is the path of a model card. An absolute path is used as is. A relative
+//! one is looked up, first match wins, in: the current directory, each of its
+//! ancestors, and the workspace the plugin was built from. The default is
+//! `$NAVLAB_CONTEXTUAL_MODEL` if set, else
+//! `plugins/contextual_mapper/model/contextual.toml` (found from the repository root
+//! or any folder below it). The card is loaded, ONNX Runtime opens the model, and the
+//! session's tensors are checked against the card when the mapper is built; the
+//! card's classes are checked against each episode's at `reset`.
+
+pub mod card;
+pub mod fusion;
+pub mod ort_runtime;
+
+use std::path::{Path, PathBuf};
+
+use nav_common::egocentric::crop_centred;
+use nav_common::semantic::{Camera, DetectorMap, DetectorParams};
+use navlab_plugin_api::abi_stable::std_types::RSlice;
+use navlab_plugin_api::{
+    export_plugin, CameraInfo, Component, EpisodeInfo, MapView, Mapper, Observation, Params,
+    PluginError,
+};
+use ort::session::Session;
+use ort::value::TensorRef;
+use serde::{Deserialize, Serialize};
+
+use crate::card::{ContextInput, Dims, ModelCard};
+use crate::fusion::{logit, sigmoid, BeliefMap};
+
+/// The default model card, relative to the repository root.
+pub const DEFAULT_MODEL: &str = "plugins/contextual_mapper/model/contextual.toml";
+/// Overrides [`DEFAULT_MODEL`] as the default of `model`.
+pub const MODEL_ENV_VAR: &str = "NAVLAB_CONTEXTUAL_MODEL";
+
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct ContextualParams {
+    /// The model card (see the crate doc for how relative paths are found).
+    pub model: String,
+    /// ONNX Runtime intra-op threads.
+    pub threads: u32,
+    /// Frames between network runs (1: every frame).
+    pub predict_every: u32,
+    /// Log-odds clamp.
+    pub l_max: f64,
+    /// Prior probability p0 of every output class in every cell.
+    pub prior: f64,
+    pub map_size: u32,
+    pub resolution: f64,
+    pub obstacle_min_h: f64,
+    pub obstacle_max_h: f64,
+    pub obstacle_votes: u32,
+    pub explored_votes: u32,
+    pub class_votes: u32,
+    pub min_confidence: f64,
+    pub ray_fill: bool,
+}
+
+impl Default for ContextualParams {
+    fn default() -> Self {
+        let d = DetectorParams::default();
+        ContextualParams {
+            model: std::env::var(MODEL_ENV_VAR)
+                .ok()
+                .filter(|v| !v.is_empty())
+                .unwrap_or_else(|| DEFAULT_MODEL.to_string()),
+            threads: 1,
+            predict_every: 1,
+            l_max: 4.6,
+            prior: 0.01,
+            map_size: d.map_size,
+            resolution: d.resolution,
+            obstacle_min_h: d.obstacle_min_h,
+            obstacle_max_h: d.obstacle_max_h,
+            obstacle_votes: d.obstacle_votes,
+            explored_votes: d.explored_votes,
+            class_votes: d.class_votes,
+            min_confidence: d.min_confidence,
+            ray_fill: d.ray_fill,
+        }
+    }
+}
+
+/// The largest `l_max`: σ(15) is still below 1 in f32, so that 1.0 keeps meaning
+/// "detected".
+pub const L_MAX_LIMIT: f64 = 15.0;
+
+impl Params for ContextualParams {
+    const DOCS: &'static [(&'static str, &'static str, &'static str)] = &[
+        (
+            "model",
+            "string",
+            "model card (.toml); relative: from the current directory or an ancestor, or the \
+             build's workspace; default $NAVLAB_CONTEXTUAL_MODEL, else the shipped model",
+        ),
+        ("threads", "integer", "ONNX Runtime intra-op threads"),
+        (
+            "predict_every",
+            "integer",
+            "frames between network runs (1: every frame)",
+        ),
+        (
+            "l_max",
+            "float",
+            "log-odds clamp; beliefs stay at most sigmoid(l_max) < 1",
+        ),
+        (
+            "prior",
+            "float",
+            "prior probability of each predicted class in a cell",
+        ),
+        (
+            "map_size",
+            "integer",
+            "map side in cells (the map is centred on the start)",
+        ),
+        (
+            "resolution",
+            "float",
+            "cell edge in metres (must equal the card's map_res and context_res)",
+        ),
+        (
+            "obstacle_min_h",
+            "float",
+            "lowest point height counted as obstacle, metres",
+        ),
+        (
+            "obstacle_max_h",
+            "float",
+            "highest point height counted as obstacle, metres",
+        ),
+        (
+            "obstacle_votes",
+            "integer",
+            "points per cell per frame to mark an obstacle",
+        ),
+        (
+            "explored_votes",
+            "integer",
+            "points per cell per frame to mark explored",
+        ),
+        (
+            "class_votes",
+            "integer",
+            "labelled points per cell per frame to mark a class",
+        ),
+        (
+            "min_confidence",
+            "float",
+            "detections below this confidence are ignored",
+        ),
+        (
+            "ray_fill",
+            "bool",
+            "mark the free space along each image column explored",
+        ),
+    ];
+
+    fn check(&self) -> Result<(), String> {
+        self.detector().check()?;
+        if !(1..=64).contains(&self.threads) {
+            return Err(format!("threads must be in 1..=64, got {}", self.threads));
+        }
+        if self.predict_every == 0 {
+            return Err("predict_every must be at least 1".into());
+        }
+        if !(self.l_max > 0.0 && self.l_max <= L_MAX_LIMIT) {
+            return Err(format!(
+                "l_max must be in (0, {L_MAX_LIMIT}], got {}",
+                self.l_max
+            ));
+        }
+        if !(self.prior > 0.0 && self.prior < 1.0) {
+            return Err(format!("prior must be in (0, 1), got {}", self.prior));
+        }
+        if logit(self.prior).abs() >= self.l_max {
+            return Err(format!(
+                "logit(prior) = {:.3} must lie inside ±l_max = ±{}",
+                logit(self.prior),
+                self.l_max
+            ));
+        }
+        if self.model.trim().is_empty() {
+            return Err("model must name a model card".into());
+        }
+        Ok(())
+    }
+}
+
+impl ContextualParams {
+    /// The shared detector map's settings.
+    pub fn detector(&self) -> DetectorParams {
+        DetectorParams {
+            map_size: self.map_size,
+            resolution: self.resolution,
+            obstacle_min_h: self.obstacle_min_h,
+            obstacle_max_h: self.obstacle_max_h,
+            obstacle_votes: self.obstacle_votes,
+            explored_votes: self.explored_votes,
+            class_votes: self.class_votes,
+            min_confidence: self.min_confidence,
+            ray_fill: self.ray_fill,
+        }
+    }
+}
+
+/// Where a `model` path is looked for (see the crate doc), in order.
+pub fn model_candidates(model: &str, cwd: Option<&Path>) -> Vec<PathBuf> {
+    let p = Path::new(model);
+    if p.is_absolute() {
+        return vec![p.to_path_buf()];
+    }
+    let mut out: Vec<PathBuf> = cwd
+        .into_iter()
+        .flat_map(|d| d.ancestors())
+        .map(|d| d.join(p))
+        .collect();
+    let built_in = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
+    let root = built_in.canonicalize().unwrap_or(built_in);
+    let w = root.join(p);
+    if !out.contains(&w) {
+        out.push(w);
+    }
+    out
+}
+
+/// The model card a `model` path names: the first existing candidate.
+pub fn resolve_model(model: &str) -> Result<PathBuf, String> {
+    let cwd = std::env::current_dir().ok();
+    let c = model_candidates(model, cwd.as_deref());
+    c.iter().find(|p| p.is_file()).cloned().ok_or_else(|| {
+        let tried: Vec<String> = c.iter().map(|p| p.display().to_string()).collect();
+        format!(
+            "model card `{model}` not found; looked in: {} (set `model`, or {MODEL_ENV_VAR})",
+            tried.join(", ")
+        )
+    })
+}
+
+/// A card and the ONNX Runtime session of its model, checked against each other.
+pub struct Model {
+    pub card: ModelCard,
+    pub dims: Dims,
+    pub session: Session,
+}
+
+impl Model {
+    /// Loads the card at `path`, opens its model with `threads` intra-op threads
+    /// and checks the session's tensors against the card.
+    pub fn open(path: &Path, threads: usize) -> Result<Model, String> {
+        let card = ModelCard::load(path)?;
+        let dims = card.dims()?;
+        let session = ort_runtime::session(&card.onnx_path, threads)?;
+        card.check_session(&session)?;
+        Ok(Model {
+            card,
+            dims,
+            session,
+        })
+    }
+}
+
+/// The projection's view of the episode's camera.
+fn camera(cam: &CameraInfo) -> Camera {
+    Camera {
+        width: cam.width as usize,
+        height: cam.height as usize,
+        hfov_deg: cam.hfov_deg,
+        height_m: cam.height_m,
+        min_depth: cam.min_depth,
+        max_depth: cam.max_depth,
+    }
+}
+
+/// Per-episode state, built at the first reset and reused.
+struct Episode {
+    map: DetectorMap,
+    belief: BeliefMap,
+    /// Episode class index of each output channel.
+    out_class: Vec<usize>,
+    /// `classes × cells`: what [`Mapper::map`] shows.
+    semantic: Vec<f32>,
+    frame: u64,
+}
+
+pub struct ContextualMapper {
+    params: ContextualParams,
+    model: Model,
+    /// Network inputs and output, reused every run.
+    rgb: Vec<f32>,
+    depth: Vec<f32>,
+    context: Vec<f32>,
+    logits: Vec<f32>,
+    episode: Option<Episode>,
+    empty: Vec<f32>,
+}
+
+impl Component for ContextualMapper {
+    type Params = ContextualParams;
+    const NAME: &'static str = "contextual_mapper";
+    const DESCRIPTION: &'static str = "Contextual probabilistic map: the detector map plus goal-class beliefs \
+         from an ONNX network fed RGB-D and a crop of the detector map, fused in log-odds";
+    fn new(params: ContextualParams) -> Result<Self, PluginError> {
+        let path = resolve_model(&params.model).map_err(PluginError::bad_params)?;
+        let model = Model::open(&path, params.threads as usize).map_err(PluginError::failed)?;
+        let c = &model.card.map;
+        for (what, r) in [("map_res", c.map_res), ("context_res", c.context_res)] {
+            if (r - params.resolution).abs() > 1e-9 {
+                return Err(PluginError::bad_params(format!(
+                    "resolution is {} m but the model card {} has {what} = {r} m; they must be equal",
+                    params.resolution,
+                    path.display()
+                )));
+            }
+        }
+        let d = model.dims;
+        Ok(ContextualMapper {
+            rgb: vec![0.0; 3 * d.height * d.width],
+            depth: vec![0.0; d.height * d.width],
+            context: vec![0.0; d.context_channels * d.context_size * d.context_size],
+            logits: vec![0.0; d.out_channels * d.out_size * d.out_size],
+            params,
+            model,
+            episode: None,
+            empty: Vec::new(),
+        })
+    }
+}
+
+impl ContextualMapper {
+    /// The loaded model (card, shapes, session).
+    pub fn model(&self) -> &Model {
+        &self.model
+    }
+
+    /// The output classes' log-odds (`output channels × cells`), after a reset.
+    pub fn belief(&self) -> Option<&BeliefMap> {
+        self.episode.as_ref().map(|e| &e.belief)
+    }
+
+    /// Runs the network on the current frame and the episode's map, leaving the
+    /// logits in `self.logits`.
+    fn predict(&mut self, obs: &Observation<'_>, pose: [f64; 3]) -> Result<(), PluginError> {
+        let Some(ep) = self.episode.as_ref() else {
+            return Err(PluginError::failed("update called before reset"));
+        };
+        let d = self.model.dims;
+        let (h, w) = (d.height, d.width);
+        let rgb = obs.rgb.as_slice();
+        if rgb.len() != h * w * 3 {
+            return Err(PluginError::failed(format!(
+                "observation has {} rgb values; expected {h}×{w}×3",
+                rgb.len()
+            )));
+        }
+        let plane = h * w;
+        for (p, px) in rgb.chunks_exact(3).enumerate() {
+            for ch in 0..3 {
+                self.rgb[ch * plane + p] = px[ch] as f32 / 255.0;
+            }
+        }
+        self.depth.copy_from_slice(obs.depth.as_slice());
+        match self.model.card.context_input {
+            ContextInput::Zeros => self.context.fill(0.0),
+            ContextInput::Map => crop_centred(
+                &ep.map.semantic,
+                ep.map.channels,
+                &ep.map.cfg.geom,
+                pose,
+                d.context_size,
+                self.model.card.map.context_res,
+                &mut self.context,
+            ),
+        }
+        let card = &self.model.card;
+        let run_err = |e: ort::Error| {
+            PluginError::failed(format!(
+                "ONNX Runtime failed running {}: {e}",
+                card.onnx_path.display()
+            ))
+        };
+        let rgb_t = TensorRef::from_array_view(([1usize, 3, h, w], &self.rgb[..])).map_err(run_err)?;
+        let depth_t =
+            TensorRef::from_array_view(([1usize, 1, h, w], &self.depth[..])).map_err(run_err)?;
+        let s = d.context_size;
+        let ctx_t = TensorRef::from_array_view(([1usize, d.context_channels, s, s], &self.context[..]))
+            .map_err(run_err)?;
+        let outputs = self
+            .model
+            .session
+            .run(ort::inputs![
+                card.inputs.rgb.name.as_str() => rgb_t,
+                card.inputs.depth.name.as_str() => depth_t,
+                card.inputs.context.name.as_str() => ctx_t,
+            ])
+            .map_err(run_err)?;
+        let name = card.outputs.logits.name.as_str();
+        let Some(out) = outputs.get(name) else {
+            return Err(PluginError::failed(format!(
+                "{}: the model gave no `{name}` output",
+                card.onnx_path.display()
+            )));
+        };
+        let (shape, values) = out.try_extract_tensor::<f32>().map_err(run_err)?;
+        if values.len() != self.logits.len() {
+            return Err(PluginError::failed(format!(
+                "{}: `{name}` has shape {:?}; the card says {:?}",
+                card.onnx_path.display(),
+                &shape[..],
+                card.outputs.logits.shape
+            )));
+        }
+        if let Some(i) = values.iter().position(|v| !v.is_finite()) {
+            return Err(PluginError::failed(format!(
+                "{}: `{name}`[{i}] is {}; logits must be finite",
+                card.onnx_path.display(),
+                values[i]
+            )));
+        }
+        self.logits.copy_from_slice(values);
+        Ok(())
+    }
+}
+
+impl Mapper for ContextualMapper {
+    fn reset(&mut self, ep: &EpisodeInfo) -> Result<(), PluginError> {
+        let card = &self.model.card;
+        let classes: Vec<&str> = ep.classes.iter().map(|c| c.as_str()).collect();
+        card.check_classes(&classes, ep.class_groups.as_slice())
+            .map_err(PluginError::failed)?;
+        let d = self.model.dims;
+        if (ep.camera.width as usize, ep.camera.height as usize) != (d.width, d.height) {
+            return Err(PluginError::failed(format!(
+                "the camera is {}×{} but the model {} takes {}×{} images",
+                ep.camera.width,
+                ep.camera.height,
+                card.path.display(),
+                d.width,
+                d.height
+            )));
+        }
+        let cfg = self.params.detector().config(camera(&ep.camera));
+        let out_class: Vec<usize> = card
+            .map
+            .output_classes
+            .iter()
+            .map(|n| classes.iter().position(|c| c == n).unwrap_or(usize::MAX))
+            .collect();
+        let n = cfg.geom.len();
+        let l_prior = logit(self.params.prior) as f32;
+        let l_max = self.params.l_max as f32;
+        match &mut self.episode {
+            Some(e) => {
+                e.map.reset(cfg, classes.len());
+                if e.belief.geom == cfg.geom && e.belief.channels == out_class.len() {
+                    e.belief.l_prior = l_prior;
+                    e.belief.l_max = l_max;
+                    e.belief.reset();
+                } else {
+                    e.belief = BeliefMap::new(cfg.geom, out_class.len(), l_prior, l_max);
+                }
+                e.semantic.clear();
+                e.semantic.resize(classes.len() * n, 0.0);
+                e.out_class = out_class;
+                e.frame = 0;
+            }
+            None => {
+                self.episode = Some(Episode {
+                    map: DetectorMap::new(cfg, classes.len()),
+                    belief: BeliefMap::new(cfg.geom, out_class.len(), l_prior, l_max),
+                    semantic: vec![0.0; classes.len() * n],
+                    out_class,
+                    frame: 0,
+                });
+            }
+        }
+        // Cells never predicted show the prior.
+        let e = self.episode.as_mut().expect("set above");
+        let p0 = sigmoid(l_prior);
+        for &c in &e.out_class {
+            e.semantic[c * n..(c + 1) * n].fill(p0);
+        }
+        Ok(())
+    }
+
+    fn update(&mut self, obs: &Observation<'_>) -> Result<(), PluginError> {
+        let Some(ep) = self.episode.as_mut() else {
+            return Err(PluginError::failed("update called before reset"));
+        };
+        ep.map
+            .check_frame(
+                obs.width as usize,
+                obs.height as usize,
+                obs.depth.len(),
+                obs.labels.len(),
+            )
+            .map_err(PluginError::failed)?;
+        ep.map.update(
+            obs.depth.as_slice(),
+            obs.labels.as_slice(),
+            obs.detections.iter().map(|d| (d.class, d.confidence)),
+            [obs.pose.x, obs.pose.y, obs.pose.yaw],
+        );
+        for k in ep.map.marked() {
+            ep.semantic[k] = 1.0;
+        }
+        let predict = ep.frame % self.params.predict_every as u64 == 0;
+        ep.frame += 1;
+        if predict {
+            let pose = [obs.pose.x as f64, obs.pose.y as f64, obs.pose.yaw as f64];
+            self.predict(obs, pose)?;
+            let d = self.model.dims;
+            let res = self.model.card.map.map_res;
+            let ep = self.episode.as_mut().expect("checked above");
+            let n = ep.map.cfg.geom.len();
+            let Episode {
+                map,
+                belief,
+                out_class,
+                semantic,
+                ..
+            } = ep;
+            let det = &map.semantic;
+            belief.fuse(&self.logits, d.out_size, res, pose, |k, o, l| {
+                let i = out_class[o] * n + k;
+                semantic[i] = det[i].max(sigmoid(l));
+            });
+        }
+        Ok(())
+    }
+
+    fn map(&self) -> MapView<'_> {
+        let geom = self.params.detector().geom();
+        let (channels, obstacle, explored, semantic): (usize, &[f32], &[f32], &[f32]) =
+            match &self.episode {
+                Some(e) => (
+                    e.map.channels,
+                    &e.map.geo.obstacle,
+                    &e.map.geo.explored,
+                    &e.semantic,
+                ),
+                None => (0, &self.empty, &self.empty, &self.empty),
+            };
+        MapView {
+            width: geom.width as u32,
+            height: geom.height as u32,
+            channels: channels as u32,
+            resolution: geom.res,
+            origin: geom.origin,
+            obstacle: RSlice::from_slice(obstacle),
+            explored: RSlice::from_slice(explored),
+            semantic: RSlice::from_slice(semantic),
+        }
+    }
+}
+
+export_plugin! {
+    description: "Contextual probabilistic mapper (Small Object Navigation with Context Information), ONNX Runtime",
+    mappers: [ContextualMapper],
+    explorations: [],
+    planners: [],
+}
