@@ -12,7 +12,8 @@
 //!
 //! (the occupancy-grid log-odds update, clamped so that the map can change its mind).
 //! Iterating global cells, not egocentric ones, leaves no holes however the square
-//! is rotated.
+//! is rotated (at an oblique heading and equal resolutions, some egocentric cells are
+//! then read twice and some not at all: nearest-cell resampling).
 
 use nav_common::egocentric::{world_to_ego_cell, Anchor};
 use nav_common::projection::MapGeom;
