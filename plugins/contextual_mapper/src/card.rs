@@ -155,7 +155,10 @@ impl ModelCard {
             let d = [s[1] as usize, s[2] as usize, s[3] as usize];
             if let Some(c) = ch {
                 if d[0] != c {
-                    return Err(format!("`{what}.shape` has {} channels; expected {c}", d[0]));
+                    return Err(format!(
+                        "`{what}.shape` has {} channels; expected {c}",
+                        d[0]
+                    ));
                 }
             }
             Ok(d)
@@ -188,7 +191,9 @@ impl ModelCard {
             ("map.map_res", self.map.map_res),
         ] {
             if !(r.is_finite() && r > 0.0) {
-                return Err(format!("`{what}` is {r}; it must be a positive number of metres"));
+                return Err(format!(
+                    "`{what}` is {r}; it must be a positive number of metres"
+                ));
             }
         }
         let names = [

@@ -101,7 +101,12 @@ impl BeliefMap {
 
     /// The global cells (inclusive column and row ranges) of the bounding box of
     /// the square, clipped to the map; `None` if it misses the map.
-    fn cell_box(&self, size: usize, res: f64, pose: [f64; 3]) -> Option<(usize, usize, usize, usize)> {
+    fn cell_box(
+        &self,
+        size: usize,
+        res: f64,
+        pose: [f64; 3],
+    ) -> Option<(usize, usize, usize, usize)> {
         let g = &self.geom;
         // The square spans forward ∈ [0, size·res], right ∈ ±size·res / 2.
         let side = size as f64 * res;
@@ -154,7 +159,14 @@ mod tests {
         b.fuse(&[1.0; 16 * 16], 16, 0.05, pose, |k, _, _| seen[k] = true);
         for r in 0..16 {
             for c in 0..16 {
-                let p = nav_common::egocentric::ego_cell_to_world(pose, r, c, 16, 0.05, Anchor::BottomCentre);
+                let p = nav_common::egocentric::ego_cell_to_world(
+                    pose,
+                    r,
+                    c,
+                    16,
+                    0.05,
+                    Anchor::BottomCentre,
+                );
                 let k = geom.index_of(p[0] as f32, p[1] as f32).unwrap();
                 // The cell holding an ego centre has its own centre within half a
                 // diagonal; the square's border cells may fall outside.

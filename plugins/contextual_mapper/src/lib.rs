@@ -333,7 +333,8 @@ pub struct ContextualMapper {
 impl Component for ContextualMapper {
     type Params = ContextualParams;
     const NAME: &'static str = "contextual_mapper";
-    const DESCRIPTION: &'static str = "Contextual probabilistic map: the detector map plus goal-class beliefs \
+    const DESCRIPTION: &'static str =
+        "Contextual probabilistic map: the detector map plus goal-class beliefs \
          from an ONNX network fed RGB-D and a crop of the detector map, fused in log-odds";
     fn new(params: ContextualParams) -> Result<Self, PluginError> {
         let path = resolve_model(&params.model).map_err(PluginError::bad_params)?;
@@ -390,8 +391,8 @@ impl ContextualMapper {
         }
         let plane = h * w;
         for (p, px) in rgb.chunks_exact(3).enumerate() {
-            for ch in 0..3 {
-                self.rgb[ch * plane + p] = px[ch] as f32 / 255.0;
+            for (ch, &v) in px.iter().enumerate() {
+                self.rgb[ch * plane + p] = v as f32 / 255.0;
             }
         }
         self.depth.copy_from_slice(obs.depth.as_slice());
@@ -414,12 +415,14 @@ impl ContextualMapper {
                 card.onnx_path.display()
             ))
         };
-        let rgb_t = TensorRef::from_array_view(([1usize, 3, h, w], &self.rgb[..])).map_err(run_err)?;
+        let rgb_t =
+            TensorRef::from_array_view(([1usize, 3, h, w], &self.rgb[..])).map_err(run_err)?;
         let depth_t =
             TensorRef::from_array_view(([1usize, 1, h, w], &self.depth[..])).map_err(run_err)?;
         let s = d.context_size;
-        let ctx_t = TensorRef::from_array_view(([1usize, d.context_channels, s, s], &self.context[..]))
-            .map_err(run_err)?;
+        let ctx_t =
+            TensorRef::from_array_view(([1usize, d.context_channels, s, s], &self.context[..]))
+                .map_err(run_err)?;
         let outputs = self
             .model
             .session

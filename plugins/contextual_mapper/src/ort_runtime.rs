@@ -74,9 +74,9 @@ fn library_in(dir: &Path) -> Option<PathBuf> {
         .map(|e| e.path())
         .filter(|p| {
             p.is_file()
-                && p.file_name()
-                    .and_then(|n| n.to_str())
-                    .is_some_and(|n| n == "libonnxruntime.so" || n.starts_with("libonnxruntime.so."))
+                && p.file_name().and_then(|n| n.to_str()).is_some_and(|n| {
+                    n == "libonnxruntime.so" || n.starts_with("libonnxruntime.so.")
+                })
         })
         .collect();
     found.sort();

@@ -61,8 +61,14 @@ fn card_shape_differing_from_the_model_names_the_tensor_and_both_shapes() {
     std::fs::write(dir.join("fixture.onnx"), bytes).unwrap();
     let e = open_err(&card);
     assert!(e.contains("`context`"), "{e}");
-    assert!(e.contains("[1, 4, 32, 32]") && e.contains("[1, 4, 16, 16]"), "{e}");
-    assert!(e.contains("fixture.onnx") && e.contains("fixture.toml"), "{e}");
+    assert!(
+        e.contains("[1, 4, 32, 32]") && e.contains("[1, 4, 16, 16]"),
+        "{e}"
+    );
+    assert!(
+        e.contains("fixture.onnx") && e.contains("fixture.toml"),
+        "{e}"
+    );
     // And through the mapper: a construction failure.
     let e = new_err(params(&card));
     assert_eq!(e.kind, ErrorKind::Failed);
@@ -88,7 +94,10 @@ fn card_classes_differing_from_the_episode_name_the_first_difference() {
     other.classes.swap(1, 3);
     let e = m.reset(&episode(&other)).unwrap_err();
     let msg = e.message.as_str();
-    assert!(msg.contains("map.input_classes") && msg.contains("entry 1"), "{msg}");
+    assert!(
+        msg.contains("map.input_classes") && msg.contains("entry 1"),
+        "{msg}"
+    );
     assert!(msg.contains("`table`") && msg.contains("`sink`"), "{msg}");
     // An extra goal class in the episode.
     let mut more = spec.clone();
@@ -96,13 +105,19 @@ fn card_classes_differing_from_the_episode_name_the_first_difference() {
     more.groups.push(1);
     let e = m.reset(&episode(&more)).unwrap_err();
     let msg = e.message.as_str();
-    assert!(msg.contains("map.input_classes") && msg.contains("`bowl`"), "{msg}");
+    assert!(
+        msg.contains("map.input_classes") && msg.contains("`bowl`"),
+        "{msg}"
+    );
     // Same classes, a different goal group.
     let mut regrouped = spec.clone();
     regrouped.groups[3] = 1;
     let e = m.reset(&episode(&regrouped)).unwrap_err();
     let msg = e.message.as_str();
-    assert!(msg.contains("map.output_classes") && msg.contains("`sink`"), "{msg}");
+    assert!(
+        msg.contains("map.output_classes") && msg.contains("`sink`"),
+        "{msg}"
+    );
     // The right episode still works afterwards.
     m.reset(&episode(&spec)).unwrap();
 }
@@ -113,7 +128,10 @@ fn a_missing_onnx_file_is_named() {
     let card = dir.join("missing.toml");
     std::fs::write(&card, card_text(&spec, "nowhere.onnx", "map")).unwrap();
     let e = ModelCard::load(&card).unwrap_err();
-    assert!(e.contains("nowhere.onnx") && e.contains("does not exist"), "{e}");
+    assert!(
+        e.contains("nowhere.onnx") && e.contains("does not exist"),
+        "{e}"
+    );
     assert!(e.contains("missing.toml"), "{e}");
 }
 
@@ -156,7 +174,10 @@ fn a_missing_onnx_runtime_says_how_to_install_it() {
         panic!("python is not asked when ORT_DYLIB_PATH is set")
     })
     .unwrap_err();
-    assert!(e.contains("ORT_DYLIB_PATH") && e.contains("/no/such/libonnxruntime.so"), "{e}");
+    assert!(
+        e.contains("ORT_DYLIB_PATH") && e.contains("/no/such/libonnxruntime.so"),
+        "{e}"
+    );
     assert!(e.contains("pip install onnxruntime==1.32.0"), "{e}");
     // No variable, no Python package.
     let e = find_library(None, || {
@@ -164,13 +185,19 @@ fn a_missing_onnx_runtime_says_how_to_install_it() {
     })
     .unwrap_err();
     assert!(e.contains("ModuleNotFoundError"), "{e}");
-    assert!(e.contains("pip install onnxruntime==1.32.0") && e.contains("ORT_DYLIB_PATH"), "{e}");
+    assert!(
+        e.contains("pip install onnxruntime==1.32.0") && e.contains("ORT_DYLIB_PATH"),
+        "{e}"
+    );
     // A package folder without the library.
     let dir = scratch("no_capi");
     std::fs::create_dir_all(dir.join("capi")).unwrap();
     std::fs::write(dir.join("capi/libonnxruntime_providers_shared.so"), b"").unwrap();
     let e = find_library(Some(OsStr::new("")), || Ok(dir.clone())).unwrap_err();
-    assert!(e.contains("capi/libonnxruntime.so*") && e.contains("pip install"), "{e}");
+    assert!(
+        e.contains("capi/libonnxruntime.so*") && e.contains("pip install"),
+        "{e}"
+    );
     // The wheel's layout is found.
     std::fs::write(dir.join("capi/libonnxruntime.so.1.32.0"), b"").unwrap();
     let p = find_library(None, || Ok(dir.clone())).unwrap();
@@ -182,11 +209,20 @@ fn bad_card_toml_names_the_field() {
     let spec = Spec::small();
     let good = card_text(&spec, "fixture.onnx", "map");
     let cases = [
-        (good.replace("map_res = 0.05", "map_res = \"fine\""), "map_res"),
+        (
+            good.replace("map_res = 0.05", "map_res = \"fine\""),
+            "map_res",
+        ),
         (good.replace("format = 1", "format = 1\nformt = 1"), "formt"),
         (good.replace("onnx = \"fixture.onnx\"\n", ""), "onnx"),
-        (good.replace("context_input = \"map\"", "context_input = \"maps\""), "context_input"),
-        (good.replace("shape = [1, 3, 12, 16]", "shap = [1, 3, 12, 16]"), "shap"),
+        (
+            good.replace("context_input = \"map\"", "context_input = \"maps\""),
+            "context_input",
+        ),
+        (
+            good.replace("shape = [1, 3, 12, 16]", "shap = [1, 3, 12, 16]"),
+            "shap",
+        ),
         (good.replace("format = 1", "format = 2"), "format"),
         (
             good.replace("shape = [1, 2, 8, 8]", "shape = [1, 3, 8, 8]"),
@@ -203,7 +239,7 @@ fn bad_card_toml_names_the_field() {
     // Through load, the card's file is named too.
     let dir = scratch("bad_toml");
     let card = dir.join("bad.toml");
-    std::fs::write(&card, &cases_first(&good)).unwrap();
+    std::fs::write(&card, cases_first(&good)).unwrap();
     let e = ModelCard::load(&card).unwrap_err();
     assert!(e.contains("bad.toml") && e.contains("map_res"), "{e}");
 }
@@ -220,7 +256,11 @@ fn a_resolution_other_than_the_cards_is_refused() {
         ..params(&card)
     });
     assert_eq!(e.kind, ErrorKind::BadParams);
-    assert!(e.message.contains("map_res") && e.message.contains("0.1"), "{}", e.message);
+    assert!(
+        e.message.contains("map_res") && e.message.contains("0.1"),
+        "{}",
+        e.message
+    );
 }
 
 #[test]
@@ -230,7 +270,11 @@ fn a_camera_other_than_the_cards_is_refused() {
     let mut ep = episode(&spec);
     ep.camera.width = 20;
     let e = m.reset(&ep).unwrap_err();
-    assert!(e.message.contains("20×12") && e.message.contains("16×12"), "{}", e.message);
+    assert!(
+        e.message.contains("20×12") && e.message.contains("16×12"),
+        "{}",
+        e.message
+    );
 }
 
 #[test]
@@ -242,9 +286,10 @@ fn parameters_out_of_range_are_refused() {
         ("threads = 0", "threads"),
         ("prior = 0.999", "logit(prior)"),
     ] {
-        let e = navlab_plugin_api::params::parse_params::<ContextualParams>("contextual_mapper", text)
-            .err()
-            .unwrap_or_else(|| panic!("{text} accepted"));
+        let e =
+            navlab_plugin_api::params::parse_params::<ContextualParams>("contextual_mapper", text)
+                .err()
+                .unwrap_or_else(|| panic!("{text} accepted"));
         assert!(e.message.contains(what), "{text}: {}", e.message);
     }
 }

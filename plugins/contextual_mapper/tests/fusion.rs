@@ -69,7 +69,12 @@ fn constant_logits_fuse_as_worked_by_hand_and_clamp() {
 
     // A reset starts over from the prior.
     m.reset(&episode(&spec)).unwrap();
-    assert!(m.belief().unwrap().logits.iter().all(|&l| l == m.belief().unwrap().l_prior));
+    assert!(m
+        .belief()
+        .unwrap()
+        .logits
+        .iter()
+        .all(|&l| l == m.belief().unwrap().l_prior));
     assert!(close(value(&m, 2, 0.2, 0.0), 0.01));
 }
 
@@ -121,7 +126,12 @@ fn a_rotated_pose_puts_the_prediction_where_expected() {
     };
     m.update(&f.obs(&spec, north, 0)).unwrap();
     assert!(close(value(&m, 0, 0.125, 0.325), sigmoid(3.0)));
-    for (x, y) in [(0.175, 0.325), (0.075, 0.325), (0.125, 0.375), (0.125, 0.275)] {
+    for (x, y) in [
+        (0.175, 0.325),
+        (0.075, 0.325),
+        (0.125, 0.375),
+        (0.125, 0.275),
+    ] {
         assert!(close(value(&m, 0, x, y), sigmoid(-2.0)), "({x}, {y})");
     }
     // The square now covers x ∈ [−0.2, 0.2], y ∈ [0, 0.4]; nothing ahead of it.
@@ -147,7 +157,11 @@ fn a_rotated_pose_puts_the_prediction_where_expected() {
     let mut fused = 0;
     for k in 0..g.len() {
         let c = g.center([(k % g.width) as u32, (k / g.width) as u32]);
-        let p = [pose[0] as f32 as f64, pose[1] as f32 as f64, pose[2] as f32 as f64];
+        let p = [
+            pose[0] as f32 as f64,
+            pose[1] as f32 as f64,
+            pose[2] as f32 as f64,
+        ];
         match world_to_ego_cell(p, [c[0] as f64, c[1] as f64], 8, 0.05, Anchor::BottomCentre) {
             Some((r, col)) => {
                 fused += 1;
@@ -173,7 +187,11 @@ fn detected_cells_are_exactly_one_and_beliefs_stay_below_it() {
     let mut f = Frame::blank(&spec);
     f.depth.fill(0.6);
     for (i, l) in f.labels.iter_mut().enumerate() {
-        *l = if i % spec.width < spec.width / 2 { 3 } else { 4 };
+        *l = if i % spec.width < spec.width / 2 {
+            3
+        } else {
+            4
+        };
     }
     let dets = [
         navlab_plugin_api::Detection {
@@ -208,6 +226,6 @@ fn detected_cells_are_exactly_one_and_beliefs_stay_below_it() {
     assert!(sink.iter().all(|&p| p == 0.0 || p == 1.0));
     // Obstacle and explored are the baseline's binary maps.
     assert_eq!(v.obstacle.len(), n);
-    assert!(v.obstacle.iter().any(|&o| o == 1.0));
+    assert!(v.obstacle.contains(&1.0));
     assert!(v.explored.iter().all(|&e| e == 0.0 || e == 1.0));
 }

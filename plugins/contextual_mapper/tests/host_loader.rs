@@ -77,7 +77,10 @@ fn the_library_is_listed_and_passes_plugins_check() {
     assert!(reg.failures.is_empty(), "{:?}", reg.failures);
     assert_eq!(reg.names(Role::Mapper), ["contextual_mapper"]);
     let text = plugins::listing(&reg);
-    assert!(text.contains("contextual_mapper") && text.contains("Load failures (0)"), "{text}");
+    assert!(
+        text.contains("contextual_mapper") && text.contains("Load failures (0)"),
+        "{text}"
+    );
 
     // `navlab plugins check` with a full-size fixture (contract shapes: 26 classes,
     // 160 × 120, 128 × 128 context, 12 × 64 × 64 logits).
@@ -99,6 +102,9 @@ fn the_library_is_listed_and_passes_plugins_check() {
         let report = plugins::check(&workspace().join("scenes"), &so, &opts).unwrap();
         assert!(report.passed(), "{report}");
     } else {
-        eprintln!("note: {} is not there yet; checked the fixture only", shipped.display());
+        eprintln!(
+            "note: {} is not there yet; checked the fixture only",
+            shipped.display()
+        );
     }
 }

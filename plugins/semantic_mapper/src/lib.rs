@@ -11,7 +11,8 @@
 use nav_common::semantic::{Camera, DetectorMap, DetectorParams};
 use navlab_plugin_api::abi_stable::std_types::RSlice;
 use navlab_plugin_api::{
-    export_plugin, CameraInfo, Component, EpisodeInfo, MapView, Mapper, Observation, Params, PluginError,
+    export_plugin, CameraInfo, Component, EpisodeInfo, MapView, Mapper, Observation, Params,
+    PluginError,
 };
 use serde::{Deserialize, Serialize};
 
