@@ -454,7 +454,10 @@ fn test_fixtures_are_skipped_in_the_binary_folder_only() {
         "{:?}",
         from_binary.shadowed
     );
-    assert_eq!(from_binary.names(Role::Mapper), ["semantic_mapper"]);
+    assert_eq!(
+        from_binary.names(Role::Mapper),
+        ["contextual_mapper", "semantic_mapper"]
+    );
     assert_eq!(
         from_binary.names(Role::Planner),
         ["fmm_planner", "random_walk"]

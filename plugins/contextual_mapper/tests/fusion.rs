@@ -229,3 +229,88 @@ fn detected_cells_are_exactly_one_and_beliefs_stay_below_it() {
     assert!(v.obstacle.contains(&1.0));
     assert!(v.explored.iter().all(|&e| e == 0.0 || e == 1.0));
 }
+
+/// The network sees the crop of the detector map that `crop_centred` makes (the
+/// dataset's function), and zeros for a `context_input = "zeros"` card.
+#[test]
+fn the_context_input_is_the_centred_crop_of_the_detector_map() {
+    let spec = Spec {
+        out_size: 16,
+        ..Spec::small()
+    };
+    let (c_in, m, s) = (spec.classes.len(), spec.out_size, spec.context_size());
+    // Output channel 0 (chair) = the number of sink (class 3) context cells in its
+    // 2 × 2 block; channel 1 ignores the context.
+    let mut w = vec![0f32; 2 * c_in * 4];
+    w[3 * 4..4 * 4].fill(1.0);
+    let pattern = vec![0f32; 2 * m * m];
+    let dir = scratch("context");
+    std::fs::write(
+        dir.join("fixture.onnx"),
+        model_bytes_with(&spec, &pattern, None, Some(&w)),
+    )
+    .unwrap();
+    for (input, card_name) in [("map", "map.toml"), ("zeros", "zeros.toml")] {
+        let card = dir.join(card_name);
+        std::fs::write(&card, card_text(&spec, "fixture.onnx", input)).unwrap();
+        let mut mp = mapper(params(&card));
+        mp.reset(&episode(&spec)).unwrap();
+        // A sink wall 0.6 m ahead, inside the ±0.8 m crop.
+        let mut f = Frame::blank(&spec);
+        f.depth.fill(0.6);
+        f.labels.fill(4);
+        let det = [navlab_plugin_api::Detection {
+            class: 3,
+            confidence: 0.9,
+            pixels: 100,
+            bbox: [0, 0, 15, 11],
+        }];
+        let pose = Pose2 {
+            x: 0.1,
+            y: -0.2,
+            yaw: 0.4,
+        };
+        let mut obs = f.obs(&spec, pose, 0);
+        obs.detections = navlab_plugin_api::abi_stable::std_types::RSlice::from_slice(&det);
+        mp.update(&obs).unwrap();
+        // The crop of the map as it was when the network ran (this frame included).
+        let v = mp.map();
+        let geom = nav_common::projection::MapGeom {
+            width: v.width as usize,
+            height: v.height as usize,
+            res: v.resolution,
+            origin: v.origin,
+        };
+        let sink = v.channel(3);
+        assert!(sink.contains(&1.0));
+        let p = [pose.x as f64, pose.y as f64, pose.yaw as f64];
+        let mut crop = vec![0f32; s * s];
+        nav_common::egocentric::crop_centred(sink, 1, &geom, p, s, 0.05, &mut crop);
+        let expected = |r: usize, c: usize| -> f32 {
+            if input == "zeros" {
+                return 0.0;
+            }
+            let mut sum = 0.0;
+            for dr in 0..2 {
+                for dc in 0..2 {
+                    sum += crop[(2 * r + dr) * s + 2 * c + dc];
+                }
+            }
+            sum
+        };
+        let b = mp.belief().unwrap();
+        let mut nonzero = 0;
+        for k in 0..geom.len() {
+            let cc = geom.center([(k % geom.width) as u32, (k / geom.width) as u32]);
+            let at = [cc[0] as f64, cc[1] as f64];
+            if let Some((r, c)) = world_to_ego_cell(p, at, m, 0.05, Anchor::BottomCentre) {
+                let want = expected(r, c).clamp(-4.6, 4.6);
+                assert!(close(b.logits[k], want), "{input}: cell {k} ({r}, {c})");
+                nonzero += usize::from(want != 0.0);
+            }
+        }
+        if input == "map" {
+            assert!(nonzero > 0, "the context reached no output cell");
+        }
+    }
+}

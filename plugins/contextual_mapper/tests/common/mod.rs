@@ -60,6 +60,17 @@ impl Spec {
 /// `context_size` overrides the context input's declared side (to make a model that
 /// disagrees with its card).
 pub fn model_bytes(spec: &Spec, pattern: &[f32], context_size: Option<usize>) -> Vec<u8> {
+    model_bytes_with(spec, pattern, context_size, None)
+}
+
+/// [`model_bytes`] with the context Conv's weights given (`goals × classes × k × k`,
+/// k = context side / output side) instead of zeros.
+pub fn model_bytes_with(
+    spec: &Spec,
+    pattern: &[f32],
+    context_size: Option<usize>,
+    conv_w: Option<&[f32]>,
+) -> Vec<u8> {
     let (h, w) = (spec.height as i64, spec.width as i64);
     let c_in = spec.classes.len() as i64;
     let c_out = spec.goals().len() as i64;
@@ -72,11 +83,8 @@ pub fn model_bytes(spec: &Spec, pattern: &[f32], context_size: Option<usize>) ->
     let ctx = g.input("context", &[1, c_in, s, s]);
     // Kernel = stride = context side / output side.
     let st = s / m;
-    let cw = g.init_f32(
-        "conv.w",
-        &[c_out, c_in, st, st],
-        &vec![0.0; (c_out * c_in * st * st) as usize],
-    );
+    let zeros = vec![0.0; (c_out * c_in * st * st) as usize];
+    let cw = g.init_f32("conv.w", &[c_out, c_in, st, st], conv_w.unwrap_or(&zeros));
     let cb = g.init_f32("conv.b", &[c_out], &vec![0.0; c_out as usize]);
     let conv = g.op(
         "Conv",
