@@ -66,6 +66,14 @@ pub struct MapSpec {
     pub context_res: f64,
     /// Metres per output cell.
     pub map_res: f64,
+    /// The model's own base rate per output class: the mean predicted probability
+    /// over the cells of held-out samples, written by the trainer. It is the
+    /// `L_prior` of the fusion — what the model says when the input is no evidence
+    /// either way — so a prediction only moves the belief where it departs from the
+    /// model's average. (A loss that weights positives up makes this far higher than
+    /// the true base rate.) Optional; without it the mapper's `prior` applies.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub prior: Option<Vec<f64>>,
 }
 
 /// A parsed, self-consistent model card.
@@ -185,6 +193,25 @@ impl ModelCard {
         .map_err(|e| format!("{e} (one per `map.output_classes`)"))?;
         if ctx[1] != ctx[2] || out[1] != out[2] {
             return Err("the context and logits maps must be square".into());
+        }
+        if let Some(p) = &self.map.prior {
+            if p.len() != self.map.output_classes.len() {
+                return Err(format!(
+                    "`map.prior` has {} values but `map.output_classes` has {} classes",
+                    p.len(),
+                    self.map.output_classes.len()
+                ));
+            }
+            if let Some((i, v)) = p
+                .iter()
+                .enumerate()
+                .find(|(_, v)| !(**v > 0.0 && **v < 1.0))
+            {
+                return Err(format!(
+                    "`map.prior` value {v} (class `{}`) must be a probability in (0, 1)",
+                    self.map.output_classes[i]
+                ));
+            }
         }
         for (what, r) in [
             ("map.context_res", self.map.context_res),

@@ -1,7 +1,7 @@
 //! Bayesian fusion of egocentric predictions into a global belief map.
 //!
 //! The global map keeps, per output class and cell, a log-odds `L`, starting at
-//! `L_prior = logit(p0)`. A prediction (`C × M × M` logits in the
+//! `L_prior = logit(p0)` (one p0 per class). A prediction (`C × M × M` logits in the
 //! [`Anchor::BottomCentre`] frame of the pose it was made at) updates every global
 //! cell whose centre lies inside the prediction's square: the cell's centre is
 //! mapped into the egocentric frame ([`world_to_ego_cell`]) and
@@ -34,26 +34,34 @@ pub fn sigmoid(l: f32) -> f32 {
 pub struct BeliefMap {
     pub geom: MapGeom,
     pub channels: usize,
-    pub l_prior: f32,
+    /// Per channel.
+    pub l_prior: Vec<f32>,
     pub l_max: f32,
     /// `channels × geom.len()`, channel-major.
     pub logits: Vec<f32>,
 }
 
 impl BeliefMap {
-    pub fn new(geom: MapGeom, channels: usize, l_prior: f32, l_max: f32) -> Self {
-        BeliefMap {
+    /// `l_prior` holds one log-odds per channel.
+    pub fn new(geom: MapGeom, l_prior: Vec<f32>, l_max: f32) -> Self {
+        let channels = l_prior.len();
+        let mut b = BeliefMap {
             geom,
             channels,
             l_prior,
             l_max,
-            logits: vec![l_prior; channels * geom.len()],
-        }
+            logits: vec![0.0; channels * geom.len()],
+        };
+        b.reset();
+        b
     }
 
     /// Back to the prior everywhere (same shape).
     pub fn reset(&mut self) {
-        self.logits.fill(self.l_prior);
+        let n = self.geom.len();
+        for (ch, &lp) in self.l_prior.iter().enumerate() {
+            self.logits[ch * n..(ch + 1) * n].fill(lp);
+        }
     }
 
     /// Fuses one prediction `pred` (`channels × size × size`, the
@@ -75,7 +83,7 @@ impl BeliefMap {
             return;
         };
         let m2 = size * size;
-        let (lp, lm) = (self.l_prior, self.l_max);
+        let lm = self.l_max;
         for j in j0..=j1 {
             for i in i0..=i1 {
                 let c = g.center([i as u32, j as u32]);
@@ -92,7 +100,7 @@ impl BeliefMap {
                 let e = r * size + col;
                 for ch in 0..self.channels {
                     let l = &mut self.logits[ch * n + k];
-                    *l = (pred[ch * m2 + e] + *l - lp).clamp(-lm, lm);
+                    *l = (pred[ch * m2 + e] + *l - self.l_prior[ch]).clamp(-lm, lm);
                     changed(k, ch, *l);
                 }
             }
@@ -153,7 +161,7 @@ mod tests {
     #[test]
     fn the_box_covers_the_square() {
         let geom = MapGeom::centered(200, 0.05);
-        let mut b = BeliefMap::new(geom, 1, 0.0, 4.0);
+        let mut b = BeliefMap::new(geom, vec![0.0], 4.0);
         let pose = [0.3, -0.2, 0.9];
         let mut seen = vec![false; geom.len()];
         b.fuse(&[1.0; 16 * 16], 16, 0.05, pose, |k, _, _| seen[k] = true);

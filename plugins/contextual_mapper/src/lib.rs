@@ -78,7 +78,8 @@ pub struct ContextualParams {
     pub predict_every: u32,
     /// Log-odds clamp.
     pub l_max: f64,
-    /// Prior probability p0 of every output class in every cell.
+    /// Prior probability p0 of every output class in every cell; 0 (the default)
+    /// takes the card's per-class `map.prior`, or 0.01 if the card has none.
     pub prior: f64,
     pub map_size: u32,
     pub resolution: f64,
@@ -102,7 +103,7 @@ impl Default for ContextualParams {
             threads: 1,
             predict_every: 1,
             l_max: 4.6,
-            prior: 0.01,
+            prior: 0.0,
             map_size: d.map_size,
             resolution: d.resolution,
             obstacle_min_h: d.obstacle_min_h,
@@ -119,6 +120,9 @@ impl Default for ContextualParams {
 /// The largest `l_max`: σ(15) is still below 1 in f32, so that 1.0 keeps meaning
 /// "detected".
 pub const L_MAX_LIMIT: f64 = 15.0;
+
+/// p0 when neither the `prior` parameter nor the card's `map.prior` gives one.
+pub const FALLBACK_PRIOR: f64 = 0.01;
 
 impl Params for ContextualParams {
     const DOCS: &'static [(&'static str, &'static str, &'static str)] = &[
@@ -142,7 +146,7 @@ impl Params for ContextualParams {
         (
             "prior",
             "float",
-            "prior probability of each predicted class in a cell",
+            "prior probability of each predicted class in a cell; 0 = the card's map.prior (else 0.01)",
         ),
         (
             "map_size",
@@ -205,10 +209,13 @@ impl Params for ContextualParams {
                 self.l_max
             ));
         }
-        if !(self.prior > 0.0 && self.prior < 1.0) {
-            return Err(format!("prior must be in (0, 1), got {}", self.prior));
+        if self.prior != 0.0 && !(self.prior > 0.0 && self.prior < 1.0) {
+            return Err(format!(
+                "prior must be in (0, 1) (or 0: the card's), got {}",
+                self.prior
+            ));
         }
-        if logit(self.prior).abs() >= self.l_max {
+        if self.prior != 0.0 && logit(self.prior).abs() >= self.l_max {
             return Err(format!(
                 "logit(prior) = {:.3} must lie inside ±l_max = ±{}",
                 logit(self.prior),
@@ -485,17 +492,21 @@ impl Mapper for ContextualMapper {
             .map(|n| classes.iter().position(|c| c == n).unwrap_or(usize::MAX))
             .collect();
         let n = cfg.geom.len();
-        let l_prior = logit(self.params.prior) as f32;
+        let l_prior: Vec<f32> = match (&card.map.prior, self.params.prior) {
+            (_, p) if p > 0.0 => vec![logit(p) as f32; out_class.len()],
+            (Some(ps), _) => ps.iter().map(|&p| logit(p) as f32).collect(),
+            (None, _) => vec![logit(FALLBACK_PRIOR) as f32; out_class.len()],
+        };
         let l_max = self.params.l_max as f32;
         match &mut self.episode {
             Some(e) => {
                 e.map.reset(cfg, classes.len());
                 if e.belief.geom == cfg.geom && e.belief.channels == out_class.len() {
-                    e.belief.l_prior = l_prior;
+                    e.belief.l_prior = l_prior.clone();
                     e.belief.l_max = l_max;
                     e.belief.reset();
                 } else {
-                    e.belief = BeliefMap::new(cfg.geom, out_class.len(), l_prior, l_max);
+                    e.belief = BeliefMap::new(cfg.geom, l_prior.clone(), l_max);
                 }
                 e.semantic.clear();
                 e.semantic.resize(classes.len() * n, 0.0);
@@ -505,7 +516,7 @@ impl Mapper for ContextualMapper {
             None => {
                 self.episode = Some(Episode {
                     map: DetectorMap::new(cfg, classes.len()),
-                    belief: BeliefMap::new(cfg.geom, out_class.len(), l_prior, l_max),
+                    belief: BeliefMap::new(cfg.geom, l_prior.clone(), l_max),
                     semantic: vec![0.0; classes.len() * n],
                     out_class,
                     frame: 0,
@@ -514,9 +525,8 @@ impl Mapper for ContextualMapper {
         }
         // Cells never predicted show the prior.
         let e = self.episode.as_mut().expect("set above");
-        let p0 = sigmoid(l_prior);
-        for &c in &e.out_class {
-            e.semantic[c * n..(c + 1) * n].fill(p0);
+        for (&c, &lp) in e.out_class.iter().zip(&l_prior) {
+            e.semantic[c * n..(c + 1) * n].fill(sigmoid(lp));
         }
         Ok(())
     }

@@ -225,6 +225,14 @@ fn bad_card_toml_names_the_field() {
         ),
         (good.replace("format = 1", "format = 2"), "format"),
         (
+            good.replace("map_res = 0.05", "map_res = 0.05\nprior = [0.1]"),
+            "`map.prior` has 1 values",
+        ),
+        (
+            good.replace("map_res = 0.05", "map_res = 0.05\nprior = [0.1, 1.5]"),
+            "`map.prior` value 1.5",
+        ),
+        (
             good.replace("shape = [1, 2, 8, 8]", "shape = [1, 3, 8, 8]"),
             "outputs.logits.shape",
         ),
@@ -281,7 +289,8 @@ fn a_camera_other_than_the_cards_is_refused() {
 fn parameters_out_of_range_are_refused() {
     for (text, what) in [
         ("l_max = 20.0", "l_max"),
-        ("prior = 0.0", "prior"),
+        ("prior = -0.5", "prior"),
+        ("prior = 1.0", "prior"),
         ("predict_every = 0", "predict_every"),
         ("threads = 0", "threads"),
         ("prior = 0.999", "logit(prior)"),

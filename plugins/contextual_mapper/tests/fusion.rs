@@ -55,7 +55,7 @@ fn constant_logits_fuse_as_worked_by_hand_and_clamp() {
     assert!(close(value(&m, 0, -0.2, 0.0), 0.01));
     assert!(close(value(&m, 0, 0.2, 0.3), 0.01));
     // Exactly the 64 cells of the square changed, per channel.
-    let changed = b.logits[..n].iter().filter(|&&l| l != b.l_prior).count();
+    let changed = b.logits[..n].iter().filter(|&&l| l != b.l_prior[0]).count();
     assert_eq!(changed, 64);
 
     m.update(&f.obs(&spec, pose, 1)).unwrap();
@@ -74,7 +74,7 @@ fn constant_logits_fuse_as_worked_by_hand_and_clamp() {
         .unwrap()
         .logits
         .iter()
-        .all(|&l| l == m.belief().unwrap().l_prior));
+        .all(|&l| l == m.belief().unwrap().l_prior[0]));
     assert!(close(value(&m, 2, 0.2, 0.0), 0.01));
 }
 
@@ -167,7 +167,7 @@ fn a_rotated_pose_puts_the_prediction_where_expected() {
                 fused += 1;
                 assert!(close(b.logits[k], pattern[r * 8 + col]), "cell {k}");
             }
-            None => assert_eq!(b.logits[k], b.l_prior, "cell {k} outside the square"),
+            None => assert_eq!(b.logits[k], b.l_prior[0], "cell {k} outside the square"),
         }
     }
     // (Nearest-cell sampling at equal resolutions: at an oblique heading some ego
@@ -313,4 +313,40 @@ fn the_context_input_is_the_centred_crop_of_the_detector_map() {
             assert!(nonzero > 0, "the context reached no output cell");
         }
     }
+}
+
+/// The card's per-class `map.prior` is the fusion's L_prior: a prediction equal to
+/// it leaves the belief where it was, and the `prior` parameter overrides it.
+#[test]
+fn the_cards_prior_is_the_fusions_prior() {
+    let spec = Spec::small();
+    let dir = scratch("card_prior");
+    let card = write_fixture(&dir, &spec, &constant_pattern(&spec, &[-3.0, 2.0]));
+    let text = std::fs::read_to_string(&card)
+        .unwrap()
+        .replace("map_res = 0.05", "map_res = 0.05\nprior = [0.2, 0.5]");
+    std::fs::write(&card, text).unwrap();
+    let mut m = mapper(params(&card));
+    m.reset(&episode(&spec)).unwrap();
+    assert!(close(value(&m, 0, 0.2, 0.0), 0.2) && close(value(&m, 2, 0.2, 0.0), 0.5));
+    let f = Frame::blank(&spec);
+    let pose = Pose2 {
+        x: 0.0,
+        y: 0.0,
+        yaw: 0.0,
+    };
+    m.update(&f.obs(&spec, pose, 0)).unwrap();
+    m.update(&f.obs(&spec, pose, 1)).unwrap();
+    // Two frames: L = 2·L_obs − L_prior, per class: chair −6 − logit(0.2) =
+    // −4.614, clamped at −l_max = −4.6; mug 4 − logit(0.5) = 4.
+    let b = m.belief().unwrap();
+    let (n, k) = (b.geom.len(), b.geom.index_of(0.2, 0.0).unwrap());
+    assert!(close(b.logits[k], -4.6), "{}", b.logits[k]);
+    assert!(close(b.logits[n + k], 4.0), "{}", b.logits[n + k]);
+    // An explicit `prior` parameter wins over the card.
+    let mut p = params(&card);
+    p.prior = 0.01;
+    let mut m = mapper(p);
+    m.reset(&episode(&spec)).unwrap();
+    assert!(close(value(&m, 0, 0.2, 0.0), 0.01));
 }
