@@ -8,7 +8,9 @@
 //! * "nearest frontier" of `scripts/experiments/exploration.rhai` (Neural SLAM + FBE
 //!   on the *training* houses);
 //! * "Random" and "Neural SLAM + FBE" of `scripts/experiments/baselines.rhai` (test
-//!   houses), for comparison.
+//!   houses), for comparison;
+//! * "Contextual + FBE" of `scripts/experiments/table1.rhai` (test houses; the
+//!   shipped ONNX model through ONNX Runtime, one intra-op thread).
 //!
 //! Each case runs [`PER_GROUP`] episodes per goal group (big, small), round-robin
 //! over the houses; one warm-up episode, then [`ROUNDS`] timed passes over all of
@@ -42,6 +44,7 @@ fn main() {
         ("exploration.rhai", "nearest frontier"),
         ("baselines.rhai", "Random"),
         ("baselines.rhai", "Neural SLAM + FBE"),
+        ("table1.rhai", "Contextual + FBE"),
     ];
     for (script, baseline) in cases {
         let mut agent = AgentConfig::default();
