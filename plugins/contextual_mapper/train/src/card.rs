@@ -54,39 +54,43 @@ pub fn prior_line(prior: &[f64]) -> String {
     format!("prior = [{}]", v.join(", "))
 }
 
-/// `text` (a card) with its `[map]` `prior` line set to `prior`.
+/// `text` (a card) with its `[map]` `prior` line set to `prior` (replaced in
+/// place, or added after the section's last line).
 pub fn with_prior(text: &str, prior: &[f64]) -> String {
-    let mut out = Vec::new();
+    let line = prior_line(prior);
+    let mut lines: Vec<String> = Vec::new();
     let mut section = String::new();
-    let mut done = false;
-    for line in text.lines() {
-        let t = line.trim();
+    let mut map_end = None;
+    let mut replaced = false;
+    for l in text.lines() {
+        let t = l.trim();
         if t.starts_with('[') {
-            if section == "[map]" && !done {
-                out.push(prior_line(prior));
-                done = true;
-            }
             section = t.to_string();
         }
-        if section == "[map]" && t.starts_with("prior") && t[5..].trim_start().starts_with('=') {
-            if !done {
-                out.push(prior_line(prior));
-                done = true;
-            }
+        let is_prior = t
+            .strip_prefix("prior")
+            .is_some_and(|r| r.trim_start().starts_with('='));
+        if section == "[map]" && is_prior {
+            lines.push(line.clone());
+            replaced = true;
             continue;
         }
-        out.push(line.to_string());
+        lines.push(l.to_string());
+        if section == "[map]" && !t.is_empty() {
+            map_end = Some(lines.len());
+        }
     }
-    if !done {
-        out.push(prior_line(prior));
+    if !replaced {
+        match map_end {
+            Some(k) => lines.insert(k, line),
+            None => {
+                lines.push(String::new());
+                lines.push("[map]".into());
+                lines.push(line);
+            }
+        }
     }
-    // Keep a blank line before the next section.
-    let mut s = out.join("\n");
-    s = s.replace(
-        &format!("{}\n[", prior_line(prior)),
-        &format!("{}\n\n[", prior_line(prior)),
-    );
-    s = s.replace("\n\n\n", "\n\n");
+    let mut s = lines.join("\n");
     s.push('\n');
     s
 }
@@ -297,6 +301,7 @@ mod tests {
         );
         assert_eq!(v2["training"], v["training"]);
         assert_eq!(v2["map"]["output_classes"], v["map"]["output_classes"]);
+        assert!(t2.contains("map_res = 0.05\nprior = ["), "{t2}");
         assert!(t2.contains("\n\n[training]"));
         // And adds one where there was none.
         let mut c2 = card.clone();

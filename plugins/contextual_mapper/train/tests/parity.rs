@@ -1,9 +1,9 @@
 //! The exported ONNX graph computes what the candle network computes: random
 //! (seeded) weights, one random input, candle vs ONNX Runtime, max |Δ| ≤ 1e-4.
-//! Needs ONNX Runtime 1.32 (`pip install onnxruntime==1.32.0`, or `ORT_DYLIB_PATH`);
-//! without it the test fails and says so.
+//! Needs ONNX Runtime 1.32 (`pip install onnxruntime==1.32.0`, or `ORT_DYLIB_PATH`),
+//! found by the plugin's `contextual_mapper::ort_runtime`; without it the test
+//! fails with the install command.
 
-use std::path::PathBuf;
 use std::time::Instant;
 
 use contextual_train::model::{Batch, Net, CTX, OUT, RGB_H, RGB_W};
@@ -11,42 +11,6 @@ use ort::session::Session;
 use ort::value::Tensor as OrtTensor;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
-
-const INSTALL: &str = "ONNX Runtime not found: run `pip install onnxruntime==1.32.0` or set ORT_DYLIB_PATH to libonnxruntime.so";
-
-/// `ORT_DYLIB_PATH`, else the library inside the Python package `onnxruntime`.
-fn ort_library() -> PathBuf {
-    if let Ok(p) = std::env::var("ORT_DYLIB_PATH") {
-        let p = PathBuf::from(p);
-        assert!(
-            p.is_file(),
-            "ORT_DYLIB_PATH={} is not a file; {INSTALL}",
-            p.display()
-        );
-        return p;
-    }
-    let out = std::process::Command::new("python3")
-        .args([
-            "-c",
-            "import onnxruntime, os; print(os.path.dirname(onnxruntime.__file__))",
-        ])
-        .output()
-        .unwrap_or_else(|e| panic!("running python3: {e}; {INSTALL}"));
-    assert!(out.status.success(), "{INSTALL}");
-    let dir = PathBuf::from(String::from_utf8_lossy(&out.stdout).trim()).join("capi");
-    let mut libs: Vec<PathBuf> = std::fs::read_dir(&dir)
-        .unwrap_or_else(|e| panic!("{}: {e}; {INSTALL}", dir.display()))
-        .filter_map(|e| e.ok().map(|e| e.path()))
-        .filter(|p| {
-            p.file_name()
-                .and_then(|n| n.to_str())
-                .is_some_and(|n| n.starts_with("libonnxruntime.so"))
-        })
-        .collect();
-    libs.sort();
-    libs.pop()
-        .unwrap_or_else(|| panic!("no libonnxruntime.so in {}; {INSTALL}", dir.display()))
-}
 
 fn random_inputs(c_in: usize, seed: u64) -> (Vec<f32>, Vec<f32>, Vec<f32>) {
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
@@ -96,16 +60,8 @@ fn onnx_runtime_matches_candle() {
     let path = dir.join("parity.onnx");
     contextual_train::export::save(&net, &path, &[("navlab.test", "parity")]).unwrap();
 
-    let env = ort::init_from(ort_library())
-        .unwrap_or_else(|e| panic!("loading ONNX Runtime: {e}; {INSTALL}"))
-        .build()
-        .unwrap();
-    let mut session = Session::builder(&env)
-        .unwrap()
-        .with_intra_threads(1)
-        .unwrap()
-        .commit_from_file(&path)
-        .unwrap();
+    let mut session: Session =
+        contextual_mapper::ort_runtime::session(&path, 1).unwrap_or_else(|e| panic!("{e}"));
     let names: Vec<String> = session
         .inputs()
         .iter()
