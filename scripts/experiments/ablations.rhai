@@ -8,8 +8,13 @@ let ctx = #{
     exploration: "frontier",
     planner: "fmm_planner",
     goal_policy: "contextual",
+    // As in table1.rhai (chosen on the training houses).
+    goal_params: #{ threshold: 0.9 },
 };
-let model = |file| #{ contextual_mapper: #{ model: `plugins/contextual_mapper/model/${file}` } };
+let model = |file| #{ contextual_mapper: #{
+    model: `plugins/contextual_mapper/model/${file}`,
+    predict_every: 4,
+} };
 
 #{
     episodes: "test",

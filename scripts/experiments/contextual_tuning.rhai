@@ -1,12 +1,15 @@
-// Tuning the contextual goal policy's belief threshold — on the training houses only
-// (the test houses are never used for tuning). Neural SLAM + FBE is the reference.
-// Run: navlab run scripts/experiments/contextual_tuning.rhai --out out/contextual_tuning
+// Tuning the contextual goal policy and the mapper's prediction rate — on the
+// training houses only (the test houses are never used for tuning). Neural SLAM +
+// FBE is the reference.
+// Run: navlab run scripts/experiments/contextual_tuning.rhai --episodes 40 --out out/contextual_tuning
 
 let fbe = #{ exploration: "frontier", planner: "fmm_planner" };
-let ctx = fbe + #{
+let ctx = |threshold, every| fbe + #{
+    name: `threshold ${threshold}, predict every ${every}`,
     mapper: "contextual_mapper",
     goal_policy: "contextual",
-    params: #{ contextual_mapper: #{ model: "plugins/contextual_mapper/model/contextual.toml" } },
+    goal_params: #{ threshold: threshold },
+    params: #{ contextual_mapper: #{ predict_every: every } },
 };
 
 #{
@@ -14,8 +17,9 @@ let ctx = fbe + #{
     seed: 0,
     baselines: [
         fbe + #{ name: "Neural SLAM + FBE", mapper: "semantic_mapper", goal_policy: "detected_or_frontier" },
-        ctx + #{ name: "threshold 0.4", goal_params: #{ threshold: 0.4 } },
-        ctx + #{ name: "threshold 0.6", goal_params: #{ threshold: 0.6 } },
-        ctx + #{ name: "threshold 0.8", goal_params: #{ threshold: 0.8 } },
+        ctx.call(0.6, 1),
+        ctx.call(0.9, 1),
+        ctx.call(0.6, 4),
+        ctx.call(0.9, 4),
     ],
 }

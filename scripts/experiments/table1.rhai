@@ -24,7 +24,12 @@ let fbe = #{ exploration: "frontier", planner: "fmm_planner" };
             name: "Contextual + FBE",
             mapper: "contextual_mapper",
             goal_policy: "contextual",
-            params: #{ contextual_mapper: #{ model: "plugins/contextual_mapper/model/contextual.toml" } },
+            // Chosen on the training houses (contextual_tuning.rhai).
+            goal_params: #{ threshold: 0.9 },
+            params: #{ contextual_mapper: #{
+                model: "plugins/contextual_mapper/model/contextual.toml",
+                predict_every: 4,
+            } },
         },
     ],
 }

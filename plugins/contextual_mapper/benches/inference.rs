@@ -22,9 +22,7 @@ fn main() {
         .iter()
         .find(|a| !a.starts_with("--"))
         .map(PathBuf::from)
-        .unwrap_or_else(|| {
-            PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("model/contextual.toml")
-        });
+        .unwrap_or_else(|| PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("model/contextual.toml"));
     let mut model = Model::open(&card, 1).unwrap_or_else(|e| panic!("{e}"));
     let d = model.dims;
     let mut state = 0x2545_f491_4f6c_dd1du64;
@@ -35,7 +33,9 @@ fn main() {
         (state >> 40) as f32 / (1u64 << 24) as f32
     };
     let rgb: Vec<f32> = (0..3 * d.height * d.width).map(|_| next()).collect();
-    let depth: Vec<f32> = (0..d.height * d.width).map(|_| 0.5 + 4.5 * next()).collect();
+    let depth: Vec<f32> = (0..d.height * d.width)
+        .map(|_| 0.5 + 4.5 * next())
+        .collect();
     let s = d.context_size;
     let ctx: Vec<f32> = (0..d.context_channels * s * s)
         .map(|_| (next() < 0.05) as u8 as f32)
