@@ -1,6 +1,7 @@
 // Table 1 of "Small Object Navigation with Context Information" on the unseen test
 // houses: Random, Neural SLAM + FBE and the contextual mapper + FBE, the same
-// episodes (220 big-object and 220 small-object goals) for every baseline.
+// episodes (220 big-object and 220 small-object goals) for every baseline. Neural
+// SLAM + FBE comes first: it is the reference of the paired differences.
 // Run: navlab run scripts/experiments/table1.rhai --out out/table1
 
 let fbe = #{ exploration: "frontier", planner: "fmm_planner" };
@@ -9,12 +10,6 @@ let fbe = #{ exploration: "frontier", planner: "fmm_planner" };
     episodes: "test",
     seed: 0,
     baselines: [
-        fbe + #{
-            name: "Random",
-            mapper: "semantic_mapper",
-            planner: "random_walk",
-            goal_policy: "detected_or_frontier",
-        },
         fbe + #{
             name: "Neural SLAM + FBE",
             mapper: "semantic_mapper",
@@ -30,6 +25,12 @@ let fbe = #{ exploration: "frontier", planner: "fmm_planner" };
                 model: "plugins/contextual_mapper/model/contextual.toml",
                 predict_every: 4,
             } },
+        },
+        fbe + #{
+            name: "Random",
+            mapper: "semantic_mapper",
+            planner: "random_walk",
+            goal_policy: "detected_or_frontier",
         },
     ],
 }
