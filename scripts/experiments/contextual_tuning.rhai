@@ -4,11 +4,11 @@
 // Run: navlab run scripts/experiments/contextual_tuning.rhai --episodes 40 --out out/contextual_tuning
 
 let fbe = #{ exploration: "frontier", planner: "fmm_planner" };
-let ctx = |threshold, every| fbe + #{
-    name: `threshold ${threshold}, predict every ${every}`,
+let ctx = |threshold, every, w| fbe + #{
+    name: `threshold ${threshold}, predict every ${every}, belief weight ${w}`,
     mapper: "contextual_mapper",
     goal_policy: "contextual",
-    goal_params: #{ threshold: threshold },
+    goal_params: #{ threshold: threshold, belief_weight: w },
     params: #{ contextual_mapper: #{ predict_every: every } },
 };
 
@@ -17,9 +17,11 @@ let ctx = |threshold, every| fbe + #{
     seed: 0,
     baselines: [
         fbe + #{ name: "Neural SLAM + FBE", mapper: "semantic_mapper", goal_policy: "detected_or_frontier" },
-        ctx.call(0.6, 1),
-        ctx.call(0.9, 1),
-        ctx.call(0.6, 4),
-        ctx.call(0.9, 4),
+        ctx.call(0.6, 1, 0.0),
+        ctx.call(0.9, 1, 0.0),
+        ctx.call(0.6, 4, 0.0),
+        ctx.call(0.9, 4, 0.0),
+        ctx.call(0.9, 4, 3.0),
+        ctx.call(0.9, 4, 8.0),
     ],
 }

@@ -17,6 +17,10 @@
 //   seen            value at which a cell counts as seen by the detector (default 0.999)
 //   revisit_radius  metres (default 1.0)
 //   min_size        smallest region worth a visit, cells (default 4)
+//   belief_weight   metres of extra path worth one unit of belief at a frontier:
+//                   frontiers are ranked by distance − belief_weight · belief at the
+//                   frontier (the prediction reaches past the explored area);
+//                   0 (the default) keeps the nearest frontier
 
 fn near_any(x, y, places, r) {
     for q in places {
@@ -35,6 +39,7 @@ fn decide(state) {
     let seen = if "seen" in p { p.seen } else { 0.999 };
     let radius = if "revisit_radius" in p { p.revisit_radius } else { 1.0 };
     let min_size = if "min_size" in p { p.min_size } else { 4 };
+    let belief_weight = if "belief_weight" in p { p.belief_weight } else { 0.0 };
 
     // The belief region we were driving to is searched once we got there (or
     // could not): remember it.
@@ -60,8 +65,20 @@ fn decide(state) {
         }
     }
     state.remember("target", ());
-    if state.frontiers.len() > 0 {
-        return explore(state.frontiers[0]);
+    let frontiers = state.frontiers;
+    if frontiers.len() > 0 {
+        let best = frontiers[0];
+        if belief_weight > 0.0 {
+            let best_score = 1e9;
+            for f in frontiers {
+                let score = f.distance - belief_weight * state.prob_at(state.goal, f.x, f.y);
+                if score < best_score {
+                    best_score = score;
+                    best = f;
+                }
+            }
+        }
+        return explore(best);
     }
     if state.step < 12 {
         return look_around();
