@@ -12,17 +12,18 @@
 //! 2. **Mapping.** At each of the K poses the sensors are rendered
 //!    ([`Renderer`], default 160 × 120 camera), the detector runs with seed
 //!    `step_seed(sample_seed, k)`, and the frame is projected with the baseline's
-//!    projection ([`nav_common::projection::Projector`]) and per-class voting
-//!    ([`nav_common::semantic::SemanticVotes`]) with the `semantic_mapper` defaults:
-//!    labels trusted when their class has a detection of confidence ≥ 0.5, points
-//!    above 1.88 m ignored, 5 points per cell per frame. The map is world-aligned,
+//!    projection ([`nav_common::projection::Projector`]) and label voting
+//!    ([`nav_common::semantic::LabelVotes`], the mappers' own step) with the
+//!    `semantic_mapper` defaults ([`DetectorParams::default`]): labels trusted when
+//!    their class has a detection of confidence ≥ 0.5, points above 1.88 m ignored,
+//!    5 points per cell per frame. The map is world-aligned,
 //!    `crop_res` metres per cell, covering the house.
 //! 3. **Crop.** Cell (c, r, k) of the crop is the semantic map's channel c at the
 //!    world point of cell (r, k) in the [`super::config::Anchor::Centre`] frame (agent at the
 //!    centre, heading up, see [`super::config`]); nearest cell, 0 outside the map.
 
-use nav_common::projection::{MapGeom, ProjectionConfig, Projector};
-use nav_common::semantic::{SemanticVotes, VoteRule};
+use nav_common::projection::{MapGeom, Projector};
+use nav_common::semantic::{Camera, DetectorParams, LabelVotes};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
@@ -34,11 +35,6 @@ use crate::sim::agent::{apply, Action, AgentConfig};
 use crate::sim::detector::{step_seed, Detections, Detector};
 use crate::sim::pose::{wrap_angle, Pose};
 use crate::sim::render::{Frame, Renderer};
-
-/// The semantic_mapper defaults the context map is built with.
-pub const MIN_CONFIDENCE: f32 = 0.5;
-pub const MAX_HEIGHT: f32 = 1.88;
-pub const CLASS_VOTES: u16 = 5;
 
 /// The backward-built random walk of `frames` poses ending at `end` (see step 1).
 pub fn rollout(scene: &LoadedScene, end: Pose, cfg: &DatasetConfig, seed: u64) -> Vec<Pose> {
@@ -92,6 +88,8 @@ pub struct ContextBuilder<'a> {
     detector: &'a Detector,
     channels: usize,
     projector: Projector,
+    /// A fresh copy per rollout.
+    labels: LabelVotes,
     geom: MapGeom,
 }
 
@@ -104,19 +102,24 @@ impl<'a> ContextBuilder<'a> {
         channels: usize,
         res: f64,
     ) -> Self {
-        let projector = Projector::new(ProjectionConfig {
+        // The semantic_mapper's defaults; no ray fill (only the labels matter here).
+        let params = DetectorParams::default();
+        let mut map = params.config(Camera {
             width: camera.width,
             height: camera.height,
             hfov_deg: camera.hfov_deg as f32,
-            camera_height: camera.height_m as f32,
+            height_m: camera.height_m as f32,
             min_depth: camera.min_depth as f32,
             max_depth: camera.max_depth as f32,
-            obstacle_min_h: 0.25,
-            obstacle_max_h: MAX_HEIGHT,
-            obstacle_votes: 1,
-            explored_votes: 1,
-            ray_fill: false,
         });
+        map.projection.ray_fill = false;
+        let projector = Projector::new(map.projection);
+        let labels = LabelVotes::new(
+            map.min_confidence,
+            map.class_votes,
+            map.projection.obstacle_max_h,
+            channels,
+        );
         let b = scene.solids.bounds;
         let margin = 4.0 * res;
         let geom = MapGeom {
@@ -131,6 +134,7 @@ impl<'a> ContextBuilder<'a> {
             detector,
             channels,
             projector,
+            labels,
             geom,
         }
     }
@@ -139,9 +143,8 @@ impl<'a> ContextBuilder<'a> {
     pub fn semantic_map(&self, trajectory: &[Pose], seed: u64, frame: &mut Frame) -> Vec<f32> {
         let c = self.channels;
         let mut semantic = vec![0f32; c * self.geom.len()];
-        let mut votes = SemanticVotes::default();
+        let mut labels = self.labels.clone();
         let mut dets = Detections::default();
-        let mut ok = vec![false; c + 1];
         for (k, pose) in trajectory.iter().enumerate() {
             self.renderer.render(pose, frame);
             self.detector.detect(
@@ -152,26 +155,13 @@ impl<'a> ContextBuilder<'a> {
                 step_seed(seed, k as u32),
                 &mut dets,
             );
-            ok.iter_mut().for_each(|v| *v = false);
-            for d in &dets.detections {
-                if d.confidence >= MIN_CONFIDENCE && d.class.index() < c {
-                    ok[d.class.index() + 1] = true;
-                }
-            }
-            let rule = VoteRule {
-                channels: c,
-                label_ok: &ok,
-                max_height: MAX_HEIGHT,
-                class_votes: CLASS_VOTES,
-            };
-            let p = [pose.x as f32, pose.y as f32, pose.yaw as f32];
-            votes.integrate(
+            labels.integrate(
                 &self.projector,
+                &self.geom,
                 &frame.depth,
                 &dets.labels,
-                p,
-                &self.geom,
-                rule,
+                dets.detections.iter().map(|d| (d.class.0, d.confidence)),
+                [pose.x as f32, pose.y as f32, pose.yaw as f32],
                 &mut semantic,
             );
         }

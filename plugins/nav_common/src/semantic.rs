@@ -208,11 +208,76 @@ pub struct DetectorMapConfig {
     pub agent_radius: f32,
 }
 
+/// The detector-label half of the baseline's per-frame mapping: a frame's labels
+/// are trusted for the classes that have a detection of at least `min_confidence`
+/// in it, and each trusted label votes for its class in the cell its point falls
+/// in (points above `max_height` ignored; `class_votes` points per cell per frame
+/// mark the cell). Shared by [`DetectorMap`] and the dataset's context maps, so the
+/// context a learned mapper is trained on is made by the same rule it sees at run
+/// time.
+#[derive(Debug, Clone)]
+pub struct LabelVotes {
+    pub min_confidence: f64,
+    pub class_votes: u16,
+    pub max_height: f32,
+    votes: SemanticVotes,
+    label_ok: Vec<bool>,
+}
+
+impl LabelVotes {
+    pub fn new(min_confidence: f64, class_votes: u16, max_height: f32, channels: usize) -> Self {
+        LabelVotes {
+            min_confidence,
+            class_votes,
+            max_height,
+            votes: SemanticVotes::default(),
+            label_ok: vec![true; channels + 1],
+        }
+    }
+
+    /// Integrates one frame into `semantic` (`channels × geom.len()`): depth
+    /// (metres) and per-pixel labels (class + 1, 0 = none), the frame's detections
+    /// as (class, confidence), taken at `pose` = (x, y, yaw).
+    #[allow(clippy::too_many_arguments)] // one input of the frame each
+    pub fn integrate(
+        &mut self,
+        projector: &Projector,
+        geom: &MapGeom,
+        depth: &[f32],
+        labels: &[u16],
+        detections: impl IntoIterator<Item = (u16, f32)>,
+        pose: [f32; 3],
+        semantic: &mut [f32],
+    ) {
+        let c = self.label_ok.len() - 1;
+        let min = self.min_confidence;
+        self.label_ok.iter_mut().for_each(|v| *v = min <= 0.0);
+        for (class, confidence) in detections {
+            if (confidence as f64) >= min && (class as usize) < c {
+                self.label_ok[class as usize + 1] = true;
+            }
+        }
+        let rule = VoteRule {
+            channels: c,
+            label_ok: &self.label_ok,
+            max_height: self.max_height,
+            class_votes: self.class_votes,
+        };
+        self.votes
+            .integrate(projector, depth, labels, pose, geom, rule, semantic);
+    }
+
+    /// The semantic-map indices (`channel × cells + cell`) marked by the last
+    /// [`LabelVotes::integrate`].
+    pub fn marked(&self) -> impl Iterator<Item = usize> + '_ {
+        self.votes.marked(self.class_votes)
+    }
+}
+
 /// The semantic mapping baseline's per-frame mapping, shared by the
 /// `semantic_mapper` and `contextual_mapper` plugins: the geometric map
 /// ([`GeometricMap`]) plus one binary channel per class from the detector's labels
-/// ([`SemanticVotes`]), labels trusted in a frame when their class has a detection of
-/// at least `min_confidence` in it; points above the obstacle band's top are ignored.
+/// ([`LabelVotes`]).
 #[derive(Debug, Clone)]
 pub struct DetectorMap {
     pub cfg: DetectorMapConfig,
@@ -220,8 +285,18 @@ pub struct DetectorMap {
     pub channels: usize,
     /// `channels × geom.len()`, channel-major, 0 / 1.
     pub semantic: Vec<f32>,
-    votes: SemanticVotes,
-    label_ok: Vec<bool>,
+    labels: LabelVotes,
+}
+
+impl DetectorMapConfig {
+    fn label_votes(&self, channels: usize) -> LabelVotes {
+        LabelVotes::new(
+            self.min_confidence,
+            self.class_votes,
+            self.projection.obstacle_max_h,
+            channels,
+        )
+    }
 }
 
 impl DetectorMap {
@@ -230,8 +305,7 @@ impl DetectorMap {
             geo: GeometricMap::new(cfg.geom, cfg.projection),
             channels,
             semantic: vec![0.0; channels * cfg.geom.len()],
-            votes: SemanticVotes::default(),
-            label_ok: vec![true; channels + 1],
+            labels: cfg.label_votes(channels),
             cfg,
         }
     }
@@ -248,8 +322,7 @@ impl DetectorMap {
         self.channels = channels;
         self.semantic.clear();
         self.semantic.resize(channels * cfg.geom.len(), 0.0);
-        self.votes = SemanticVotes::default();
-        self.label_ok = vec![true; channels + 1];
+        self.labels = cfg.label_votes(channels);
     }
 
     /// A new map, or `old` reset (see [`DetectorMap::reset`]).
@@ -271,29 +344,13 @@ impl DetectorMap {
         pose: [f32; 3],
     ) {
         self.geo.update(depth, pose, self.cfg.agent_radius);
-        // Which labels to trust this frame: classes with a detection above the
-        // confidence floor.
-        let c = self.channels;
-        let min = self.cfg.min_confidence;
-        self.label_ok.iter_mut().for_each(|v| *v = min <= 0.0);
-        for (class, confidence) in detections {
-            if (confidence as f64) >= min && (class as usize) < c {
-                self.label_ok[class as usize + 1] = true;
-            }
-        }
-        let rule = VoteRule {
-            channels: c,
-            label_ok: &self.label_ok,
-            max_height: self.cfg.projection.obstacle_max_h,
-            class_votes: self.cfg.class_votes,
-        };
-        self.votes.integrate(
+        self.labels.integrate(
             &self.geo.projector,
+            &self.geo.geom,
             depth,
             labels,
+            detections,
             pose,
-            &self.geo.geom,
-            rule,
             &mut self.semantic,
         );
     }
@@ -322,7 +379,7 @@ impl DetectorMap {
     /// The semantic-map indices (`channel × cells + cell`) marked by the last
     /// [`DetectorMap::update`] (set to 1 then; they may have been 1 before).
     pub fn marked(&self) -> impl Iterator<Item = usize> + '_ {
-        self.votes.marked(self.cfg.class_votes)
+        self.labels.marked()
     }
 
     /// Channel `c` of the semantic map.
