@@ -77,6 +77,28 @@ impl Report {
     }
 }
 
+/// The paired block's rows, header first; `cell` writes one difference.
+fn diff_rows(report: &Report, cell: impl Fn(&Option<Estimate>) -> String) -> Vec<Vec<String>> {
+    let mut rows = vec![cells(&[
+        "baseline",
+        "group",
+        "pairs",
+        "ΔSuccess",
+        "ΔSPL",
+        "ΔDTS",
+    ])];
+    for d in &report.diffs {
+        let mut row = vec![
+            d.baseline.clone(),
+            d.group.name().into(),
+            d.pairs.to_string(),
+        ];
+        row.extend([d.success, d.spl, d.dts].iter().map(&cell));
+        rows.push(row);
+    }
+    rows
+}
+
 /// The plain-text table for the terminal: the summary, then the paired block.
 pub fn render_table(report: &Report) -> String {
     let mut out = String::new();
@@ -103,23 +125,7 @@ pub fn render_table(report: &Report) -> String {
         "\nvs {reference}  (this − {reference}, paired by episode id; \
          * = interval excludes 0)"
     );
-    let mut rows = vec![cells(&[
-        "baseline",
-        "group",
-        "pairs",
-        "ΔSuccess",
-        "ΔSPL",
-        "ΔDTS",
-    ])];
-    for d in &report.diffs {
-        let mut row = vec![
-            d.baseline.clone(),
-            d.group.name().into(),
-            d.pairs.to_string(),
-        ];
-        row.extend([d.success, d.spl, d.dts].iter().map(|e| diff_cell(e, "-")));
-        rows.push(row);
-    }
+    let rows = diff_rows(report, |e| diff_cell(e, "-"));
     out.push_str(&align(&rows, &[false, false, true, false, false, false]));
     out
 }
@@ -218,27 +224,7 @@ pub fn summary_md(report: &Report, header: &str) -> String {
             md_escape(reference),
             md_escape(reference)
         );
-        let mut rows = vec![cells(&[
-            "baseline",
-            "group",
-            "pairs",
-            "ΔSuccess",
-            "ΔSPL",
-            "ΔDTS",
-        ])];
-        for d in &report.diffs {
-            let mut row = vec![
-                d.baseline.clone(),
-                d.group.name().into(),
-                d.pairs.to_string(),
-            ];
-            row.extend(
-                [d.success, d.spl, d.dts]
-                    .iter()
-                    .map(|e| diff_cell(e, "–").replace('*', "\\*")),
-            );
-            rows.push(row);
-        }
+        let rows = diff_rows(report, |e| diff_cell(e, "–").replace('*', "\\*"));
         out.push_str(&markdown_table(
             &rows,
             &[false, false, true, false, false, false],

@@ -437,10 +437,10 @@ pub fn train(cfg: &TrainConfig) -> Result<TrainResult> {
                 .run_dir
                 .join(format!("epoch_{:03}.safetensors", e.epoch));
             trainer.net.varmap.save(&ck)?;
-            trainer
-                .net
-                .varmap
-                .save(cfg.run_dir.join("last.safetensors"))?;
+            // `last` is the same weights: copy the file rather than serialise twice.
+            let last = cfg.run_dir.join("last.safetensors");
+            std::fs::copy(&ck, &last)
+                .with_context(|| format!("copying {} to {}", ck.display(), last.display()))?;
             epochs.push(e);
         }
         for (s, &l) in buffer.iter().zip(&last_loss) {
