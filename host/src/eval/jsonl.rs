@@ -9,12 +9,16 @@
 //!
 //! Resuming ([`RecordLog::open`] with `resume`) reads the file back line by line:
 //!
-//! * a last line that does not parse (a partial write) is dropped and the file is
-//!   truncated to the end of the last good line, so appends continue cleanly;
+//! * a last line without its `\n` that does not parse (a partial write) is dropped
+//!   and the file is truncated to the end of the last good line, so appends
+//!   continue cleanly and that episode is run again;
 //! * a last line that parses but lacks its `\n` (the write stopped exactly before
 //!   it) is kept and the newline is written;
-//! * any other line that does not parse is an error naming the file and line
-//!   number — that is damage, not an interruption, and guessing would lose data;
+//! * any line ending in `\n` that does not parse — the last one too — is an error
+//!   naming the file and line number: an append writes the `\n` last, in the same
+//!   write as the record, so a complete line is never an interrupted write. It is
+//!   damage, and dropping it could lose a finished result: the run refuses to
+//!   resume until the line is fixed or removed;
 //! * blank lines are skipped;
 //! * a repeated (baseline, episode) key keeps the first record; the repeats are
 //!   listed in [`RecordLog::recovery`] for the caller to report.
@@ -46,7 +50,12 @@ pub enum EvalError {
         path.display()
     )]
     ExistingResults { path: PathBuf, records: usize },
-    #[error("{}:{line}: not a valid episode record: {source}", path.display())]
+    #[error(
+        "{}:{line}: not a valid episode record: {source}; the line is complete (it ends \
+         in a newline), so it is not an interrupted write: fix or delete that line, then \
+         run again",
+        path.display()
+    )]
     BadLine {
         path: PathBuf,
         /// 1-based line number.
@@ -98,8 +107,8 @@ pub struct DuplicateKey {
 /// What [`RecordLog::open`] had to repair or ignore while resuming.
 #[derive(Debug, Clone, Default, PartialEq, Eq)]
 pub struct Recovery {
-    /// 1-based number of an unparseable last line that was dropped (and the file
-    /// truncated before it).
+    /// 1-based number of an unparseable last line without its `\n` that was
+    /// dropped (and the file truncated before it).
     pub dropped_last_line: Option<usize>,
     /// The last line parsed but had no `\n`; one was written.
     pub completed_last_line: bool,
@@ -118,7 +127,8 @@ impl fmt::Display for Recovery {
         if let Some(line) = self.dropped_last_line {
             writeln!(
                 f,
-                "dropped the incomplete last line {line} (an interrupted write)"
+                "dropped the incomplete last line {line} (an interrupted write: it has no \
+                 newline and does not parse); its episode runs again"
             )?;
         }
         if self.completed_last_line {
@@ -379,7 +389,8 @@ fn parse(path: &Path, bytes: &[u8]) -> Result<Parsed, EvalError> {
                 parsed.good_len = if terminated { e as u64 + 1 } else { e as u64 };
                 parsed.missing_newline = !terminated;
             }
-            Err(_) if Some(i) == last_nonblank => {
+            // Only a line the file ends inside can be a partial append.
+            Err(_) if Some(i) == last_nonblank && !terminated => {
                 parsed.dropped_last_line = Some(i + 1);
             }
             Err(source) => {
@@ -522,19 +533,43 @@ mod tests {
     }
 
     #[test]
-    fn garbled_last_line_among_blank_lines_is_dropped() {
+    fn unterminated_garbled_last_line_after_blank_lines_is_dropped() {
         let dir = tempdir("garbled");
         fs::create_dir_all(&dir).unwrap();
         let path = dir.join(RECORDS_FILE);
         let good = serde_json::to_string(&rec("a", "ep0", true)).unwrap();
         let mut bytes = format!("{good}\n\n").into_bytes();
-        bytes.extend_from_slice(&[0xff, 0xfe, b'{', b'\n', b'\n']);
+        bytes.extend_from_slice(&[0xff, 0xfe, b'{']);
         fs::write(&path, bytes).unwrap();
         let (log, old) = RecordLog::open(&dir, true).unwrap();
         assert_eq!(old.len(), 1);
         assert_eq!(log.recovery().dropped_last_line, Some(3));
+        assert!(log.recovery().to_string().contains("runs again"));
         drop(log);
         assert_eq!(fs::read_to_string(&path).unwrap(), format!("{good}\n"));
+        fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[test]
+    fn complete_garbage_last_line_is_an_error_not_an_interrupted_write() {
+        let dir = tempdir("garbage_last");
+        fs::create_dir_all(&dir).unwrap();
+        let path = dir.join(RECORDS_FILE);
+        let good = serde_json::to_string(&rec("a", "ep0", true)).unwrap();
+        // Newline-terminated, then blank lines: a whole line, not a partial append.
+        let text = format!("{good}\n{{\"baseline\": \"a\", \"episode\"}}\n\n");
+        fs::write(&path, &text).unwrap();
+        for resume in [true, false] {
+            let err = RecordLog::open(&dir, resume).unwrap_err();
+            assert!(matches!(err, EvalError::BadLine { line: 2, .. }), "{err:?}");
+            let msg = err.to_string();
+            assert!(msg.contains(&format!("{RECORDS_FILE}:2:")), "{msg}");
+            assert!(msg.contains("fix or delete that line"), "{msg}");
+        }
+        // Nothing dropped or truncated: the user decides what the line was.
+        assert_eq!(fs::read_to_string(&path).unwrap(), text);
+        let err = read_records(&path).unwrap_err();
+        assert!(matches!(err, EvalError::BadLine { line: 2, .. }), "{err:?}");
         fs::remove_dir_all(&dir).unwrap();
     }
 
