@@ -216,16 +216,39 @@ fn older_interface_version_is_a_version_mismatch_naming_both() {
 #[test]
 fn different_root_module_layout_is_an_abi_mismatch() {
     match load_err("navlab_test_bad_abi") {
-        LoadError::AbiMismatch { path, host, detail } => {
+        e @ LoadError::AbiMismatch { .. } => {
+            let msg = e.to_string();
+            let summary = e.summary();
+            let LoadError::AbiMismatch {
+                path,
+                host,
+                library,
+                details,
+            } = e
+            else {
+                unreachable!()
+            };
             assert!(path.ends_with("libnavlab_test_bad_abi.so"), "{path:?}");
             assert_eq!(host, ABI_VERSION);
-            // Says which type differs and how, not a dump of both layouts.
+            // The fixture claims the host's version; its types differ.
+            assert_eq!(library, ABI_VERSION);
+            // One line first: which library, both versions, what to do.
+            assert_eq!(msg.lines().next(), Some(summary.as_str()));
+            assert!(
+                summary.contains("libnavlab_test_bad_abi.so")
+                    && summary.contains(ABI_VERSION)
+                    && summary.contains("rebuild the plugin against this host's plugin_api"),
+                "{summary}"
+            );
+            // Then which type differs and how, not a dump of both layouts.
+            let detail = details.join("\n");
             assert!(detail.contains("PluginMod"), "{detail}");
             assert!(
                 detail.contains("navlab_plugin_api") && detail.contains("navlab_test_bad_abi"),
                 "{detail}"
             );
-            assert!(detail.len() < 400, "{detail}");
+            assert!(details.len() <= loader::MAX_DETAIL_LINES + 1, "{detail}");
+            assert!(msg.len() < 1000, "{msg}");
         }
         e => panic!("expected an ABI mismatch, got: {e}"),
     }

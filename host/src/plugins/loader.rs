@@ -25,16 +25,95 @@ pub enum LoadError {
         host: String,
         library: String,
     },
-    #[error("{path}: plugin ABI mismatch (the library's types differ from the host's navlab_plugin_api {host}): {detail}")]
+    /// One line first (which library, both interface versions, what to do), then
+    /// the differences, deduplicated and at most [`MAX_DETAIL_LINES`], one per line.
+    #[error("{}", abi_message(.path, .host, .library, .details))]
     AbiMismatch {
         path: PathBuf,
+        /// The host's navlab_plugin_api version.
         host: String,
-        detail: String,
+        /// The interface version the library says it was built against.
+        library: String,
+        /// What differs, one entry per kind of difference (see [`summarise`]).
+        details: Vec<String>,
     },
     #[error("{path}: the plugin's manifest call failed: {message}")]
     Manifest { path: PathBuf, message: String },
     #[error("{path}: {detail}")]
     Other { path: PathBuf, detail: String },
+}
+
+impl LoadError {
+    /// The first line of the message: enough for a warning at the start of a run
+    /// (`navlab plugins` prints the whole message).
+    pub fn summary(&self) -> String {
+        self.to_string()
+            .lines()
+            .next()
+            .unwrap_or_default()
+            .to_string()
+    }
+}
+
+/// Most lines of details in an ABI mismatch message; the rest are counted.
+pub const MAX_DETAIL_LINES: usize = 20;
+
+fn abi_message(path: &Path, host: &str, library: &str, details: &[String]) -> String {
+    let p = path.display();
+    let mut out = if host == library {
+        format!(
+            "{p}: plugin ABI mismatch: the library says it uses navlab_plugin_api {library} like \
+             the host, but its types differ (it was built against another copy of the plugin \
+             API); rebuild the plugin against this host's plugin_api"
+        )
+    } else {
+        format!(
+            "{p}: plugin ABI mismatch: the host uses navlab_plugin_api {host}, the library was \
+             built against {library}; rebuild the plugin against this host's plugin_api"
+        )
+    };
+    for d in details {
+        out.push_str("\n    ");
+        out.push_str(d);
+    }
+    out
+}
+
+/// Deduplicates differences and caps them at [`MAX_DETAIL_LINES`] lines. Each
+/// item is (what differs, where); a difference found in many places (a plugin
+/// built against another plugin_api release differs in the package version of
+/// every type) becomes one line naming the first place and counting the others.
+pub fn summarise(items: impl IntoIterator<Item = (String, Option<String>)>) -> Vec<String> {
+    let mut order: Vec<String> = Vec::new();
+    let mut places: std::collections::HashMap<String, (Option<String>, usize)> =
+        std::collections::HashMap::new();
+    for (what, at) in items {
+        match places.get_mut(&what) {
+            Some((_, n)) => *n += 1,
+            None => {
+                places.insert(what.clone(), (at, 0));
+                order.push(what);
+            }
+        }
+    }
+    let total = order.len();
+    let mut out: Vec<String> = order
+        .into_iter()
+        .take(MAX_DETAIL_LINES)
+        .map(|what| {
+            let (at, more) = &places[&what];
+            let at = at.as_ref().map(|a| format!(" at {a}")).unwrap_or_default();
+            match more {
+                0 => format!("{what}{at}"),
+                1 => format!("{what}{at} (and 1 more place)"),
+                n => format!("{what}{at} (and {n} more places)"),
+            }
+        })
+        .collect();
+    if total > MAX_DETAIL_LINES {
+        out.push(format!("… {} more", total - MAX_DETAIL_LINES));
+    }
+    out
 }
 
 /// A loaded library: its root module and manifest.
@@ -97,10 +176,11 @@ pub fn load(path: &Path) -> Result<LoadedLibrary, LoadError> {
             LibraryError::AbiInstability(text) => LoadError::AbiMismatch {
                 path: p.clone(),
                 host: ABI_VERSION.to_string(),
-                detail: header
+                library: header.version_strings().version.to_string(),
+                details: header
                     .layout()
                     .and_then(abi_differences)
-                    .unwrap_or_else(|| first_lines(&text.to_string(), 12)),
+                    .unwrap_or_else(|| text_lines(&text.to_string())),
             },
             e => classify(&p, e),
         })?;
@@ -143,16 +223,20 @@ fn classify(path: &Path, e: LibraryError) -> LoadError {
         LibraryError::AbiInstability(detail) => LoadError::AbiMismatch {
             path,
             host: ABI_VERSION.to_string(),
-            detail: first_lines(&detail.to_string(), 12),
+            library: "an unknown version".into(),
+            details: text_lines(&detail.to_string()),
         },
         LibraryError::InvalidAbiHeader(h) => LoadError::AbiMismatch {
             path,
             host: ABI_VERSION.to_string(),
-            detail: format!("the library was built with an incompatible abi_stable (header {h:?})"),
+            library: "an unknown version".into(),
+            details: vec![format!(
+                "the library was built with an incompatible abi_stable (header {h:?})"
+            )],
         },
         other => LoadError::Other {
             path,
-            detail: first_lines(&other.to_string(), 12),
+            detail: text_lines(&other.to_string()).join("\n    "),
         },
     }
 }
@@ -162,8 +246,8 @@ fn classify(path: &Path, e: LibraryError) -> LoadError {
 /// and found. abi_stable's own message opens with the full layouts of both root
 /// modules, hundreds of lines in which the actual difference is easy to miss.
 /// `None` when the layouts turn out compatible (then the caller falls back to
-/// abi_stable's text).
-fn abi_differences(library: &'static abi_stable::type_layout::TypeLayout) -> Option<String> {
+/// abi_stable's text). Summarised by [`summarise`].
+fn abi_differences(library: &'static abi_stable::type_layout::TypeLayout) -> Option<Vec<String>> {
     use abi_stable::abi_stability::abi_checking::{
         check_layout_compatibility, AbiInstability as AI,
     };
@@ -214,38 +298,85 @@ fn abi_differences(library: &'static abi_stable::type_layout::TypeLayout) -> Opt
                 AI::NonZeroness(v) => ("non-zeroness", v.display_str()),
                 AI::GenericParamCount(v) => ("generic parameters", v.display_str()),
                 other => {
-                    out.push(format!("at {at}: {}", one_line(format!("{other:?}"))));
+                    out.push((one_line(format!("{other:?}")), Some(at.clone())));
                     continue;
                 }
             };
-            match ef {
-                Some(ef) => out.push(format!(
-                    "at {at}: {what} differs: the host expects `{}`, the library has `{}`",
+            let what = match ef {
+                Some(ef) => format!(
+                    "{what} differs: the host expects `{}`, the library has `{}`",
                     one_line(ef.expected),
                     one_line(ef.found)
-                )),
-                None => out.push(format!("at {at}: {what} differs")),
-            }
+                ),
+                None => format!("{what} differs"),
+            };
+            out.push((what, Some(at.clone())));
         }
     }
-    (!out.is_empty()).then(|| out.join("; "))
+    (!out.is_empty()).then(|| summarise(out))
 }
 
-fn first_lines(s: &str, n: usize) -> String {
-    let lines: Vec<&str> = s.lines().filter(|l| !l.trim().is_empty()).collect();
-    let mut out = lines
-        .iter()
-        .take(n)
-        .copied()
-        .collect::<Vec<_>>()
-        .join(" | ");
-    if lines.len() > n {
-        out.push_str(" | …");
-    }
-    out
+/// abi_stable's own text, when there is nothing structured: its non-blank lines,
+/// deduplicated and capped like the structured differences.
+fn text_lines(s: &str) -> Vec<String> {
+    summarise(
+        s.lines()
+            .map(str::trim)
+            .filter(|l| !l.is_empty())
+            .map(|l| (l.to_string(), None)),
+    )
 }
 
 /// The root module's registered name, for messages.
 pub fn interface_name() -> &'static str {
     <PluginMod_Ref as RootModule>::NAME
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// What a plugin built against another plugin_api release produces: the same
+    /// package-version difference at every type of the root module.
+    #[test]
+    fn abi_mismatch_says_it_in_one_line_then_deduplicated_capped_details() {
+        let mut items: Vec<(String, Option<String>)> = (0..28)
+            .map(|i| {
+                (
+                    "package version differs: the host expects `0.1.0`, the library has `0.1.1`"
+                        .to_string(),
+                    Some(format!("PluginMod > field_{i}")),
+                )
+            })
+            .collect();
+        items.extend((0..30).map(|i| (format!("size differs #{i}"), None)));
+        let details = summarise(items);
+        assert_eq!(details.len(), MAX_DETAIL_LINES + 1, "{details:#?}");
+        assert_eq!(
+            details[0],
+            "package version differs: the host expects `0.1.0`, the library has `0.1.1` at \
+             PluginMod > field_0 (and 27 more places)"
+        );
+        assert_eq!(details[MAX_DETAIL_LINES], "… 11 more");
+
+        let e = LoadError::AbiMismatch {
+            path: PathBuf::from("plugins/libmy_mapper.so"),
+            host: "0.1.0".into(),
+            library: "0.1.1".into(),
+            details,
+        };
+        let msg = e.to_string();
+        let first = msg.lines().next().unwrap();
+        assert_eq!(first, e.summary());
+        assert!(first.contains("plugins/libmy_mapper.so"), "{first}");
+        assert!(
+            first.contains("host uses navlab_plugin_api 0.1.0")
+                && first.contains("built against 0.1.1")
+                && first.contains("rebuild the plugin"),
+            "{first}"
+        );
+        assert_eq!(msg.matches("package version differs").count(), 1, "{msg}");
+        assert_eq!(msg.lines().count(), 1 + MAX_DETAIL_LINES + 1, "{msg}");
+        assert!(msg.len() < 2000, "{} bytes:\n{msg}", msg.len());
+    }
 }
