@@ -440,6 +440,46 @@ fn discover_collects_every_failure_in_a_folder_and_loads_the_good_ones() {
 }
 
 #[test]
+fn run_warnings_name_missing_plugin_folders_and_every_load_failure() {
+    let dir = scratch("warnings");
+    copy_into(
+        &dir,
+        &["random_walk", "navlab_test_bad_abi", "navlab_test_old_api"],
+    );
+    std::fs::write(dir.join("libbroken.so"), "not a library").unwrap();
+    let missing = scratch("warnings_missing").join("no_such_folder");
+    let reg = Registry::discover(&[missing.clone(), dir.clone()]);
+    assert_eq!(reg.names(Role::Planner), ["random_walk"]);
+    let w = reg.warnings();
+    let text = w.join("\n");
+    assert!(
+        w[0].contains(&missing.display().to_string())
+            && w[0].contains("--plugin-dir")
+            && w[0].contains("does not exist"),
+        "{text}"
+    );
+    for needle in [
+        "libbroken.so: not a loadable shared library",
+        "libnavlab_test_bad_abi.so: plugin ABI mismatch",
+        "libnavlab_test_old_api.so: plugin interface version mismatch",
+    ] {
+        assert_eq!(
+            w.iter().filter(|l| l.contains(needle)).count(),
+            1,
+            "{needle} in\n{text}"
+        );
+    }
+    // One line per problem (the ABI details are for `navlab plugins`), plus the
+    // pointer to it.
+    assert_eq!(w.len(), 1 + 3 + 1, "{text}");
+    assert!(w.iter().all(|l| !l.contains('\n')), "{text}");
+    assert!(text.contains("`navlab plugins`"), "{text}");
+    // Everything loaded: nothing to say.
+    let clean = Registry::discover(std::slice::from_ref(&scratch("warnings_clean")));
+    assert!(clean.warnings().is_empty(), "{:?}", clean.warnings());
+}
+
+#[test]
 fn test_fixtures_are_skipped_in_the_binary_folder_only() {
     let fixture = lib("navlab_test_erroring");
     let fixture_dir = fixture.parent().unwrap().to_path_buf();

@@ -38,6 +38,9 @@ pub fn episode(root: &Path, a: &EpisodeArgs, plugin_dirs: &[PathBuf]) -> Result<
         agent: AgentConfig::default(),
     };
     let prep = prepare(root, &a.experiment, opts)?;
+    for w in prep.registry.warnings() {
+        eprintln!("warning: {w}");
+    }
     let b = prep
         .exp
         .baselines

@@ -79,6 +79,29 @@ pub struct Registry {
     pub shadowed: Vec<Shadowed>,
     /// Libraries that failed to load.
     pub failures: Vec<LoadError>,
+    /// Folders named explicitly (`--plugin-dir`, `NAVLAB_PLUGIN_PATH`) that do not
+    /// exist or cannot be read: a typo there would otherwise pass unnoticed.
+    pub missing_dirs: Vec<MissingDir>,
+}
+
+/// A search folder that could not be read.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct MissingDir {
+    pub path: PathBuf,
+    pub source: DirSource,
+    /// Why: "does not exist", "is not a folder", or the OS error.
+    pub reason: String,
+}
+
+impl DirSource {
+    /// Where a folder came from, as the user gave it.
+    pub fn describe(self) -> &'static str {
+        match self {
+            DirSource::Flag => "--plugin-dir",
+            DirSource::EnvVar => "NAVLAB_PLUGIN_PATH",
+            DirSource::BinaryFolder => "the binary's folder",
+        }
+    }
 }
 
 /// Whether a file name looks like a shared library of this platform.
@@ -205,8 +228,27 @@ impl Registry {
         let mut from_binary = std::collections::HashSet::new();
         for dir in dirs {
             let dir: SearchDir = dir.clone().into();
-            let Ok(entries) = std::fs::read_dir(&dir.path) else {
-                continue;
+            let entries = match std::fs::read_dir(&dir.path) {
+                Ok(entries) => entries,
+                Err(e) => {
+                    // The binary's `deps` folder exists only for test binaries;
+                    // not finding a folder nobody named is not worth a warning.
+                    if dir.source != DirSource::BinaryFolder {
+                        let reason = if !dir.path.exists() {
+                            "does not exist".to_string()
+                        } else if !dir.path.is_dir() {
+                            "is not a folder".to_string()
+                        } else {
+                            e.to_string()
+                        };
+                        reg.missing_dirs.push(MissingDir {
+                            path: dir.path.clone(),
+                            source: dir.source,
+                            reason,
+                        });
+                    }
+                    continue;
+                }
             };
             let mut files: Vec<PathBuf> = entries
                 .filter_map(|e| e.ok().map(|e| e.path()))
@@ -271,6 +313,33 @@ impl Registry {
                 None
             }
         }
+    }
+
+    /// One line per plugin folder that could not be read and per library that
+    /// failed to load (its summary line; `navlab plugins` gives the details), for
+    /// a run to print before it starts. Empty when everything loaded.
+    pub fn warnings(&self) -> Vec<String> {
+        let mut out: Vec<String> = self
+            .missing_dirs
+            .iter()
+            .map(|d| {
+                format!(
+                    "plugin folder {} ({}) {}; nothing loaded from it",
+                    d.path.display(),
+                    d.source.describe(),
+                    d.reason
+                )
+            })
+            .collect();
+        out.extend(
+            self.failures
+                .iter()
+                .map(|f| format!("plugin library not loaded: {}", f.summary())),
+        );
+        if !self.failures.is_empty() {
+            out.push("(`navlab plugins` lists every load failure with its details)".into());
+        }
+        out
     }
 
     pub fn names(&self, role: Role) -> Vec<&str> {

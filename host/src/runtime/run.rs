@@ -136,10 +136,13 @@ pub fn prepare(scenes_root: &Path, experiment: &Path, opts: RunOptions) -> Resul
             experiment.display(),
             problems.join("\n  - ")
         );
-        if !registry.failures.is_empty() {
-            msg.push_str("\nplugin libraries that failed to load:");
-            for f in &registry.failures {
-                msg.push_str(&format!("\n  - {f}"));
+        // Often the reason a component is unknown: its folder was misspelt, or its
+        // library did not load.
+        let warnings = registry.warnings();
+        if !warnings.is_empty() {
+            msg.push_str("\nplugin problems:");
+            for w in &warnings {
+                msg.push_str(&format!("\n  - {w}"));
             }
         }
         bail!(msg);
