@@ -67,9 +67,24 @@ pub fn episode(root: &Path, a: &EpisodeArgs, plugin_dirs: &[PathBuf]) -> Result<
         a.out.join("record.json"),
         serde_json::to_string_pretty(&rec)? + "\n",
     )?;
-    if let Some(img) = picture(&trace, &rec.goal) {
-        imaging::save_image(&a.out.join("map.png"), &img)?;
-    }
+    let mut wrote = vec!["record.json"];
+    // An episode that errored before the mapper's first map has no picture. A
+    // map.png left by an earlier call in the same folder would now be a lie.
+    let map_png = a.out.join("map.png");
+    let no_map = match picture(&trace, &rec.goal) {
+        Some(img) => {
+            imaging::save_image(&map_png, &img)?;
+            wrote.insert(0, "map.png");
+            false
+        }
+        None => {
+            if map_png.exists() {
+                std::fs::remove_file(&map_png)
+                    .with_context(|| format!("cannot remove the stale {}", map_png.display()))?;
+            }
+            true
+        }
+    };
     let mut log = String::new();
     for (step, d, cells) in &trace.goals {
         let what = match d {
@@ -83,6 +98,7 @@ pub fn episode(root: &Path, a: &EpisodeArgs, plugin_dirs: &[PathBuf]) -> Result<
         log.push_str(&format!("step {step:>3}: {what}\n"));
     }
     std::fs::write(a.out.join("decisions.txt"), &log)?;
+    wrote.push("decisions.txt");
     println!(
         "{} / {}: success {} spl {:.3} dts {} steps {} path {:.2} m collisions {}{}",
         rec.baseline,
@@ -98,11 +114,22 @@ pub fn episode(root: &Path, a: &EpisodeArgs, plugin_dirs: &[PathBuf]) -> Result<
             .map(|e| format!("\nerror: {e}"))
             .unwrap_or_default()
     );
-    println!(
-        "wrote map.png, record.json, decisions.txt to {}",
-        a.out.display()
-    );
+    println!("{}", wrote_line(&wrote, no_map, &a.out));
     Ok(())
+}
+
+/// What the command says it wrote: exactly the files it wrote.
+fn wrote_line(wrote: &[&str], no_map: bool, out: &Path) -> String {
+    format!(
+        "wrote {} to {}{}",
+        wrote.join(", "),
+        out.display(),
+        if no_map {
+            " (no map.png: the episode ended before the mapper produced a map)"
+        } else {
+            ""
+        }
+    )
 }
 
 /// Final map (explored grey, obstacles black, goal channel red), trajectory in blue,
