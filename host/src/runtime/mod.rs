@@ -5,10 +5,12 @@
 //! * [`contract`] — the map contract of `Mapper::map`, checked in one place.
 //! * [`ffi_bridge`] — simulator data as plugin-API values (borrowed, no copy).
 //! * [`episode`] — one episode: simulator + components + goal script.
+//! * [`identity`] — [`identity::RunIdentity`], what makes two runs the same run.
 //! * [`run`] — a whole run across cores, resumable.
 
 pub mod baseline;
 pub mod contract;
 pub mod episode;
 pub mod ffi_bridge;
+pub mod identity;
 pub mod run;

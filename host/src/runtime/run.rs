@@ -7,7 +7,7 @@
 //! the set of records does not depend on the number of jobs or the order in which
 //! tasks finish; only the order of lines in `episodes.jsonl` does.
 
-use std::collections::{BTreeMap, HashMap, HashSet};
+use std::collections::{BTreeMap, BTreeSet, HashMap, HashSet};
 use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
 use std::sync::{Arc, Mutex};
@@ -49,6 +49,10 @@ pub struct Prepared {
     pub registry: Registry,
     pub policies: Vec<GoalPolicy>,
     pub contexts: BTreeMap<String, SceneContext>,
+    /// The episode set's file and every house it uses (not only the selected
+    /// episodes'), for the run's identity.
+    pub episode_set_path: PathBuf,
+    pub episode_set_scenes: BTreeSet<String>,
     pub detector: Detector,
     pub class_names: Arc<Vec<String>>,
     pub seed: u64,
@@ -168,6 +172,8 @@ pub fn prepare(scenes_root: &Path, experiment: &Path, opts: RunOptions) -> Resul
         registry,
         policies,
         contexts,
+        episode_set_path: set_path,
+        episode_set_scenes: set.episodes.iter().map(|e| e.scene.clone()).collect(),
         detector,
         class_names,
         seed,
