@@ -3,11 +3,13 @@
 //! * [`record`] — [`EpisodeRecord`], one finished (or errored) episode of one baseline.
 //! * [`jsonl`] — [`RecordLog`], the run's `episodes.jsonl`: append-and-flush per
 //!   episode, resume after an interruption; [`EvalError`].
+//! * [`lock`] — [`lock::OutDirLock`], one process at a time in an output folder.
 //! * [`stats`] — per (baseline, group) means with percentile-bootstrap intervals and
 //!   paired differences against the first baseline.
 //! * [`report`] — [`Report`] and its terminal table, CSV and Markdown renderings.
 
 pub mod jsonl;
+pub mod lock;
 pub mod record;
 pub mod report;
 pub mod stats;
