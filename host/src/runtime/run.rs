@@ -41,6 +41,69 @@ pub struct RunOptions {
     pub agent: AgentConfig,
 }
 
+impl RunOptions {
+    /// Refuses the settings no run can use, naming the flag that sets each.
+    pub fn validate(&self) -> Result<()> {
+        if self.episodes_per_group == Some(0) {
+            bail!(
+                "--episodes 0: a run needs at least 1 episode per goal group \
+                 (omit --episodes for the whole set)"
+            );
+        }
+        if self.jobs == 0 {
+            bail!("--jobs 0: a run needs at least 1 worker thread (omit --jobs for one per core)");
+        }
+        Ok(())
+    }
+}
+
+/// Most worker threads per core. Episodes are CPU-bound: threads beyond the cores
+/// only add memory (each worker keeps its own components) and contention; a
+/// little headroom covers the time a worker spends writing its record.
+pub const MAX_JOBS_PER_CORE: usize = 2;
+
+/// How many worker threads a run starts, and why it is fewer than asked for.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Workers {
+    pub threads: usize,
+    /// Set when `threads` is below the request: what bounded it, for the CLI.
+    pub clamped: Option<String>,
+}
+
+/// The worker threads for `pending` tasks when `requested` were asked for on a
+/// machine with `cores` cores: never more than the tasks, never more than
+/// [`MAX_JOBS_PER_CORE`] per core, at least one.
+pub fn worker_count(requested: usize, pending: usize, cores: usize) -> Workers {
+    let cores = cores.max(1);
+    let by_cores = cores.saturating_mul(MAX_JOBS_PER_CORE);
+    let by_work = pending.max(1);
+    let threads = requested.min(by_cores).min(by_work).max(1);
+    let clamped = (threads < requested).then(|| {
+        let why = if threads == by_work && by_work <= by_cores {
+            format!(
+                "{pending} (baseline, episode) task{} to run",
+                if pending == 1 { "" } else { "s" }
+            )
+        } else {
+            format!(
+                "{MAX_JOBS_PER_CORE} per core on {cores} core{}",
+                if cores == 1 { "" } else { "s" }
+            )
+        };
+        format!(
+            "--jobs {requested}: using {threads} worker thread{} ({why})",
+            if threads == 1 { "" } else { "s" }
+        )
+    });
+    Workers { threads, clamped }
+}
+
+/// The machine's cores as the standard library sees them (cgroup and affinity
+/// limits included), 1 when unknown.
+pub fn available_cores() -> usize {
+    std::thread::available_parallelism().map_or(1, |n| n.get())
+}
+
 /// Everything a run needs, loaded and checked before any episode starts.
 pub struct Prepared {
     pub lib: SceneLibrary,
@@ -102,6 +165,7 @@ pub fn prepare(scenes_root: &Path, experiment: &Path, opts: RunOptions) -> Resul
         .and_then(|p| p.parent())
         .map(Path::to_path_buf)
         .unwrap_or_else(|| PathBuf::from("scripts"));
+    opts.validate()?;
     let exp = ExperimentSpec::load(experiment, &scripts_root)?;
     let lib = SceneLibrary::open(scenes_root)?;
     let set_path = scenes_root
@@ -220,24 +284,35 @@ impl Prepared {
         episode::run(&inputs, comps, trace)
     }
 
-    /// Runs every task not in `done`, calling `sink` with each record as it finishes
+    /// The (baseline index, episode) tasks without a record in `done`, in episode
+    /// order.
+    pub fn pending(&self, done: &HashSet<(String, String)>) -> Vec<(usize, &EpisodeSpec)> {
+        self.episodes
+            .iter()
+            .flat_map(|e| (0..self.exp.baselines.len()).map(move |b| (b, e)))
+            .filter(|(b, e)| !done.contains(&(self.exp.baselines[*b].name.clone(), e.id.clone())))
+            .collect()
+    }
+
+    /// The worker threads [`run_all`](Self::run_all) starts for `pending` tasks.
+    pub fn workers(&self, pending: usize) -> Workers {
+        worker_count(self.opts.jobs, pending, available_cores())
+    }
+
+    /// Runs every task not in `done` on [`workers`](Self::workers) threads, calling `sink` with each record as it finishes
     /// (from worker threads, one at a time).
     pub fn run_all(
         &self,
         done: &HashSet<(String, String)>,
         sink: impl FnMut(&EpisodeRecord) -> Result<()> + Send,
     ) -> Result<usize> {
-        let tasks: Vec<(usize, &EpisodeSpec)> = self
-            .episodes
-            .iter()
-            .flat_map(|e| (0..self.exp.baselines.len()).map(move |b| (b, e)))
-            .filter(|(b, e)| !done.contains(&(self.exp.baselines[*b].name.clone(), e.id.clone())))
-            .collect();
+        let tasks = self.pending(done);
         let total = tasks.len();
+        let workers = self.workers(total);
         let progress = Progress::new(total);
         let sink = Mutex::new((sink, None::<anyhow::Error>));
         let pool = rayon::ThreadPoolBuilder::new()
-            .num_threads(self.opts.jobs.max(1))
+            .num_threads(workers.threads)
             .build()
             .context("cannot start the worker threads")?;
         pool.install(|| {
@@ -331,5 +406,72 @@ impl Progress {
         if let Some(b) = &self.bar {
             b.finish_and_clear();
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn jobs_are_bounded_by_the_work_and_the_cores() {
+        // The issue's case: 100000 asked for on a small machine.
+        let w = worker_count(100_000, 40, 2);
+        assert_eq!(w.threads, 2 * MAX_JOBS_PER_CORE);
+        let why = w.clamped.unwrap();
+        assert!(
+            why.contains("--jobs 100000") && why.contains("per core on 2 cores"),
+            "{why}"
+        );
+        // Fewer tasks than cores: one thread per task.
+        let w = worker_count(100_000, 3, 64);
+        assert_eq!(w.threads, 3);
+        assert!(w.clamped.unwrap().contains("3 (baseline, episode) tasks"));
+        // Within bounds: as asked, and nothing to say.
+        assert_eq!(
+            worker_count(4, 10, 2),
+            Workers {
+                threads: 4,
+                clamped: None
+            }
+        );
+        // Nothing left to run (a finished resume) still gets one thread.
+        assert_eq!(worker_count(1, 0, 2).threads, 1);
+        assert_eq!(worker_count(8, 0, 2).threads, 1);
+    }
+
+    #[test]
+    fn zero_jobs_or_episodes_are_refused_naming_the_flag() {
+        let opts = RunOptions {
+            episodes_per_group: Some(1),
+            jobs: 1,
+            seed: None,
+            plugin_dirs: vec![],
+            camera: CameraConfig::default(),
+            agent: AgentConfig::default(),
+        };
+        opts.validate().unwrap();
+        let e = RunOptions {
+            jobs: 0,
+            ..opts.clone()
+        }
+        .validate()
+        .unwrap_err();
+        assert!(
+            e.to_string()
+                .contains("--jobs 0: a run needs at least 1 worker"),
+            "{e}"
+        );
+        let e = RunOptions {
+            episodes_per_group: Some(0),
+            ..opts
+        }
+        .validate()
+        .unwrap_err();
+        assert!(
+            e.to_string()
+                .contains("--episodes 0: a run needs at least 1 episode"),
+            "{e}"
+        );
     }
 }
