@@ -134,7 +134,13 @@ fn main() -> ExitCode {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
             eprintln!("error: {e:#}");
-            ExitCode::FAILURE
+            // A run that wrote its results but had errored episodes is told apart
+            // from one that could not run.
+            if e.is::<commands::run::ErroredEpisodes>() {
+                ExitCode::from(commands::run::ErroredEpisodes::EXIT_CODE)
+            } else {
+                ExitCode::FAILURE
+            }
         }
     }
 }

@@ -4,7 +4,10 @@
 //! * determinism — records do not depend on `--jobs` (issue 3, item 13);
 //! * resume — an interrupted run continues without redoing or losing episodes;
 //! * bad experiments — every failure a clear message naming the file and field;
-//! * script failures — end their episode as errored, and the run goes on.
+//! * script failures — end their episode as errored, and the run goes on;
+//! * run command — `navlab run`'s own path: the output folder's lock, the run's
+//!   identity on `--resume`, damaged record files, errored episodes, bad counts;
+//! * episode command — `navlab episode` on an errored episode.
 
 use std::collections::HashSet;
 use std::path::{Path, PathBuf};
@@ -55,11 +58,18 @@ mod determinism {
         let scenes = root().join("scenes");
         let one = prepare(&scenes, &fixture("small.rhai"), opts(1, 1, 80)).unwrap();
         let two = prepare(&scenes, &fixture("small.rhai"), opts(1, 2, 80)).unwrap();
+        // Far more jobs than tasks or cores: bounded, and the records do not change.
+        let many = prepare(&scenes, &fixture("small.rhai"), opts(1, 100_000, 80)).unwrap();
+        assert_eq!(
+            many.workers(4).threads,
+            4.min(2 * navlab::runtime::run::available_cores())
+        );
         let a = run(&one, &HashSet::new());
         let b = run(&two, &HashSet::new());
         assert_eq!(a.len(), 2 * 2, "2 baselines x (1 big + 1 small)");
         assert!(a.iter().all(|r| r.error.is_none()), "{a:?}");
         assert_eq!(a, b);
+        assert_eq!(a, run(&many, &HashSet::new()));
         // And it is a real run: the agent moved.
         assert!(a.iter().any(|r| r.path_length > 1.0), "{a:?}");
     }
@@ -243,5 +253,361 @@ mod shipped_policies {
                 x.episode
             );
         }
+    }
+}
+
+/// `navlab run` and `navlab episode` through their own code (and binary): the lock,
+/// the identity check, the record file's damage rules, the exit status.
+mod run_command {
+    use super::*;
+    use std::process::Command;
+    use std::sync::OnceLock;
+
+    use navlab::commands::run::{run_with, ErroredEpisodes, RunArgs};
+    use navlab::eval::lock::OutDirLock;
+
+    fn scratch(name: &str) -> PathBuf {
+        let d = Path::new(env!("CARGO_TARGET_TMPDIR"))
+            .join("runtime")
+            .join(name);
+        let _ = std::fs::remove_dir_all(&d);
+        std::fs::create_dir_all(&d).unwrap();
+        d
+    }
+
+    fn args(experiment: &Path, out: &Path, resume: bool) -> RunArgs {
+        RunArgs {
+            experiment: experiment.to_path_buf(),
+            episodes: None,
+            out: out.to_path_buf(),
+            jobs: None,
+            seed: None,
+            resume,
+            allow_errors: false,
+            bootstrap: 200,
+        }
+    }
+
+    fn short(episodes: usize, seed: Option<u64>) -> RunOptions {
+        RunOptions {
+            seed,
+            ..opts(episodes, 2, 30)
+        }
+    }
+
+    /// A copy of the shipped `small.rhai` fixture in a scripts folder of its own,
+    /// so that a test can edit it.
+    fn own_scripts(name: &str) -> PathBuf {
+        let d = scratch(name);
+        std::fs::create_dir_all(d.join("experiments")).unwrap();
+        std::fs::create_dir_all(d.join("goal_policies")).unwrap();
+        std::fs::copy(
+            root().join("tests/fixtures/scripts/goal_policies/detected_or_frontier.rhai"),
+            d.join("goal_policies/detected_or_frontier.rhai"),
+        )
+        .unwrap();
+        let exp = d.join("experiments/small.rhai");
+        std::fs::copy(fixture("small.rhai"), &exp).unwrap();
+        exp
+    }
+
+    /// One finished `small.rhai` run (1 episode per group), made once; each test
+    /// works on its own copy of the folder.
+    fn finished_run(name: &str) -> (PathBuf, PathBuf) {
+        static DONE: OnceLock<(PathBuf, PathBuf)> = OnceLock::new();
+        let (exp, out) = DONE.get_or_init(|| {
+            let exp = own_scripts("finished_scripts");
+            let out = scratch("finished_out");
+            run_with(
+                &root().join("scenes"),
+                &args(&exp, &out, false),
+                short(1, None),
+            )
+            .unwrap();
+            (exp, out)
+        });
+        let copy = scratch(name);
+        for f in ["episodes.jsonl", "identity.toml", "run.toml"] {
+            std::fs::copy(out.join(f), copy.join(f)).unwrap();
+        }
+        (exp.clone(), copy)
+    }
+
+    fn snapshot(out: &Path) -> (Vec<u8>, Vec<u8>) {
+        (
+            std::fs::read(out.join("episodes.jsonl")).unwrap(),
+            std::fs::read(out.join("identity.toml")).unwrap(),
+        )
+    }
+
+    fn err_text(r: anyhow::Result<()>) -> String {
+        match r {
+            Ok(()) => panic!("accepted"),
+            Err(e) => format!("{e:#}"),
+        }
+    }
+
+    #[test]
+    fn resume_refuses_a_different_seed_naming_both_values() {
+        let (exp, out) = finished_run("other_seed");
+        let before = snapshot(&out);
+        let e = err_text(run_with(
+            &root().join("scenes"),
+            &args(&exp, &out, true),
+            short(1, Some(5)),
+        ));
+        assert!(
+            e.contains("cannot resume in") && e.contains("different run"),
+            "{e}"
+        );
+        assert!(e.contains("seed: `3` vs `5`"), "{e}");
+        // Nothing mixed in, nothing overwritten.
+        assert_eq!(snapshot(&out), before);
+    }
+
+    #[test]
+    fn resume_refuses_a_changed_parameter_naming_the_baseline_and_field() {
+        let (exp, out) = finished_run("changed_param");
+        let before = snapshot(&out);
+        let original = std::fs::read_to_string(&exp).unwrap();
+        // A copy with one parameter changed, beside the original.
+        let changed = exp.with_file_name("small_changed.rhai");
+        let text = original.replace(
+            r#"nslam + #{ name: "nslam" }"#,
+            r#"nslam + #{ name: "nslam", decide_every: 10 }"#,
+        );
+        assert_ne!(text, original);
+        std::fs::write(&changed, text).unwrap();
+        let e = err_text(run_with(
+            &root().join("scenes"),
+            &args(&changed, &out, true),
+            short(1, None),
+        ));
+        assert!(e.contains("experiment script"), "{e}");
+        assert!(
+            e.contains("baseline `nslam` decide_every: `25` vs `10`"),
+            "{e}"
+        );
+        assert_eq!(snapshot(&out), before);
+    }
+
+    #[test]
+    fn resume_refuses_a_different_experiment_in_the_same_out() {
+        let (_, out) = finished_run("other_experiment");
+        let before = snapshot(&out);
+        let e = err_text(run_with(
+            &root().join("scenes"),
+            &args(&fixture("faulty_scripts.rhai"), &out, true),
+            short(1, None),
+        ));
+        assert!(e.contains("experiment script"), "{e}");
+        assert!(
+            e.contains("baselines: `nslam, random` vs `good, endless, bad class`"),
+            "{e}"
+        );
+        assert_eq!(snapshot(&out), before);
+    }
+
+    #[test]
+    fn resume_of_the_same_run_may_extend_it_to_more_episodes() {
+        let (exp, out) = finished_run("more_episodes");
+        let (_, identity) = snapshot(&out);
+        run_with(
+            &root().join("scenes"),
+            &args(&exp, &out, true),
+            short(2, None),
+        )
+        .unwrap();
+        let (all, recovery) = navlab::eval::read_records(&out.join("episodes.jsonl")).unwrap();
+        assert!(recovery.is_clean(), "{recovery}");
+        assert_eq!(all.len(), 2 * 4);
+        assert_eq!(snapshot(&out).1, identity);
+    }
+
+    #[test]
+    fn resume_refuses_records_without_an_identity() {
+        let (exp, out) = finished_run("no_identity");
+        std::fs::remove_file(out.join("identity.toml")).unwrap();
+        let records = std::fs::read(out.join("episodes.jsonl")).unwrap();
+        let e = err_text(run_with(
+            &root().join("scenes"),
+            &args(&exp, &out, true),
+            short(1, None),
+        ));
+        assert!(
+            e.contains("4 episode record(s) but no identity.toml"),
+            "{e}"
+        );
+        assert_eq!(std::fs::read(out.join("episodes.jsonl")).unwrap(), records);
+    }
+
+    #[test]
+    fn a_complete_garbage_line_stops_the_resume_until_it_is_removed() {
+        let (exp, out) = finished_run("garbage_line");
+        let path = out.join("episodes.jsonl");
+        let good = std::fs::read_to_string(&path).unwrap();
+        std::fs::write(&path, format!("{good}not a record\n")).unwrap();
+        let e = err_text(run_with(
+            &root().join("scenes"),
+            &args(&exp, &out, true),
+            short(1, None),
+        ));
+        assert!(e.contains("episodes.jsonl:5:"), "{e}");
+        assert!(e.contains("fix or delete that line"), "{e}");
+        assert_eq!(
+            std::fs::read_to_string(&path).unwrap(),
+            format!("{good}not a record\n")
+        );
+        // Removed by the user: the run resumes, with nothing left to do.
+        std::fs::write(&path, &good).unwrap();
+        run_with(
+            &root().join("scenes"),
+            &args(&exp, &out, true),
+            short(1, None),
+        )
+        .unwrap();
+        assert_eq!(std::fs::read_to_string(&path).unwrap(), good);
+    }
+
+    #[test]
+    fn a_run_with_errored_episodes_exits_non_zero_after_writing_everything() {
+        let out = scratch("errored");
+        let exp = fixture("faulty_scripts.rhai");
+        let e = run_with(
+            &root().join("scenes"),
+            &args(&exp, &out, false),
+            short(1, None),
+        )
+        .expect_err("errored episodes must fail the run");
+        let errored = e
+            .downcast_ref::<ErroredEpisodes>()
+            .expect("an ErroredEpisodes");
+        assert_eq!(
+            errored.errored,
+            [
+                ("endless".to_string(), 2, 2),
+                ("bad class".to_string(), 2, 2)
+            ]
+        );
+        let msg = e.to_string();
+        assert!(
+            msg.contains("4 episode(s) errored: `endless` 2 of 2, `bad class` 2 of 2")
+                && msg.contains("--allow-errors"),
+            "{msg}"
+        );
+        // Every finished result was written before the failure.
+        let (recs, _) = navlab::eval::read_records(&out.join("episodes.jsonl")).unwrap();
+        assert_eq!(recs.len(), 6);
+        let md = std::fs::read_to_string(out.join("summary.md")).unwrap();
+        assert!(
+            md.contains("Errored episodes") && md.contains("endless 2 of 2"),
+            "{md}"
+        );
+        assert!(out.join("summary.csv").is_file());
+        // --allow-errors: the same run is a success.
+        let mut a = args(&exp, &out, true);
+        a.allow_errors = true;
+        run_with(&root().join("scenes"), &a, short(1, None)).unwrap();
+    }
+
+    fn navlab() -> Command {
+        let mut c = Command::new(env!("CARGO_BIN_EXE_navlab"));
+        c.current_dir(root()).env_remove("NAVLAB_PLUGIN_PATH");
+        c
+    }
+
+    #[test]
+    fn a_second_run_on_one_out_folder_is_refused_naming_the_holder() {
+        let out = scratch("locked");
+        let _held = OutDirLock::acquire(&out, "navlab run first.rhai").unwrap();
+        let o = navlab()
+            .args([
+                "run",
+                "tests/fixtures/scripts/experiments/small.rhai",
+                "--episodes",
+                "1",
+            ])
+            .arg("--out")
+            .arg(&out)
+            .output()
+            .unwrap();
+        let stderr = String::from_utf8_lossy(&o.stderr);
+        assert!(!o.status.success(), "{stderr}");
+        assert!(
+            stderr.contains("is in use by another navlab process")
+                && stderr.contains(&format!("pid {}", std::process::id()))
+                && stderr.contains("navlab run first.rhai"),
+            "{stderr}"
+        );
+        // It wrote nothing.
+        assert!(!out.join("episodes.jsonl").exists());
+        assert!(!out.join("identity.toml").exists());
+    }
+
+    #[test]
+    fn zero_jobs_or_episodes_are_refused_before_anything_is_written() {
+        for (flag, needle) in [
+            ("--jobs", "--jobs 0: a run needs"),
+            ("--episodes", "--episodes 0: a run needs"),
+        ] {
+            let out = scratch(&format!("zero{flag}"));
+            let o = navlab()
+                .args([
+                    "run",
+                    "tests/fixtures/scripts/experiments/small.rhai",
+                    flag,
+                    "0",
+                ])
+                .arg("--out")
+                .arg(out.join("run"))
+                .output()
+                .unwrap();
+            let stderr = String::from_utf8_lossy(&o.stderr);
+            assert!(!o.status.success(), "{stderr}");
+            assert!(stderr.contains(needle), "{stderr}");
+            assert!(
+                !out.join("run").exists(),
+                "{flag} 0 created the output folder"
+            );
+        }
+    }
+
+    #[test]
+    fn navlab_episode_warns_about_plugins_and_writes_no_map_png_for_an_errored_episode() {
+        let out = scratch("episode_errored");
+        let missing = out.join("no_such_plugins");
+        // A picture from an earlier call must not pass for this episode's.
+        std::fs::write(out.join("map.png"), "stale").unwrap();
+        let o = navlab()
+            .arg("--plugin-dir")
+            .arg(&missing)
+            .args([
+                "episode",
+                "tests/fixtures/scripts/experiments/faulty_scripts.rhai",
+                "--baseline",
+                "bad class",
+                "--episode",
+                "train_00_big_000",
+            ])
+            .arg("--out")
+            .arg(&out)
+            .output()
+            .unwrap();
+        let stdout = String::from_utf8_lossy(&o.stdout);
+        let stderr = String::from_utf8_lossy(&o.stderr);
+        assert!(o.status.success(), "{stderr}");
+        assert!(
+            stderr.contains(&format!("warning: plugin folder {}", missing.display()))
+                && stderr.contains("does not exist"),
+            "{stderr}"
+        );
+        assert!(stdout.contains("unknown class `unicorn`"), "{stdout}");
+        assert!(
+            stdout.contains("wrote record.json, decisions.txt to") && stdout.contains("no map.png"),
+            "{stdout}"
+        );
+        assert!(!stdout.contains("wrote map.png"), "{stdout}");
+        assert!(!out.join("map.png").exists());
+        assert!(out.join("record.json").is_file());
     }
 }

@@ -1,5 +1,10 @@
 //! `navlab run`: every baseline of an experiment on the same episodes; the table on
-//! stdout and `episodes.jsonl`, `summary.csv`, `summary.md`, `run.toml` in `--out`.
+//! stdout and `episodes.jsonl`, `summary.csv`, `summary.md`, `run.toml`,
+//! `identity.toml` in `--out`.
+//!
+//! The output folder is locked for the whole run (`navlab.lock`); `--resume`
+//! continues only the run whose identity is recorded there; a run with errored
+//! episodes writes everything, then exits non-zero unless `--allow-errors`.
 
 use std::collections::HashSet;
 use std::path::{Path, PathBuf};
@@ -8,9 +13,14 @@ use std::time::Instant;
 use anyhow::{Context, Result};
 use navlab_plugin_api::Role;
 
+use crate::eval::lock::OutDirLock;
 use crate::eval::stats::DEFAULT_RESAMPLES;
-use crate::eval::{render_table, write_summary_csv, write_summary_md, RecordLog, Report};
-use crate::runtime::run::{prepare, RunOptions};
+use crate::eval::{
+    read_records, render_table, write_summary_csv, write_summary_md, EpisodeRecord, RecordLog,
+    Report, RECORDS_FILE,
+};
+use crate::runtime::identity::{Difference, RunIdentity, IDENTITY_FILE};
+use crate::runtime::run::{available_cores, prepare, RunOptions};
 use crate::sim::agent::AgentConfig;
 use crate::sim::camera::CameraConfig;
 
@@ -18,53 +28,126 @@ use crate::sim::camera::CameraConfig;
 pub struct RunArgs {
     /// The experiment script (scripts/experiments/*.rhai).
     pub experiment: PathBuf,
-    /// Episodes per goal group (big, small); default: the whole set.
+    /// Episodes per goal group (big, small), at least 1; default: the whole set.
     #[arg(long)]
     pub episodes: Option<usize>,
     /// Output folder.
     #[arg(long, default_value = "out/run")]
     pub out: PathBuf,
-    /// Worker threads (default: all cores).
+    /// Worker threads, at least 1 (default: one per core). Bounded by the episodes
+    /// left to run and by 2 per core.
     #[arg(long)]
     pub jobs: Option<usize>,
     /// Run seed (overrides the experiment's).
     #[arg(long)]
     pub seed: Option<u64>,
-    /// Continue an interrupted run in --out without redoing finished episodes.
+    /// Continue an interrupted run in --out without redoing finished episodes. It
+    /// must be the same run (experiment, seed, episode set, parameters, plugins,
+    /// scripts, houses; see identity.toml); --episodes may grow.
     #[arg(long)]
     pub resume: bool,
+    /// Exit 0 even when some episodes errored (by default a run with errored
+    /// episodes exits with status 3, after writing its results).
+    #[arg(long)]
+    pub allow_errors: bool,
     /// Bootstrap resamples for the intervals.
     #[arg(long, default_value_t = DEFAULT_RESAMPLES)]
     pub bootstrap: usize,
 }
 
+/// A run that finished and wrote its results, but in which some episodes ended
+/// with an error. `main` exits with [`ErroredEpisodes::EXIT_CODE`] for it, so that
+/// scripts can tell it from a run that could not run.
+#[derive(Debug, thiserror::Error)]
+#[error(
+    "{} episode(s) errored: {}; the results in {} include them as failures; \
+     see the `error` field in episodes.jsonl (pass --allow-errors to exit 0 anyway)",
+    errored.iter().map(|e| e.1).sum::<usize>(),
+    errored.iter().map(|(b, n, of)| format!("`{b}` {n} of {of}")).collect::<Vec<_>>().join(", "),
+    out.display()
+)]
+pub struct ErroredEpisodes {
+    pub out: PathBuf,
+    /// (baseline, errored episodes, episodes), for every baseline with errors.
+    pub errored: Vec<(String, usize, usize)>,
+}
+
+impl ErroredEpisodes {
+    pub const EXIT_CODE: u8 = 3;
+}
+
+/// Refuses `--resume` into a folder that holds another run.
+#[derive(Debug, thiserror::Error)]
+pub enum ResumeError {
+    #[error(
+        "cannot resume in {}: it holds a different run ({} difference(s), recorded vs this \
+         command):\n  - {}\nundo the change, or start the changed run in another --out",
+        dir.display(),
+        differences.len(),
+        differences.iter().map(ToString::to_string).collect::<Vec<_>>().join("\n  - ")
+    )]
+    Different {
+        dir: PathBuf,
+        differences: Vec<Difference>,
+    },
+    #[error(
+        "cannot resume in {}: it has {records} episode record(s) but no {IDENTITY_FILE}, so \
+         nothing says which run they belong to (a run of an older navlab?); start the run \
+         in another --out",
+        dir.display()
+    )]
+    NoIdentity { dir: PathBuf, records: usize },
+}
+
 pub fn run(root: &Path, a: &RunArgs, plugin_dirs: &[PathBuf]) -> Result<()> {
-    let started = Instant::now();
     let opts = RunOptions {
         episodes_per_group: a.episodes,
-        jobs: a
-            .jobs
-            .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get())),
+        jobs: a.jobs.unwrap_or_else(available_cores),
         seed: a.seed,
         plugin_dirs: plugin_dirs.to_vec(),
         camera: CameraConfig::default(),
         agent: AgentConfig::default(),
     };
+    run_with(root, a, opts)
+}
+
+/// [`run`] with the run options given (tests shorten the episodes through
+/// `opts.agent`); `a.episodes`, `a.jobs` and `a.seed` are read from `opts`, not
+/// from `a` (only the summary's command line shows `a.episodes`).
+pub fn run_with(root: &Path, a: &RunArgs, opts: RunOptions) -> Result<()> {
+    let started = Instant::now();
+    // Refused before anything is created or loaded.
+    opts.validate()?;
+    // Before reading anything in --out: a second run on the folder stops here.
+    let _lock = OutDirLock::acquire(&a.out, &command_line(a))?;
     let prep = prepare(root, &a.experiment, opts)?;
+    for w in prep.registry.warnings() {
+        eprintln!("warning: {w}");
+    }
+    let identity = RunIdentity::of(&prep)?;
+    if a.resume {
+        check_same_run(&a.out, &identity)?;
+    }
     let (mut log, previous) = RecordLog::open(&a.out, a.resume)?;
     if !log.recovery().is_clean() {
-        eprintln!("warning: {}", log.recovery());
+        eprint!("warning: {}", log.recovery());
     }
+    identity.save(&a.out)?;
     let done: HashSet<(String, String)> = previous.iter().map(|r| r.key()).collect();
     std::fs::write(a.out.join("run.toml"), run_toml(&prep, a)?)
         .with_context(|| format!("cannot write {}", a.out.join("run.toml").display()))?;
+    let pending = prep.pending(&done).len();
+    let workers = prep.workers(pending);
+    if let Some(why) = &workers.clamped {
+        eprintln!("note: {why}");
+    }
     eprintln!(
         "{}: {} baselines x {} episodes ({} already done), {} jobs",
         prep.exp.name,
         prep.exp.baselines.len(),
         prep.episodes.len(),
         done.len(),
-        prep.opts.jobs
+        workers.threads
     );
     let mut fresh = Vec::new();
     prep.run_all(&done, |rec| {
@@ -80,12 +163,15 @@ pub fn run(root: &Path, a: &RunArgs, plugin_dirs: &[PathBuf]) -> Result<()> {
         .collect();
     records.sort_by_key(|r| r.key());
     let names: Vec<String> = prep.exp.baselines.iter().map(|b| b.name.clone()).collect();
+    let errored = errored_by_baseline(&records, &names);
     let report = Report::build(&records, &names, a.bootstrap, prep.seed);
-    let table = render_table(&report);
+    let mut table = render_table(&report);
+    let errored_note = errored_note(&errored);
+    table.push_str(&errored_note);
     print!("{table}");
     let secs = started.elapsed().as_secs_f64();
     let header = format!(
-        "Experiment `{}` on episode set `{}` ({} episodes per baseline), seed {}.\n\nCommand: `navlab run {}{}` — {:.0} s on {} jobs.\nDetector and agent settings: `run.toml`.",
+        "Experiment `{}` on episode set `{}` ({} episodes per baseline), seed {}.\n\nCommand: `navlab run {}{}` — {:.0} s on {} jobs.\nDetector and agent settings: `run.toml`.{}",
         prep.exp.name,
         prep.exp.episodes,
         prep.episodes.len(),
@@ -93,15 +179,106 @@ pub fn run(root: &Path, a: &RunArgs, plugin_dirs: &[PathBuf]) -> Result<()> {
         a.experiment.display(),
         a.episodes.map(|n| format!(" --episodes {n}")).unwrap_or_default(),
         secs,
-        prep.opts.jobs
+        workers.threads,
+        if errored_note.is_empty() {
+            String::new()
+        } else {
+            format!("\n\n{}", errored_note.trim_end())
+        }
     );
     write_summary_csv(&a.out.join("summary.csv"), &report)?;
     write_summary_md(&a.out.join("summary.md"), &report, &header)?;
     eprintln!(
-        "wrote {}/episodes.jsonl, summary.csv, summary.md, run.toml ({secs:.0} s)",
+        "wrote {}/episodes.jsonl, summary.csv, summary.md, run.toml, {IDENTITY_FILE} ({secs:.0} s)",
         a.out.display()
     );
+    if !errored.is_empty() && !a.allow_errors {
+        return Err(ErroredEpisodes {
+            out: a.out.clone(),
+            errored,
+        }
+        .into());
+    }
     Ok(())
+}
+
+/// Refuses to resume in `dir` unless the run recorded there is `now`'s. A folder
+/// with neither an identity nor records is a fresh start.
+pub fn check_same_run(dir: &Path, now: &RunIdentity) -> Result<()> {
+    match RunIdentity::load(dir)? {
+        Some(recorded) => {
+            let differences = recorded.diff(now);
+            if !differences.is_empty() {
+                return Err(ResumeError::Different {
+                    dir: dir.to_path_buf(),
+                    differences,
+                }
+                .into());
+            }
+        }
+        None => {
+            let path = dir.join(RECORDS_FILE);
+            if path.is_file() {
+                let (records, _) = read_records(&path)?;
+                if !records.is_empty() {
+                    return Err(ResumeError::NoIdentity {
+                        dir: dir.to_path_buf(),
+                        records: records.len(),
+                    }
+                    .into());
+                }
+            }
+        }
+    }
+    Ok(())
+}
+
+/// (baseline, errored, episodes) for each baseline with at least one errored
+/// episode, in the experiment's order.
+pub fn errored_by_baseline(
+    records: &[EpisodeRecord],
+    baselines: &[String],
+) -> Vec<(String, usize, usize)> {
+    baselines
+        .iter()
+        .filter_map(|b| {
+            let mine = records.iter().filter(|r| &r.baseline == b);
+            let (n, errored) =
+                mine.fold((0, 0), |(n, e), r| (n + 1, e + r.error.is_some() as usize));
+            (errored > 0).then(|| (b.clone(), errored, n))
+        })
+        .collect()
+}
+
+/// The line under the table that names the baselines with errored episodes.
+fn errored_note(errored: &[(String, usize, usize)]) -> String {
+    if errored.is_empty() {
+        return String::new();
+    }
+    format!(
+        "\nErrored episodes (counted as failures; see `error` in episodes.jsonl): {}\n",
+        errored
+            .iter()
+            .map(|(b, n, of)| format!("{b} {n} of {of}"))
+            .collect::<Vec<_>>()
+            .join(", ")
+    )
+}
+
+/// The command as the lock file records it, for a second run to say who holds
+/// the folder.
+fn command_line(a: &RunArgs) -> String {
+    let args: Vec<String> = std::env::args().skip(1).collect();
+    if args.first().is_some_and(|c| c == "run") {
+        format!("navlab {}", args.join(" "))
+    } else {
+        // Called as a library (tests): rebuild the essentials.
+        format!(
+            "navlab run {} --out {}",
+            a.experiment.display(),
+            a.out.display()
+        )
+    }
 }
 
 /// Everything that determines the numbers besides the code: seed, episodes,
