@@ -112,8 +112,9 @@ pub fn run(root: &Path, a: &RunArgs, plugin_dirs: &[PathBuf]) -> Result<()> {
 }
 
 /// [`run`] with the run options given (tests shorten the episodes through
-/// `opts.agent`); `a.episodes`, `a.jobs` and `a.seed` are read from `opts`, not
-/// from `a` (only the summary's command line shows `a.episodes`).
+/// `opts.agent`); the episodes, jobs and seed are read from `opts`, not from `a`
+/// (`a.episodes` only shows in the summary's command line, and `a.jobs` only
+/// decides whether a bounded job count is worth a note).
 pub fn run_with(root: &Path, a: &RunArgs, opts: RunOptions) -> Result<()> {
     let started = Instant::now();
     // Refused before anything is created or loaded.
@@ -138,7 +139,9 @@ pub fn run_with(root: &Path, a: &RunArgs, opts: RunOptions) -> Result<()> {
         .with_context(|| format!("cannot write {}", a.out.join("run.toml").display()))?;
     let pending = prep.pending(&done).len();
     let workers = prep.workers(pending);
-    if let Some(why) = &workers.clamped {
+    // Only a --jobs the user gave is worth a note; the default (one per core)
+    // meeting a short run is not news.
+    if let (Some(why), Some(_)) = (&workers.clamped, a.jobs) {
         eprintln!("note: {why}");
     }
     eprintln!(
