@@ -1,0 +1,510 @@
+//! Per-class voting of detector-labelled depth points into binary semantic channels,
+//! as SemExp builds its semantic map (`cat_pred_threshold`).
+//!
+//! A cell of channel c becomes 1 once, in a single frame, at least `class_votes`
+//! points labelled c (label = c + 1; 0 = nothing) and no higher than `max_height`
+//! fall into it; the channels keep the maximum over frames. The semantic map is
+//! `channels × geom.len()`, channel-major.
+
+use crate::projection::{GeometricMap, MapGeom, ProjectionConfig, Projector};
+
+/// One frame's labelled-point counts, reused across frames (reset through the
+/// cells touched, not by clearing the whole buffer).
+#[derive(Debug, Clone, Default)]
+pub struct SemanticVotes {
+    votes: Vec<u16>,
+    touched: Vec<u32>,
+}
+
+/// What one frame's voting needs besides the frame.
+#[derive(Debug, Clone, Copy)]
+pub struct VoteRule<'a> {
+    pub channels: usize,
+    /// `label_ok[l]`: whether label l (class l − 1) is trusted in this frame;
+    /// `channels + 1` entries.
+    pub label_ok: &'a [bool],
+    /// Points above this height (metres above the floor) are ignored.
+    pub max_height: f32,
+    /// Labelled points per cell per frame needed to mark it.
+    pub class_votes: u16,
+}
+
+impl SemanticVotes {
+    /// The semantic-map indices (`channel × cells + cell`) the last frame marked:
+    /// those whose votes reached `class_votes`.
+    pub fn marked(&self, class_votes: u16) -> impl Iterator<Item = usize> + '_ {
+        self.touched
+            .iter()
+            .map(|&i| i as usize)
+            .filter(move |&i| self.votes[i] >= class_votes)
+    }
+
+    /// Votes the labelled points of one frame (depth + per-pixel labels, taken at
+    /// `pose` in the map's frame) and sets the cells that reach the threshold to 1
+    /// in `semantic`.
+    #[allow(clippy::too_many_arguments)]
+    pub fn integrate(
+        &mut self,
+        projector: &Projector,
+        depth: &[f32],
+        labels: &[u16],
+        pose: [f32; 3],
+        geom: &MapGeom,
+        rule: VoteRule<'_>,
+        semantic: &mut [f32],
+    ) {
+        let n = geom.len();
+        let c = rule.channels;
+        debug_assert_eq!(semantic.len(), n * c);
+        if self.votes.len() != n * c {
+            self.votes = vec![0; n * c];
+            self.touched.clear();
+        }
+        for &k in &self.touched {
+            self.votes[k as usize] = 0;
+        }
+        self.touched.clear();
+        let w = projector.cfg.width;
+        let (votes, touched) = (&mut self.votes, &mut self.touched);
+        projector.for_each_point(depth, pose, |u, v, x, y, ht| {
+            let l = labels[v * w + u] as usize;
+            if l == 0 || l > c || !rule.label_ok[l] || ht > rule.max_height {
+                return;
+            }
+            if let Some(k) = geom.index_of(x, y) {
+                let idx = (l - 1) * n + k;
+                if votes[idx] == 0 {
+                    touched.push(idx as u32);
+                }
+                votes[idx] = votes[idx].saturating_add(1);
+            }
+        });
+        for &idx in &self.touched {
+            if self.votes[idx as usize] >= rule.class_votes {
+                semantic[idx as usize] = 1.0;
+            }
+        }
+    }
+}
+
+/// The camera, as the projection needs it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Camera {
+    pub width: usize,
+    pub height: usize,
+    pub hfov_deg: f32,
+    /// Height above the floor, metres.
+    pub height_m: f32,
+    pub min_depth: f32,
+    pub max_depth: f32,
+}
+
+impl From<&navlab_plugin_api::CameraInfo> for Camera {
+    /// The projection's view of the episode's camera.
+    fn from(cam: &navlab_plugin_api::CameraInfo) -> Self {
+        Camera {
+            width: cam.width as usize,
+            height: cam.height as usize,
+            hfov_deg: cam.hfov_deg,
+            height_m: cam.height_m,
+            min_depth: cam.min_depth,
+            max_depth: cam.max_depth,
+        }
+    }
+}
+
+/// The tunable settings of the detector-based map (the defaults are SemExp's),
+/// written once for every mapper built on [`DetectorMap`]: a mapper's parameter
+/// struct holds it as `#[serde(flatten)] detector: DetectorParams`, so the keys
+/// stay flat (`min_confidence = 0.8`), and lists [`DETECTOR_PARAM_DOCS`] in its
+/// `DOCS` (with `navlab_plugin_api::concat_docs`).
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(default)]
+pub struct DetectorParams {
+    /// Map side in cells; the map is centred on the episode start.
+    pub map_size: u32,
+    /// Cell edge, metres.
+    pub resolution: f64,
+    pub obstacle_min_h: f64,
+    pub obstacle_max_h: f64,
+    pub obstacle_votes: u32,
+    pub explored_votes: u32,
+    pub class_votes: u32,
+    /// Detections below this confidence are ignored.
+    pub min_confidence: f64,
+    pub ray_fill: bool,
+}
+
+/// The footprint marked explored and free around the agent every frame, metres.
+pub const AGENT_FOOTPRINT_M: f32 = 0.18;
+
+impl Default for DetectorParams {
+    fn default() -> Self {
+        DetectorParams {
+            map_size: 480,
+            resolution: 0.05,
+            obstacle_min_h: 0.25,
+            obstacle_max_h: 1.88,
+            obstacle_votes: 1,
+            explored_votes: 1,
+            class_votes: 5,
+            min_confidence: 0.5,
+            ray_fill: true,
+        }
+    }
+}
+
+/// The docs of [`DetectorParams`]' keys, in field order.
+pub const DETECTOR_PARAM_DOCS: [navlab_plugin_api::ParamDoc; 9] = [
+    (
+        "map_size",
+        "integer",
+        "map side in cells (the map is centred on the start)",
+    ),
+    ("resolution", "float", "cell edge in metres"),
+    (
+        "obstacle_min_h",
+        "float",
+        "lowest point height counted as obstacle, metres",
+    ),
+    (
+        "obstacle_max_h",
+        "float",
+        "highest point height counted as obstacle, metres",
+    ),
+    (
+        "obstacle_votes",
+        "integer",
+        "points per cell per frame to mark an obstacle",
+    ),
+    (
+        "explored_votes",
+        "integer",
+        "points per cell per frame to mark explored",
+    ),
+    (
+        "class_votes",
+        "integer",
+        "labelled points per cell per frame to mark a class",
+    ),
+    (
+        "min_confidence",
+        "float",
+        "detections below this confidence are ignored",
+    ),
+    (
+        "ray_fill",
+        "bool",
+        "mark the free space along each image column explored",
+    ),
+];
+
+impl DetectorParams {
+    /// Ranges and relations the types cannot express.
+    pub fn check(&self) -> Result<(), String> {
+        if !(16..=4096).contains(&self.map_size) {
+            return Err(format!(
+                "map_size must be in 16..=4096, got {}",
+                self.map_size
+            ));
+        }
+        if !(self.resolution > 0.005 && self.resolution <= 1.0) {
+            return Err(format!(
+                "resolution must be in (0.005, 1] m, got {}",
+                self.resolution
+            ));
+        }
+        if self.obstacle_min_h >= self.obstacle_max_h || self.obstacle_min_h.is_nan() {
+            return Err("obstacle_min_h must be below obstacle_max_h".into());
+        }
+        if self.obstacle_votes == 0 || self.explored_votes == 0 || self.class_votes == 0 {
+            return Err("vote thresholds must be at least 1".into());
+        }
+        if self.obstacle_votes > u16::MAX as u32
+            || self.explored_votes > u16::MAX as u32
+            || self.class_votes > u16::MAX as u32
+        {
+            return Err(format!("vote thresholds must be at most {}", u16::MAX));
+        }
+        Ok(())
+    }
+
+    /// The map's grid: `map_size` cells of `resolution` centred on the start.
+    pub fn geom(&self) -> MapGeom {
+        MapGeom::centered(self.map_size as usize, self.resolution as f32)
+    }
+
+    /// The map's configuration for a camera (after [`DetectorParams::check`]).
+    pub fn config(&self, cam: Camera) -> DetectorMapConfig {
+        DetectorMapConfig {
+            geom: self.geom(),
+            projection: ProjectionConfig {
+                width: cam.width,
+                height: cam.height,
+                hfov_deg: cam.hfov_deg,
+                camera_height: cam.height_m,
+                min_depth: cam.min_depth,
+                max_depth: cam.max_depth,
+                obstacle_min_h: self.obstacle_min_h as f32,
+                obstacle_max_h: self.obstacle_max_h as f32,
+                obstacle_votes: self.obstacle_votes as u16,
+                explored_votes: self.explored_votes as u16,
+                ray_fill: self.ray_fill,
+            },
+            min_confidence: self.min_confidence,
+            class_votes: self.class_votes as u16,
+            agent_radius: AGENT_FOOTPRINT_M,
+        }
+    }
+}
+
+/// What a [`DetectorMap`] is built with.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct DetectorMapConfig {
+    pub geom: MapGeom,
+    pub projection: ProjectionConfig,
+    /// Detections below this confidence are not trusted (≤ 0: every label is).
+    pub min_confidence: f64,
+    /// Labelled points per cell per frame needed to mark a class.
+    pub class_votes: u16,
+    /// The agent's footprint marked explored and free every frame, metres.
+    pub agent_radius: f32,
+}
+
+/// The detector-label half of the baseline's per-frame mapping: a frame's labels
+/// are trusted for the classes that have a detection of at least `min_confidence`
+/// in it, and each trusted label votes for its class in the cell its point falls
+/// in (points above `max_height` ignored; `class_votes` points per cell per frame
+/// mark the cell). Shared by [`DetectorMap`] and the dataset's context maps, so the
+/// context a learned mapper is trained on is made by the same rule it sees at run
+/// time.
+#[derive(Debug, Clone)]
+pub struct LabelVotes {
+    pub min_confidence: f64,
+    pub class_votes: u16,
+    pub max_height: f32,
+    votes: SemanticVotes,
+    label_ok: Vec<bool>,
+}
+
+impl LabelVotes {
+    pub fn new(min_confidence: f64, class_votes: u16, max_height: f32, channels: usize) -> Self {
+        LabelVotes {
+            min_confidence,
+            class_votes,
+            max_height,
+            votes: SemanticVotes::default(),
+            label_ok: vec![true; channels + 1],
+        }
+    }
+
+    /// Integrates one frame into `semantic` (`channels × geom.len()`): depth
+    /// (metres) and per-pixel labels (class + 1, 0 = none), the frame's detections
+    /// as (class, confidence), taken at `pose` = (x, y, yaw).
+    #[allow(clippy::too_many_arguments)] // one input of the frame each
+    pub fn integrate(
+        &mut self,
+        projector: &Projector,
+        geom: &MapGeom,
+        depth: &[f32],
+        labels: &[u16],
+        detections: impl IntoIterator<Item = (u16, f32)>,
+        pose: [f32; 3],
+        semantic: &mut [f32],
+    ) {
+        let c = self.label_ok.len() - 1;
+        let min = self.min_confidence;
+        self.label_ok.iter_mut().for_each(|v| *v = min <= 0.0);
+        for (class, confidence) in detections {
+            if (confidence as f64) >= min && (class as usize) < c {
+                self.label_ok[class as usize + 1] = true;
+            }
+        }
+        let rule = VoteRule {
+            channels: c,
+            label_ok: &self.label_ok,
+            max_height: self.max_height,
+            class_votes: self.class_votes,
+        };
+        self.votes
+            .integrate(projector, depth, labels, pose, geom, rule, semantic);
+    }
+
+    /// The semantic-map indices (`channel × cells + cell`) marked by the last
+    /// [`LabelVotes::integrate`].
+    pub fn marked(&self) -> impl Iterator<Item = usize> + '_ {
+        self.votes.marked(self.class_votes)
+    }
+}
+
+/// The semantic mapping baseline's per-frame mapping, shared by the
+/// `semantic_mapper` and `contextual_mapper` plugins: the geometric map
+/// ([`GeometricMap`]) plus one binary channel per class from the detector's labels
+/// ([`LabelVotes`]).
+#[derive(Debug, Clone)]
+pub struct DetectorMap {
+    pub cfg: DetectorMapConfig,
+    pub geo: GeometricMap,
+    pub channels: usize,
+    /// `channels × geom.len()`, channel-major, 0 / 1.
+    pub semantic: Vec<f32>,
+    labels: LabelVotes,
+}
+
+impl DetectorMapConfig {
+    fn label_votes(&self, channels: usize) -> LabelVotes {
+        LabelVotes::new(
+            self.min_confidence,
+            self.class_votes,
+            self.projection.obstacle_max_h,
+            channels,
+        )
+    }
+}
+
+impl DetectorMap {
+    pub fn new(cfg: DetectorMapConfig, channels: usize) -> Self {
+        DetectorMap {
+            geo: GeometricMap::new(cfg.geom, cfg.projection),
+            channels,
+            semantic: vec![0.0; channels * cfg.geom.len()],
+            labels: cfg.label_votes(channels),
+            cfg,
+        }
+    }
+
+    /// A blank map of `channels` classes for a new episode (reusing the buffers
+    /// when the configuration is unchanged).
+    pub fn reset(&mut self, cfg: DetectorMapConfig, channels: usize) {
+        if self.cfg.geom == cfg.geom && self.cfg.projection == cfg.projection {
+            self.geo.reset();
+        } else {
+            self.geo = GeometricMap::new(cfg.geom, cfg.projection);
+        }
+        self.cfg = cfg;
+        self.channels = channels;
+        self.semantic.clear();
+        self.semantic.resize(channels * cfg.geom.len(), 0.0);
+        self.labels = cfg.label_votes(channels);
+    }
+
+    /// A new map, or `old` reset (see [`DetectorMap::reset`]).
+    pub fn reset_or_new(old: &mut Option<DetectorMap>, cfg: DetectorMapConfig, channels: usize) {
+        match old {
+            Some(m) => m.reset(cfg, channels),
+            None => *old = Some(DetectorMap::new(cfg, channels)),
+        }
+    }
+
+    /// Integrates one frame: depth (metres) and per-pixel labels (class + 1, 0 =
+    /// none) of the camera, the frame's detections as (class, confidence), taken at
+    /// `pose` = (x, y, yaw) in the map's frame. The caller checks the image sizes.
+    pub fn update(
+        &mut self,
+        depth: &[f32],
+        labels: &[u16],
+        detections: impl IntoIterator<Item = (u16, f32)>,
+        pose: [f32; 3],
+    ) {
+        self.geo.update(depth, pose, self.cfg.agent_radius);
+        self.labels.integrate(
+            &self.geo.projector,
+            &self.geo.geom,
+            depth,
+            labels,
+            detections,
+            pose,
+            &mut self.semantic,
+        );
+    }
+
+    /// Whether a frame of `width × height` pixels with `depth_len` depth and
+    /// `labels_len` label values is one of the camera's; the error says what differs.
+    pub fn check_frame(
+        &self,
+        width: usize,
+        height: usize,
+        depth_len: usize,
+        labels_len: usize,
+    ) -> Result<(), String> {
+        let cfg = &self.cfg.projection;
+        let (w, h) = (width, height);
+        if w != cfg.width || h != cfg.height || depth_len != w * h || labels_len != w * h {
+            return Err(format!(
+                "observation is {w}x{h} with {depth_len} depth and {labels_len} label values; \
+                 the camera is {}x{}",
+                cfg.width, cfg.height
+            ));
+        }
+        Ok(())
+    }
+
+    /// The semantic-map indices (`channel × cells + cell`) marked by the last
+    /// [`DetectorMap::update`] (set to 1 then; they may have been 1 before).
+    pub fn marked(&self) -> impl Iterator<Item = usize> + '_ {
+        self.labels.marked()
+    }
+
+    /// Channel `c` of the semantic map.
+    pub fn channel(&self, c: usize) -> &[f32] {
+        let n = self.cfg.geom.len();
+        &self.semantic[c * n..(c + 1) * n]
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::projection::ProjectionConfig;
+
+    #[test]
+    fn labelled_points_mark_their_channel_once_over_threshold() {
+        let cfg = ProjectionConfig {
+            width: 8,
+            height: 6,
+            hfov_deg: 79.0,
+            camera_height: 0.88,
+            min_depth: 0.5,
+            max_depth: 5.0,
+            obstacle_min_h: 0.25,
+            obstacle_max_h: 1.88,
+            obstacle_votes: 1,
+            explored_votes: 1,
+            ray_fill: false,
+        };
+        let p = Projector::new(cfg);
+        let geom = MapGeom::centered(100, 0.05);
+        // Every pixel 1 m ahead, all labelled class 1 (label 2).
+        let depth = vec![1.0f32; 48];
+        let labels = vec![2u16; 48];
+        let ok = [false, true, true];
+        let mut sem = vec![0.0f32; 2 * geom.len()];
+        let mut v = SemanticVotes::default();
+        let rule = VoteRule {
+            channels: 2,
+            label_ok: &ok,
+            max_height: 1.88,
+            class_votes: 1,
+        };
+        v.integrate(&p, &depth, &labels, [0.0, 0.0, 0.0], &geom, rule, &mut sem);
+        let n = geom.len();
+        assert!(sem[..n].iter().all(|&x| x == 0.0));
+        assert!(sem[n..].contains(&1.0));
+        // Untrusted labels vote for nothing; a huge threshold marks nothing.
+        let mut sem2 = vec![0.0f32; 2 * n];
+        let never = VoteRule {
+            class_votes: 1000,
+            ..rule
+        };
+        v.integrate(
+            &p,
+            &depth,
+            &labels,
+            [0.0, 0.0, 0.0],
+            &geom,
+            never,
+            &mut sem2,
+        );
+        assert!(sem2.iter().all(|&x| x == 0.0));
+    }
+}
