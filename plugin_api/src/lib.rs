@@ -23,7 +23,7 @@ pub mod types;
 
 pub use abi_stable;
 pub use ffi::{ExplorationBox, MapperBox, PlannerBox, PluginMod, PluginMod_Ref};
-pub use params::{parse_params, Params};
+pub use params::{concat_docs, parse_params, ParamDoc, Params};
 pub use roles::{Component, ExplorationPolicy, Mapper, Planner};
 pub use types::*;
 

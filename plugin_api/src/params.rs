@@ -1,16 +1,23 @@
 //! Parameters reach a component as TOML text and are parsed into its own typed
-//! struct. Derive `Deserialize` with `#[serde(deny_unknown_fields, default)]` so that
-//! a typo is rejected rather than ignored; errors name the field and the type.
+//! struct. A key that [`Params::DOCS`] does not list is rejected before the struct
+//! is deserialised, so that a typo is an error rather than ignored — also for a
+//! struct that flattens a shared block (`#[serde(flatten)]`, which serde's
+//! `deny_unknown_fields` cannot be combined with). Derive `Deserialize` with
+//! `#[serde(default)]` (and `deny_unknown_fields` where nothing is flattened);
+//! errors name the field and the type.
 
 use serde::de::DeserializeOwned;
 
 use crate::types::{ErrorKind, PluginError};
 
+/// Name, TOML type and one-line doc of one parameter.
+pub type ParamDoc = (&'static str, &'static str, &'static str);
+
 /// A component's parameter struct.
 pub trait Params: DeserializeOwned + Default + serde::Serialize {
     /// Name, TOML type, and one-line doc of each parameter (the default comes from
-    /// `Default`).
-    const DOCS: &'static [(&'static str, &'static str, &'static str)];
+    /// `Default`). Every key the struct accepts must be listed: others are refused.
+    const DOCS: &'static [ParamDoc];
 
     /// Checks values that the type alone cannot (ranges, relations).
     fn check(&self) -> Result<(), String> {
@@ -20,6 +27,27 @@ pub trait Params: DeserializeOwned + Default + serde::Serialize {
 
 /// Parses `text` (a TOML table; empty means all defaults) into `T`, then checks it.
 pub fn parse_params<T: Params>(component: &str, text: &str) -> Result<T, PluginError> {
+    if let Ok(table) = text.parse::<toml::Table>() {
+        if let Some(key) = table.keys().find(|k| !T::DOCS.iter().any(|d| d.0 == *k)) {
+            let known: Vec<String> = T::DOCS.iter().map(|d| format!("`{}`", d.0)).collect();
+            let line = text
+                .lines()
+                .position(|l| {
+                    l.trim_start()
+                        .trim_start_matches('"')
+                        .starts_with(key.as_str())
+                })
+                .map(|i| format!(" (line {})", i + 1))
+                .unwrap_or_default();
+            return Err(PluginError::new(
+                ErrorKind::BadParams,
+                format!(
+                    "{component}: unknown field `{key}`, expected one of {}{line}",
+                    known.join(", ")
+                ),
+            ));
+        }
+    }
     let value: T = toml::from_str(text).map_err(|e| {
         PluginError::new(
             ErrorKind::BadParams,
@@ -78,6 +106,28 @@ fn describe<T: Params>(text: &str, e: &toml::de::Error) -> String {
     }
 }
 
+/// `a` then `b` as one array of `N = a.len() + b.len()` entries, for a `DOCS` made of
+/// a component's own parameters and a shared block's (checked at compile time when
+/// used in a `const`).
+pub const fn concat_docs<const N: usize>(a: &[ParamDoc], b: &[ParamDoc]) -> [ParamDoc; N] {
+    assert!(
+        a.len() + b.len() == N,
+        "concat_docs: N must be a.len() + b.len()"
+    );
+    let mut out: [ParamDoc; N] = [("", "", ""); N];
+    let mut i = 0;
+    while i < a.len() {
+        out[i] = a[i];
+        i += 1;
+    }
+    let mut j = 0;
+    while j < b.len() {
+        out[i + j] = b[j];
+        j += 1;
+    }
+    out
+}
+
 /// The defaults of `T` rendered as TOML, one entry per documented parameter.
 pub fn default_values<T: Params>() -> Vec<(String, String)> {
     let table = toml::Value::try_from(T::default())
@@ -134,6 +184,45 @@ mod tests {
         assert!(
             m.contains("unknown field `rat`") && m.contains("`rate`"),
             "{m}"
+        );
+    }
+
+    /// A struct that flattens a shared block cannot use `deny_unknown_fields`;
+    /// the `DOCS` check refuses its typos all the same.
+    #[derive(Debug, Default, Serialize, Deserialize)]
+    #[serde(default)]
+    struct Shared {
+        votes: u32,
+    }
+    #[derive(Debug, Default, Serialize, Deserialize)]
+    #[serde(default)]
+    struct Flat {
+        rate: f64,
+        #[serde(flatten)]
+        shared: Shared,
+    }
+    const OWN: &[ParamDoc] = &[("rate", "float", "a rate")];
+    const SHARED: &[ParamDoc] = &[("votes", "integer", "votes")];
+    impl Params for Flat {
+        const DOCS: &'static [ParamDoc] = &concat_docs::<2>(OWN, SHARED);
+    }
+
+    #[test]
+    fn a_flattened_block_is_parsed_and_its_typos_are_refused() {
+        let p: Flat = parse_params("comp", "rate = 0.5\nvotes = 3").unwrap();
+        assert_eq!((p.rate, p.shared.votes), (0.5, 3));
+        let m = parse_params::<Flat>("comp", "rate = 0.5\nvotse = 3")
+            .unwrap_err()
+            .message
+            .to_string();
+        assert!(
+            m.contains("unknown field `votse`") && m.contains("`votes`") && m.contains("line 2"),
+            "{m}"
+        );
+        assert_eq!(Flat::DOCS.len(), 2);
+        assert_eq!(
+            default_values::<Flat>()[1],
+            ("votes".to_string(), "0".to_string())
         );
     }
 

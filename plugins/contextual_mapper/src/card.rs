@@ -1,6 +1,6 @@
 //! The model card: the TOML file next to an ONNX model that says what the model
-//! takes and gives (format 1; `/work/notes/contract.md`, summarised in the crate
-//! docs), and the checks that the model, the card and the episode agree.
+//! takes and gives (format 1, specified in `plugins/contextual_mapper/CARD.md`),
+//! and the checks that the model, the card and the episode agree.
 //!
 //! * [`ModelCard::load`] parses a card (unknown fields are errors, except in the
 //!   free-form `[training]` table), resolves `onnx` against the card's folder,

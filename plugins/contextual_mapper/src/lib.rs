@@ -49,11 +49,11 @@ pub mod ort_runtime;
 use std::path::{Path, PathBuf};
 
 use nav_common::egocentric::crop_centred;
-use nav_common::semantic::{Camera, DetectorMap, DetectorParams};
+use nav_common::semantic::{Camera, DetectorMap, DetectorParams, DETECTOR_PARAM_DOCS};
 use navlab_plugin_api::abi_stable::std_types::RSlice;
 use navlab_plugin_api::{
-    export_plugin, CameraInfo, Component, EpisodeInfo, MapView, Mapper, Observation, Params,
-    PluginError,
+    concat_docs, export_plugin, Component, EpisodeInfo, MapView, Mapper, Observation, ParamDoc,
+    Params, PluginError,
 };
 use ort::session::Session;
 use ort::value::TensorRef;
@@ -68,7 +68,7 @@ pub const DEFAULT_MODEL: &str = "plugins/contextual_mapper/model/contextual.toml
 pub const MODEL_ENV_VAR: &str = "NAVLAB_CONTEXTUAL_MODEL";
 
 #[derive(Debug, Clone, Serialize, Deserialize)]
-#[serde(deny_unknown_fields, default)]
+#[serde(default)]
 pub struct ContextualParams {
     /// The model card (see the crate doc for how relative paths are found).
     pub model: String,
@@ -81,20 +81,13 @@ pub struct ContextualParams {
     /// Prior probability p0 of every output class in every cell; 0 (the default)
     /// takes the card's per-class `map.prior`, or 0.01 if the card has none.
     pub prior: f64,
-    pub map_size: u32,
-    pub resolution: f64,
-    pub obstacle_min_h: f64,
-    pub obstacle_max_h: f64,
-    pub obstacle_votes: u32,
-    pub explored_votes: u32,
-    pub class_votes: u32,
-    pub min_confidence: f64,
-    pub ray_fill: bool,
+    /// The shared detector map's settings, keys flat (`min_confidence = 0.8`).
+    #[serde(flatten)]
+    pub detector: DetectorParams,
 }
 
 impl Default for ContextualParams {
     fn default() -> Self {
-        let d = DetectorParams::default();
         ContextualParams {
             model: std::env::var(MODEL_ENV_VAR)
                 .ok()
@@ -104,15 +97,7 @@ impl Default for ContextualParams {
             predict_every: 1,
             l_max: 4.6,
             prior: 0.0,
-            map_size: d.map_size,
-            resolution: d.resolution,
-            obstacle_min_h: d.obstacle_min_h,
-            obstacle_max_h: d.obstacle_max_h,
-            obstacle_votes: d.obstacle_votes,
-            explored_votes: d.explored_votes,
-            class_votes: d.class_votes,
-            min_confidence: d.min_confidence,
-            ray_fill: d.ray_fill,
+            detector: DetectorParams::default(),
         }
     }
 }
@@ -124,79 +109,40 @@ pub const L_MAX_LIMIT: f64 = 15.0;
 /// p0 when neither the `prior` parameter nor the card's `map.prior` gives one.
 pub const FALLBACK_PRIOR: f64 = 0.01;
 
-impl Params for ContextualParams {
-    const DOCS: &'static [(&'static str, &'static str, &'static str)] = &[
-        (
-            "model",
-            "string",
-            "model card (.toml); relative: from the current directory or an ancestor, or the \
+/// The contextual mapper's own parameters; the detector map's follow.
+const OWN_DOCS: &[ParamDoc] = &[
+    (
+        "model",
+        "string",
+        "model card (.toml); relative: from the current directory or an ancestor, or the \
              build's workspace; default $NAVLAB_CONTEXTUAL_MODEL, else the shipped model",
-        ),
-        ("threads", "integer", "ONNX Runtime intra-op threads"),
-        (
-            "predict_every",
-            "integer",
-            "frames between network runs (1: every frame)",
-        ),
-        (
-            "l_max",
-            "float",
-            "log-odds clamp; beliefs stay at most sigmoid(l_max) < 1",
-        ),
-        (
-            "prior",
-            "float",
-            "prior probability of each predicted class in a cell; 0 = the card's map.prior (else 0.01)",
-        ),
-        (
-            "map_size",
-            "integer",
-            "map side in cells (the map is centred on the start)",
-        ),
-        (
-            "resolution",
-            "float",
-            "cell edge in metres (must equal the card's map_res and context_res)",
-        ),
-        (
-            "obstacle_min_h",
-            "float",
-            "lowest point height counted as obstacle, metres",
-        ),
-        (
-            "obstacle_max_h",
-            "float",
-            "highest point height counted as obstacle, metres",
-        ),
-        (
-            "obstacle_votes",
-            "integer",
-            "points per cell per frame to mark an obstacle",
-        ),
-        (
-            "explored_votes",
-            "integer",
-            "points per cell per frame to mark explored",
-        ),
-        (
-            "class_votes",
-            "integer",
-            "labelled points per cell per frame to mark a class",
-        ),
-        (
-            "min_confidence",
-            "float",
-            "detections below this confidence are ignored",
-        ),
-        (
-            "ray_fill",
-            "bool",
-            "mark the free space along each image column explored",
-        ),
-    ];
+    ),
+    ("threads", "integer", "ONNX Runtime intra-op threads"),
+    (
+        "predict_every",
+        "integer",
+        "frames between network runs (1: every frame)",
+    ),
+    (
+        "l_max",
+        "float",
+        "log-odds clamp; beliefs stay at most sigmoid(l_max) < 1",
+    ),
+    (
+        "prior",
+        "float",
+        "prior probability of each predicted class in a cell; 0 = the card's map.prior (else 0.01)",
+    ),
+];
+
+impl Params for ContextualParams {
+    const DOCS: &'static [ParamDoc] = &concat_docs::<{ OWN_DOCS.len() + DETECTOR_PARAM_DOCS.len() }>(
+        OWN_DOCS,
+        &DETECTOR_PARAM_DOCS,
+    );
 
     fn check(&self) -> Result<(), String> {
-        self.detector().check()?;
+        self.detector.check()?;
         if !(1..=64).contains(&self.threads) {
             return Err(format!("threads must be in 1..=64, got {}", self.threads));
         }
@@ -226,23 +172,6 @@ impl Params for ContextualParams {
             return Err("model must name a model card".into());
         }
         Ok(())
-    }
-}
-
-impl ContextualParams {
-    /// The shared detector map's settings.
-    pub fn detector(&self) -> DetectorParams {
-        DetectorParams {
-            map_size: self.map_size,
-            resolution: self.resolution,
-            obstacle_min_h: self.obstacle_min_h,
-            obstacle_max_h: self.obstacle_max_h,
-            obstacle_votes: self.obstacle_votes,
-            explored_votes: self.explored_votes,
-            class_votes: self.class_votes,
-            min_confidence: self.min_confidence,
-            ray_fill: self.ray_fill,
-        }
     }
 }
 
@@ -302,18 +231,6 @@ impl Model {
     }
 }
 
-/// The projection's view of the episode's camera.
-fn camera(cam: &CameraInfo) -> Camera {
-    Camera {
-        width: cam.width as usize,
-        height: cam.height as usize,
-        hfov_deg: cam.hfov_deg,
-        height_m: cam.height_m,
-        min_depth: cam.min_depth,
-        max_depth: cam.max_depth,
-    }
-}
-
 /// Per-episode state, built at the first reset and reused.
 struct Episode {
     map: DetectorMap,
@@ -348,10 +265,10 @@ impl Component for ContextualMapper {
         let model = Model::open(&path, params.threads as usize).map_err(PluginError::failed)?;
         let c = &model.card.map;
         for (what, r) in [("map_res", c.map_res), ("context_res", c.context_res)] {
-            if (r - params.resolution).abs() > 1e-9 {
+            if (r - params.detector.resolution).abs() > 1e-9 {
                 return Err(PluginError::bad_params(format!(
                     "resolution is {} m but the model card {} has {what} = {r} m; they must be equal",
-                    params.resolution,
+                    params.detector.resolution,
                     path.display()
                 )));
             }
@@ -484,7 +401,7 @@ impl Mapper for ContextualMapper {
                 d.height
             )));
         }
-        let cfg = self.params.detector().config(camera(&ep.camera));
+        let cfg = self.params.detector.config(Camera::from(&ep.camera));
         let out_class: Vec<usize> = card
             .map
             .output_classes
@@ -578,7 +495,7 @@ impl Mapper for ContextualMapper {
     }
 
     fn map(&self) -> MapView<'_> {
-        let geom = self.params.detector().geom();
+        let geom = self.params.detector.geom();
         let (channels, obstacle, explored, semantic): (usize, &[f32], &[f32], &[f32]) =
             match &self.episode {
                 Some(e) => (

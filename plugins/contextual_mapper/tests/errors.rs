@@ -259,10 +259,9 @@ fn cases_first(good: &str) -> String {
 #[test]
 fn a_resolution_other_than_the_cards_is_refused() {
     let (_, _, card) = fixture("resolution");
-    let e = new_err(ContextualParams {
-        resolution: 0.1,
-        ..params(&card)
-    });
+    let mut p = params(&card);
+    p.detector.resolution = 0.1;
+    let e = new_err(p);
     assert_eq!(e.kind, ErrorKind::BadParams);
     assert!(
         e.message.contains("map_res") && e.message.contains("0.1"),

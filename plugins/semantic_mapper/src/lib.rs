@@ -8,93 +8,27 @@
 //! `resolution` metres centred on the episode start (480 × 480 at 5 cm by default,
 //! SemExp's full map).
 
-use nav_common::semantic::{Camera, DetectorMap, DetectorParams};
+use nav_common::semantic::{Camera, DetectorMap, DetectorParams, DETECTOR_PARAM_DOCS};
 use navlab_plugin_api::abi_stable::std_types::RSlice;
 use navlab_plugin_api::{
-    export_plugin, CameraInfo, Component, EpisodeInfo, MapView, Mapper, Observation, Params,
+    export_plugin, Component, EpisodeInfo, MapView, Mapper, Observation, ParamDoc, Params,
     PluginError,
 };
 use serde::{Deserialize, Serialize};
 
-#[derive(Debug, Clone, Serialize, Deserialize)]
-#[serde(deny_unknown_fields, default)]
+/// The semantic mapper's parameters: exactly the shared detector map's
+/// (`nav_common::semantic::DetectorParams`, keys flat: `min_confidence = 0.8`).
+#[derive(Debug, Clone, Default, Serialize, Deserialize)]
+#[serde(default)]
 pub struct SemanticParams {
-    pub map_size: u32,
-    pub resolution: f64,
-    pub obstacle_min_h: f64,
-    pub obstacle_max_h: f64,
-    pub obstacle_votes: u32,
-    pub explored_votes: u32,
-    pub class_votes: u32,
-    /// Detections below this confidence are ignored.
-    pub min_confidence: f64,
-    /// Mark the free space along each image column explored (see nav_common::projection).
-    pub ray_fill: bool,
-}
-
-impl Default for SemanticParams {
-    fn default() -> Self {
-        let d = DetectorParams::default();
-        SemanticParams {
-            map_size: d.map_size,
-            resolution: d.resolution,
-            obstacle_min_h: d.obstacle_min_h,
-            obstacle_max_h: d.obstacle_max_h,
-            obstacle_votes: d.obstacle_votes,
-            explored_votes: d.explored_votes,
-            class_votes: d.class_votes,
-            min_confidence: d.min_confidence,
-            ray_fill: d.ray_fill,
-        }
-    }
+    #[serde(flatten)]
+    pub detector: DetectorParams,
 }
 
 impl Params for SemanticParams {
-    const DOCS: &'static [(&'static str, &'static str, &'static str)] = &[
-        (
-            "map_size",
-            "integer",
-            "map side in cells (the map is centred on the start)",
-        ),
-        ("resolution", "float", "cell edge in metres"),
-        (
-            "obstacle_min_h",
-            "float",
-            "lowest point height counted as obstacle, metres",
-        ),
-        (
-            "obstacle_max_h",
-            "float",
-            "highest point height counted as obstacle, metres",
-        ),
-        (
-            "obstacle_votes",
-            "integer",
-            "points per cell per frame to mark an obstacle",
-        ),
-        (
-            "explored_votes",
-            "integer",
-            "points per cell per frame to mark explored",
-        ),
-        (
-            "class_votes",
-            "integer",
-            "labelled points per cell per frame to mark a class",
-        ),
-        (
-            "min_confidence",
-            "float",
-            "detections below this confidence are ignored",
-        ),
-        (
-            "ray_fill",
-            "bool",
-            "mark the free space along each image column explored",
-        ),
-    ];
+    const DOCS: &'static [ParamDoc] = &DETECTOR_PARAM_DOCS;
     fn check(&self) -> Result<(), String> {
-        self.detector().check()
+        self.detector.check()
     }
 }
 
@@ -119,38 +53,9 @@ impl Component for SemanticMapper {
     }
 }
 
-impl SemanticParams {
-    /// The shared detector map's settings.
-    pub fn detector(&self) -> DetectorParams {
-        DetectorParams {
-            map_size: self.map_size,
-            resolution: self.resolution,
-            obstacle_min_h: self.obstacle_min_h,
-            obstacle_max_h: self.obstacle_max_h,
-            obstacle_votes: self.obstacle_votes,
-            explored_votes: self.explored_votes,
-            class_votes: self.class_votes,
-            min_confidence: self.min_confidence,
-            ray_fill: self.ray_fill,
-        }
-    }
-}
-
-/// The projection's view of the episode's camera.
-fn camera(cam: &CameraInfo) -> Camera {
-    Camera {
-        width: cam.width as usize,
-        height: cam.height as usize,
-        hfov_deg: cam.hfov_deg,
-        height_m: cam.height_m,
-        min_depth: cam.min_depth,
-        max_depth: cam.max_depth,
-    }
-}
-
 impl Mapper for SemanticMapper {
     fn reset(&mut self, ep: &EpisodeInfo) -> Result<(), PluginError> {
-        let cfg = self.params.detector().config(camera(&ep.camera));
+        let cfg = self.params.detector.config(Camera::from(&ep.camera));
         DetectorMap::reset_or_new(&mut self.map, cfg, ep.classes.len());
         Ok(())
     }
@@ -176,7 +81,7 @@ impl Mapper for SemanticMapper {
     }
 
     fn map(&self) -> MapView<'_> {
-        let geom = self.params.detector().geom();
+        let geom = self.params.detector.geom();
         let (channels, obstacle, explored, semantic): (usize, &[f32], &[f32], &[f32]) =
             match &self.map {
                 Some(m) => (m.channels, &m.geo.obstacle, &m.geo.explored, &m.semantic),

@@ -180,12 +180,13 @@ pub fn constant_pattern(spec: &Spec, per_channel: &[f32]) -> Vec<f32> {
 
 /// Parameters for a fixture: its card, a small map.
 pub fn params(card: &Path) -> ContextualParams {
-    ContextualParams {
+    let mut p = ContextualParams {
         model: card.display().to_string(),
-        map_size: 128,
-        resolution: 0.05,
         ..ContextualParams::default()
-    }
+    };
+    p.detector.map_size = 128;
+    p.detector.resolution = 0.05;
+    p
 }
 
 pub fn mapper(params: ContextualParams) -> ContextualMapper {
