@@ -62,7 +62,7 @@ enum PluginsCommand {
         /// first house of the scenes folder.
         #[arg(long)]
         scene: Option<PathBuf>,
-        #[arg(long, default_value_t = commands::plugins::DEFAULT_CHECK_STEPS)]
+        #[arg(long, default_value_t = navlab::conformance::DEFAULT_CHECK_STEPS)]
         steps: u32,
     },
 }
@@ -117,7 +117,7 @@ fn main() -> ExitCode {
             Command::Plugins { command } => match command {
                 None => commands::plugins::list(&cli.plugin_dirs),
                 Some(PluginsCommand::Check { path, scene, steps }) => {
-                    let opts = commands::plugins::CheckOptions {
+                    let opts = navlab::conformance::CheckOptions {
                         scene,
                         steps,
                         ..Default::default()

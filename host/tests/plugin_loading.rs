@@ -11,7 +11,8 @@
 
 use std::path::{Path, PathBuf};
 
-use navlab::commands::plugins::{self, CheckOptions, Stage};
+use navlab::conformance::{self, CheckOptions, Stage};
+use navlab::plugins::listing;
 use navlab::plugins::loader::{self, LoadError};
 use navlab::plugins::registry::{search_dirs, DirSource, SearchDir};
 use navlab::plugins::{Registry, RegistryError};
@@ -137,7 +138,7 @@ fn the_four_real_plugins_load_side_by_side_from_one_folder() {
     reg.planner("fmm_planner", "").unwrap();
     reg.planner("random_walk", "").unwrap();
 
-    let text = plugins::listing(&reg);
+    let text = listing(&reg);
     for (name, file) in REAL.iter().zip(&files) {
         let line = text
             .lines()
@@ -404,7 +405,7 @@ fn discover_collects_every_failure_in_a_folder_and_loads_the_good_ones() {
         ]
     );
     // The listing reports them all together, each with its reason.
-    let text = plugins::listing(&reg);
+    let text = listing(&reg);
     assert!(text.contains("Load failures (4)"), "{text}");
     for needle in [
         "ABI mismatch",
@@ -491,7 +492,7 @@ fn a_component_found_twice_is_reported_as_shadowed() {
     // The first one found is the one used.
     let used = &reg.components[&(Role::Planner as u8, "random_walk".to_string())];
     assert_eq!(reg.libraries[used.library].path, first);
-    let text = plugins::listing(&reg);
+    let text = listing(&reg);
     assert!(text.contains("Shadowed components (1)"), "{text}");
     assert!(
         text.contains(&format!(
@@ -508,7 +509,7 @@ fn a_component_found_twice_is_reported_as_shadowed() {
 #[test]
 fn check_passes_on_the_real_plugins() {
     for name in REAL {
-        let report = plugins::check(&scenes_root(), &lib(name), &CheckOptions::default())
+        let report = conformance::check(&scenes_root(), &lib(name), &CheckOptions::default())
             .unwrap_or_else(|e| panic!("{name}: {e:#}"));
         assert!(report.passed(), "{report}");
         assert_eq!(report.components.len(), 1, "{report}");
@@ -521,7 +522,7 @@ fn check_passes_on_the_real_plugins() {
 
 #[test]
 fn check_fails_on_the_erroring_fixture_naming_component_and_step() {
-    let report = plugins::check(
+    let report = conformance::check(
         &scenes_root(),
         &lib("navlab_test_erroring"),
         &CheckOptions::default(),
@@ -548,6 +549,9 @@ fn check_fails_on_the_erroring_fixture_naming_component_and_step() {
     assert!(all.contains("obstacle has 1023 values"), "{all}");
     assert!(all.contains("explored[7] is NaN"), "{all}");
     assert!(all.contains("semantic has"), "{all}");
+    let f = failure("nan_mapper");
+    assert_eq!(f.stage, Stage::Step(0));
+    assert!(f.problems[0].contains("semantic[1000] is NaN"), "{f:?}");
     let f = failure("shifting_mapper");
     assert_eq!(f.stage, Stage::Step(5));
     assert!(f.problems[0].contains("shape changed"), "{f:?}");
@@ -562,12 +566,12 @@ fn check_fails_on_the_erroring_fixture_naming_component_and_step() {
     for line in text.lines().filter(|l| l.contains("erroring_")) {
         assert!(line.contains("FAIL") && line.contains("step 2"), "{line}");
     }
-    assert!(text.contains("FAIL: 5 of 5 components failed"), "{text}");
+    assert!(text.contains("FAIL: 6 of 6 components failed"), "{text}");
 }
 
 #[test]
 fn check_reports_panics_with_the_step() {
-    let report = plugins::check(
+    let report = conformance::check(
         &scenes_root(),
         &lib("navlab_test_panicking"),
         &CheckOptions::default(),
@@ -584,7 +588,7 @@ fn check_reports_panics_with_the_step() {
 
 #[test]
 fn check_refuses_a_library_that_does_not_load() {
-    let e = plugins::check(
+    let e = conformance::check(
         &scenes_root(),
         &lib("navlab_test_old_api"),
         &CheckOptions::default(),
