@@ -13,8 +13,9 @@ use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 
 use crate::scene::error::{read, SceneError};
-use crate::scene::library::{LoadedScene, SceneLibrary};
 use crate::scene::{ClassId, Group};
+use crate::world::episode::EpisodeStart;
+use crate::world::{LoadedScene, SceneLibrary};
 
 /// Shortest allowed start-to-success geodesic distance, metres.
 pub const MIN_GEODESIC: f64 = 1.5;
@@ -33,6 +34,17 @@ pub struct EpisodeSpec {
     pub start_yaw: f64,
     /// Geodesic distance from the start to the success region (SPL's l), metres.
     pub geodesic: f64,
+}
+
+impl EpisodeSpec {
+    /// The simulator's view of where this episode starts.
+    pub fn start(&self) -> EpisodeStart {
+        EpisodeStart {
+            position: self.start,
+            yaw_deg: self.start_yaw,
+            geodesic: self.geodesic,
+        }
+    }
 }
 
 #[derive(Debug, Clone, Serialize, Deserialize)]

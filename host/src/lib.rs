@@ -2,6 +2,7 @@
 //! `navlab` binary glues together.
 
 pub mod commands;
+pub mod conformance;
 pub mod dataset;
 pub mod episodes;
 pub mod eval;
@@ -12,3 +13,4 @@ pub mod scene;
 pub mod script;
 pub mod sim;
 pub mod truth;
+pub mod world;

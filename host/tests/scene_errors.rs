@@ -3,9 +3,9 @@
 
 use std::path::{Path, PathBuf};
 
-use navlab::scene::library::LoadedScene;
 use navlab::scene::{ClassTable, House};
 use navlab::sim::camera::CameraConfig;
+use navlab::world::LoadedScene;
 
 fn root() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("..")

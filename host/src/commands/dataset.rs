@@ -6,8 +6,8 @@ use std::path::{Path, PathBuf};
 use anyhow::{bail, Result};
 
 use crate::dataset::{generate::generate, DatasetConfig, SamplingMode};
-use crate::scene::library::SceneLibrary;
 use crate::scene::Split;
+use crate::world::SceneLibrary;
 
 #[derive(clap::Args, Debug)]
 pub struct DatasetArgs {

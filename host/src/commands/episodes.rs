@@ -6,8 +6,8 @@ use std::path::{Path, PathBuf};
 use anyhow::Result;
 
 use crate::episodes::{self, EpisodeSet};
-use crate::scene::library::{LoadedScene, SceneLibrary};
 use crate::scene::Group;
+use crate::world::{LoadedScene, SceneLibrary};
 
 #[derive(clap::Args, Debug)]
 pub struct GenerateArgs {

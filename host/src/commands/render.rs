@@ -5,11 +5,11 @@ use std::path::PathBuf;
 use anyhow::{Context, Result};
 
 use crate::imaging;
-use crate::scene::library::SceneLibrary;
 use crate::sim::camera::CameraConfig;
 use crate::sim::detector::{step_seed, Detections, Detector};
 use crate::sim::pose::Pose;
 use crate::sim::render::Renderer;
+use crate::world::SceneLibrary;
 
 #[derive(clap::Args, Debug)]
 pub struct RenderArgs {

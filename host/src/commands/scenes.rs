@@ -6,9 +6,9 @@ use anyhow::{Context, Result};
 
 use crate::imaging::{self, TopDown};
 use crate::scene::generate::{self, RoomsConfig};
-use crate::scene::library::{LoadedScene, SceneLibrary};
 use crate::scene::stats::HouseStats;
 use crate::scene::Split;
+use crate::world::{LoadedScene, SceneLibrary};
 
 pub fn list(root: &Path, markdown: bool) -> Result<()> {
     let lib = SceneLibrary::open(root)?;

@@ -30,11 +30,11 @@ use rand_chacha::ChaCha8Rng;
 use nav_common::egocentric::crop_centred;
 
 use super::config::{ego_pose, DatasetConfig};
-use crate::scene::library::LoadedScene;
 use crate::sim::agent::{apply, Action, AgentConfig};
 use crate::sim::detector::{step_seed, Detections, Detector};
 use crate::sim::pose::{wrap_angle, Pose};
 use crate::sim::render::{Frame, Renderer};
+use crate::world::LoadedScene;
 
 /// The backward-built random walk of `frames` poses ending at `end` (see step 1).
 pub fn rollout(scene: &LoadedScene, end: Pose, cfg: &DatasetConfig, seed: u64) -> Vec<Pose> {
@@ -202,8 +202,8 @@ impl<'a> ContextBuilder<'a> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::scene::library::SceneLibrary;
     use crate::sim::camera::CameraConfig;
+    use crate::world::SceneLibrary;
     use std::path::Path;
 
     #[test]

@@ -10,9 +10,9 @@
 //! drawn.
 
 use super::config::{ego_cell_offset, ego_cell_to_world, world_to_ego_cell, Anchor};
-use crate::scene::library::LoadedScene;
 use crate::scene::solids::Solid;
 use crate::sim::pose::Pose;
+use crate::world::LoadedScene;
 
 /// The target map of `scene` for an agent at `pose`: `channels × size × size` bytes
 /// (0 or 1).
@@ -95,8 +95,8 @@ fn covers(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::scene::library::LoadedScene;
     use crate::scene::ClassTable;
+    use crate::world::LoadedScene;
     use std::f64::consts::FRAC_PI_2;
     use std::path::Path;
 

@@ -16,11 +16,11 @@ use super::sampling::{ConfigSpace, PrioritySampler};
 use super::writer::{
     write_manifest, write_shard, Manifest, Sample, Shapes, ShardEntry, ShardHeader,
 };
-use crate::scene::library::{LoadedScene, SceneLibrary};
 use crate::scene::Split;
 use crate::sim::camera::CameraConfig;
 use crate::sim::detector::{step_seed, Detector};
 use crate::sim::render::Renderer;
+use crate::world::{LoadedScene, SceneLibrary};
 
 /// One house's sample stream: its configuration space, its sampler and the
 /// rendering machinery, so that a trainer can draw samples one at a time and feed

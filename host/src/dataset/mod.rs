@@ -1,5 +1,6 @@
-//! Training data for the contextual probabilistic mapper (design.md, "The
-//! contextual mapper"): per sample, the RGB-D frame at a pose, the context input
+//! Training data for the contextual probabilistic mapper (the `contextual_mapper`
+//! plugin; the model's inputs are specified in `plugins/contextual_mapper/CARD.md`):
+//! per sample, the RGB-D frame at a pose, the context input
 //! (a crop of the semantic map the agent would have built on a short rollout ending
 //! there), and the ground-truth egocentric semantic map ahead of the agent. Poses
 //! are drawn by priority sampling (p ∝ L_BCE · γ^N) or uniformly.

@@ -15,10 +15,10 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
 use super::config::SamplingMode;
-use crate::scene::library::LoadedScene;
 use crate::sim::agent::disc_fits;
 use crate::sim::pose::Pose;
 use crate::truth::AGENT_RADIUS;
+use crate::world::LoadedScene;
 
 #[derive(Debug, Clone)]
 pub struct ConfigSpace {
@@ -237,7 +237,7 @@ mod tests {
     #[test]
     fn the_configuration_space_covers_free_cells_of_a_real_house() {
         let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../scenes");
-        let lib = crate::scene::library::SceneLibrary::open(&root).unwrap();
+        let lib = crate::world::SceneLibrary::open(&root).unwrap();
         let scene = lib.load("train_00").unwrap();
         let cs = ConfigSpace::build(&scene, 0.25, 30.0);
         assert_eq!(cs.headings.len(), 12);

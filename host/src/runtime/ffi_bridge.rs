@@ -19,7 +19,7 @@ use crate::scene::{ClassId, ClassTable, Group};
 use crate::sim::agent::{self, AgentConfig, GpsCompass};
 use crate::sim::camera::CameraConfig;
 use crate::sim::detector::Detections;
-use crate::sim::episode;
+use crate::world::episode;
 
 /// What a component learns at `reset`: the class list (names in channel order and
 /// their goal groups), the goal, the camera, the agent's actions and the seed.
@@ -151,10 +151,10 @@ pub fn to_sim_action(a: api::Action) -> agent::Action {
 mod tests {
     use super::*;
     use crate::episodes::EpisodeSpec;
-    use crate::scene::library::{LoadedScene, SceneLibrary};
     use crate::sim::detector::Detector;
-    use crate::sim::episode::SimEpisode;
     use crate::sim::render::Renderer;
+    use crate::world::episode::SimEpisode;
+    use crate::world::{LoadedScene, SceneLibrary};
     use std::path::Path;
 
     #[test]
@@ -177,7 +177,15 @@ mod tests {
             geodesic: 0.0,
         };
         let cfg = AgentConfig::default();
-        let mut ep = SimEpisode::new(&scene, &renderer, &detector, cfg.clone(), &spec, goal, 7);
+        let mut ep = SimEpisode::new(
+            &scene,
+            &renderer,
+            &detector,
+            cfg.clone(),
+            spec.start(),
+            goal,
+            7,
+        );
         ep.act(agent::Action::TurnRight);
         let mut buf = Vec::new();
         let sim_obs = ep.observe();

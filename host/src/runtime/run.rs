@@ -21,13 +21,13 @@ use super::episode::{self, Components, EpisodeInputs, SceneContext};
 use crate::episodes::{EpisodeSet, EpisodeSpec};
 use crate::eval::EpisodeRecord;
 use crate::plugins::{registry, Registry};
-use crate::scene::library::SceneLibrary;
 use crate::scene::{ClassId, Group};
 use crate::script::GoalPolicy;
 use crate::sim::agent::AgentConfig;
 use crate::sim::camera::CameraConfig;
 use crate::sim::detector::Detector;
 use crate::sim::render::Renderer;
+use crate::world::SceneLibrary;
 
 #[derive(Debug, Clone)]
 pub struct RunOptions {

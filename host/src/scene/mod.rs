@@ -16,7 +16,6 @@ pub mod classes;
 pub mod error;
 pub mod generate;
 pub mod house;
-pub mod library;
 pub mod solids;
 pub mod stats;
 pub mod validate;

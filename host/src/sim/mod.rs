@@ -1,5 +1,6 @@
 //! The embedded simulator: agent pose, camera, the RGB-D renderer, the simulated
-//! detector, the agent's actions and a running episode.
+//! detector and the agent's actions (a running episode, which also needs ground
+//! truth, is [`crate::world::episode`]).
 //!
 //! * [`pose`] — [`Pose`]: position on the floor plane and yaw (radians, CCW from +x;
 //!   the camera looks along it).
@@ -10,7 +11,6 @@
 //! * [`detector`] — [`detector::Detector`]: the Mask R-CNN stand-in over the instance
 //!   image (rates in `scenes/detector.toml`).
 //! * [`agent`] — actions, collision (no sliding) and GPS + compass.
-//! * [`episode`] — [`episode::SimEpisode`]: one running episode, observe / act / result.
 //!
 //! World frame: x east, y north, z up, metres; the floor is z = 0 and the ceiling is
 //! at the house's wall height.
@@ -18,7 +18,6 @@
 pub mod agent;
 pub mod camera;
 pub mod detector;
-pub mod episode;
 pub mod pose;
 pub mod render;
 

@@ -1,11 +1,12 @@
-//! The scene library: a `scenes/` folder with its class list, affinity table,
-//! detector rates and houses, and houses loaded with everything derived from them.
+//! The scene library (a `scenes/` folder with its class list, affinity table,
+//! detector rates and houses) and houses loaded with everything derived from them:
+//! their solids, the traversability grid and the ground-truth goal distances.
 
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
-use super::error::SceneError;
-use super::{validate, AffinityTable, ClassId, ClassTable, House, Solids};
+use crate::scene::error::SceneError;
+use crate::scene::{validate, AffinityTable, ClassId, ClassTable, House, Solids};
 use crate::sim::detector::DetectorConfig;
 use crate::truth::{GoalDistances, Traversability};
 

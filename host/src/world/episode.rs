@@ -7,13 +7,12 @@
 
 use serde::{Deserialize, Serialize};
 
-use super::agent::{self, Action, AgentConfig, GpsCompass};
-use super::detector::{step_seed, Detections, Detector};
-use super::pose::Pose;
-use super::render::{Frame, Renderer};
-use crate::episodes::EpisodeSpec;
-use crate::scene::library::LoadedScene;
+use super::library::LoadedScene;
 use crate::scene::ClassId;
+use crate::sim::agent::{self, Action, AgentConfig, GpsCompass};
+use crate::sim::detector::{step_seed, Detections, Detector};
+use crate::sim::pose::Pose;
+use crate::sim::render::{Frame, Renderer};
 use crate::truth::metrics::{self, EpisodeOutcome};
 
 /// Everything an agent perceives at one step.
@@ -38,6 +37,19 @@ pub struct EpisodeResult {
     pub spl: f64,
     /// Distance to success at the end (None when no goal can be reached from there).
     pub dts: Option<f64>,
+}
+
+/// Where an episode starts. Built from an episode set's spec
+/// (`EpisodeSpec::start`); the simulator does not know episode sets.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct EpisodeStart {
+    /// Floor position (m).
+    pub position: [f64; 2],
+    /// Heading (degrees, counter-clockwise from +x).
+    pub yaw_deg: f64,
+    /// The spec's geodesic start distance, used for SPL when the ground truth finds
+    /// no path from the start (it always does for a checked episode set).
+    pub geodesic: f64,
 }
 
 pub struct SimEpisode<'s> {
@@ -65,14 +77,14 @@ impl<'s> SimEpisode<'s> {
         renderer: &'s Renderer,
         detector: &'s Detector,
         cfg: AgentConfig,
-        spec: &EpisodeSpec,
+        spec: EpisodeStart,
         goal: ClassId,
         seed: u64,
     ) -> Self {
         let start = Pose {
-            x: spec.start[0],
-            y: spec.start[1],
-            yaw: spec.start_yaw.to_radians(),
+            x: spec.position[0],
+            y: spec.position[1],
+            yaw: spec.yaw_deg.to_radians(),
         };
         SimEpisode {
             scene,
@@ -89,7 +101,7 @@ impl<'s> SimEpisode<'s> {
             called_stop: false,
             l_start: scene
                 .goals
-                .shortest_path(goal, spec.start)
+                .shortest_path(goal, spec.position)
                 .unwrap_or(spec.geodesic),
             trajectory: vec![start],
             frame: renderer.new_frame(),
@@ -103,6 +115,16 @@ impl<'s> SimEpisode<'s> {
 
     pub fn step_count(&self) -> u32 {
         self.step
+    }
+
+    /// Metres walked so far.
+    pub fn path_length(&self) -> f64 {
+        self.path_length
+    }
+
+    /// Forward steps blocked so far.
+    pub fn collisions(&self) -> u32 {
+        self.collisions
     }
 
     pub fn trajectory(&self) -> &[Pose] {
@@ -168,7 +190,9 @@ impl<'s> SimEpisode<'s> {
         m.collided
     }
 
-    pub fn result(&self) -> EpisodeResult {
+    /// The measured outcome. An error only when the ground truth cannot score the
+    /// episode (e.g. a start with no path to the goal: an unchecked episode set).
+    pub fn result(&self) -> Result<EpisodeResult, metrics::MetricsError> {
         let p = [self.pose.x, self.pose.y];
         // The agent's centre can end in a cell whose centre is not free (pressed
         // against furniture); measure from the nearest free cell centre then.
@@ -183,9 +207,8 @@ impl<'s> SimEpisode<'s> {
             d_end: d_end.unwrap_or(f64::INFINITY),
             l_start: self.l_start,
             path_length: self.path_length,
-        })
-        .expect("distances from the ground truth are valid");
-        EpisodeResult {
+        })?;
+        Ok(EpisodeResult {
             steps: self.step,
             called_stop: self.called_stop,
             path_length: self.path_length,
@@ -194,16 +217,15 @@ impl<'s> SimEpisode<'s> {
             success: m.success,
             spl: m.spl,
             dts: m.dts.is_finite().then_some(m.dts),
-        }
+        })
     }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::scene::library::SceneLibrary;
-    use crate::scene::Group;
     use crate::sim::camera::CameraConfig;
+    use crate::world::SceneLibrary;
     use std::path::Path;
 
     /// The same scene, seed and actions give byte-identical observations (RGB,
@@ -222,13 +244,9 @@ mod tests {
             .geom
             .cell_of_index(scene.trav.free.iter().position(|&f| f).unwrap());
         let start = scene.trav.geom.center(i, j);
-        let spec = EpisodeSpec {
-            id: "t".into(),
-            scene: "train_00".into(),
-            goal: "chair".into(),
-            group: Group::Big,
-            start,
-            start_yaw: 30.0,
+        let spec = EpisodeStart {
+            position: start,
+            yaw_deg: 30.0,
             geodesic: 0.0,
         };
         let actions = [
@@ -244,7 +262,7 @@ mod tests {
         };
         let record = |seed: u64| {
             let mut ep =
-                SimEpisode::new(&scene, &renderer, &detector, cfg.clone(), &spec, goal, seed);
+                SimEpisode::new(&scene, &renderer, &detector, cfg.clone(), spec, goal, seed);
             let mut frames = Vec::new();
             for a in actions.iter().cycle().take(40) {
                 let o = ep.observe();
@@ -261,7 +279,7 @@ mod tests {
                 ));
                 ep.act(*a);
             }
-            (frames, ep.result())
+            (frames, ep.result().unwrap())
         };
         let (a, ra) = record(11);
         let (b, rb) = record(11);
