@@ -9,7 +9,7 @@
 use std::collections::HashSet;
 use std::path::{Path, PathBuf};
 
-use navlab::eval::{EpisodeRecord, RecordLog};
+use navlab::eval::{EpisodeRecord, ErrorKind, RecordLog};
 use navlab::runtime::run::{prepare, Prepared, RunOptions};
 use navlab::sim::agent::AgentConfig;
 use navlab::sim::camera::CameraConfig;
@@ -184,7 +184,9 @@ mod script_failures {
             match r.baseline.as_str() {
                 "good" => assert!(r.error.is_none(), "{r:?}"),
                 "endless" => {
-                    let e = r.error.as_deref().unwrap();
+                    let err = r.error.as_ref().unwrap();
+                    assert_eq!(err.kind, ErrorKind::Script);
+                    let e = &err.message;
                     assert!(
                         e.contains("endless.rhai") && e.contains("too many operations"),
                         "{e}"
@@ -192,7 +194,9 @@ mod script_failures {
                     assert!(!r.success);
                 }
                 "bad class" => {
-                    let e = r.error.as_deref().unwrap();
+                    let err = r.error.as_ref().unwrap();
+                    assert_eq!(err.kind, ErrorKind::Script);
+                    let e = &err.message;
                     assert!(e.contains("bad_class.rhai:4:"), "{e}");
                     assert!(e.contains("unknown class `unicorn`"), "{e}");
                 }
@@ -237,8 +241,8 @@ mod shipped_policies {
         for (x, y) in a.iter().zip(&b) {
             assert_eq!(x.episode, y.episode);
             assert_eq!(
-                (x.success, x.steps, x.path_length, x.error.as_deref()),
-                (y.success, y.steps, y.path_length, y.error.as_deref()),
+                (x.success, x.steps, x.path_length, x.error.as_ref()),
+                (y.success, y.steps, y.path_length, y.error.as_ref()),
                 "{}",
                 x.episode
             );

@@ -1,5 +1,7 @@
 //! Evaluation: per-episode records, their JSON-lines file, statistics and reports.
 //!
+//! * [`measures`] — [`MEASURES`], the one list of measures that statistics and
+//!   reports iterate over.
 //! * [`record`] — [`EpisodeRecord`], one finished (or errored) episode of one baseline.
 //! * [`jsonl`] — [`RecordLog`], the run's `episodes.jsonl`: append-and-flush per
 //!   episode, resume after an interruption; [`EvalError`].
@@ -8,11 +10,13 @@
 //! * [`report`] — [`Report`] and its terminal table, CSV and Markdown renderings.
 
 pub mod jsonl;
+pub mod measures;
 pub mod record;
 pub mod report;
 pub mod stats;
 
 pub use jsonl::{read_records, EvalError, RecordLog, Recovery, RECORDS_FILE};
-pub use record::EpisodeRecord;
+pub use measures::{Measure, PerMeasure, MEASURES};
+pub use record::{EpisodeError, EpisodeRecord, ErrorKind};
 pub use report::{render_table, write_summary_csv, write_summary_md, Report};
 pub use stats::{BootstrapConfig, Estimate, GroupSel, Interval, PairedDiff, Summary};

@@ -10,6 +10,7 @@ use std::fmt::Write as _;
 use std::fs;
 use std::path::Path;
 
+use super::measures::MEASURES;
 use super::stats::{self, BootstrapConfig, Estimate, GroupSel, PairedDiff, Summary};
 use super::{EpisodeRecord, EvalError};
 
@@ -77,41 +78,60 @@ impl Report {
     }
 }
 
+/// The summary table's rows, header first; `missing` stands for a missing estimate.
+fn summary_rows(report: &Report, missing: &str) -> Vec<Vec<String>> {
+    let mut header = cells(&["baseline", "group", "n", "errored"]);
+    header.extend(MEASURES.iter().map(|m| m.label().to_string()));
+    let mut rows = vec![header];
+    rows.extend(report.summaries.iter().map(|s| summary_cells(s, missing)));
+    rows
+}
+
+/// Right-alignment of the summary table's columns (the counts).
+fn summary_align() -> Vec<bool> {
+    let mut right = vec![false, false, true, true];
+    right.extend(MEASURES.iter().map(|_| false));
+    right
+}
+
 /// The paired block's rows, header first; `cell` writes one difference.
 fn diff_rows(report: &Report, cell: impl Fn(&Option<Estimate>) -> String) -> Vec<Vec<String>> {
-    let mut rows = vec![cells(&[
-        "baseline",
-        "group",
-        "pairs",
-        "ΔSuccess",
-        "ΔSPL",
-        "ΔDTS",
-    ])];
+    let mut header = cells(&["baseline", "group", "pairs"]);
+    header.extend(MEASURES.iter().map(|m| format!("Δ{}", m.label())));
+    let mut rows = vec![header];
     for d in &report.diffs {
         let mut row = vec![
             d.baseline.clone(),
             d.group.name().into(),
             d.pairs.to_string(),
         ];
-        row.extend([d.success, d.spl, d.dts].iter().map(&cell));
+        row.extend(d.estimates.iter().map(|(_, e)| cell(e)));
         rows.push(row);
     }
     rows
+}
+
+fn diff_align() -> Vec<bool> {
+    let mut right = vec![false, false, true];
+    right.extend(MEASURES.iter().map(|_| false));
+    right
+}
+
+/// The notes of the measures that have one, one per line.
+fn measure_notes() -> String {
+    MEASURES
+        .iter()
+        .filter_map(|m| m.note())
+        .map(|n| format!("{n}\n"))
+        .collect()
 }
 
 /// The plain-text table for the terminal: the summary, then the paired block.
 pub fn render_table(report: &Report) -> String {
     let mut out = String::new();
     let _ = writeln!(out, "mean {}", report.method_line());
-    let mut rows = vec![cells(&[
-        "baseline", "group", "n", "errored", "Success", "SPL", "DTS",
-    ])];
-    rows.extend(report.summaries.iter().map(|s| summary_cells(s, "-")));
-    out.push_str(&align(
-        &rows,
-        &[false, false, true, true, false, false, false],
-    ));
-    out.push_str("DTS: mean over the episodes with a finite DTS.\n");
+    out.push_str(&align(&summary_rows(report, "-"), &summary_align()));
+    out.push_str(&measure_notes());
 
     let Some(reference) = report.reference() else {
         return out;
@@ -126,44 +146,42 @@ pub fn render_table(report: &Report) -> String {
          * = interval excludes 0)"
     );
     let rows = diff_rows(report, |e| diff_cell(e, "-"));
-    out.push_str(&align(&rows, &[false, false, true, false, false, false]));
+    out.push_str(&align(&rows, &diff_align()));
     out
 }
 
-/// Column names of `summary.csv`.
-pub const CSV_COLUMNS: [&str; 25] = [
-    "baseline",
-    "group",
-    "n",
-    "errored",
-    "success",
-    "success_lo",
-    "success_hi",
-    "spl",
-    "spl_lo",
-    "spl_hi",
-    "dts",
-    "dts_lo",
-    "dts_hi",
-    "d_success",
-    "d_success_lo",
-    "d_success_hi",
-    "d_spl",
-    "d_spl_lo",
-    "d_spl_hi",
-    "d_dts",
-    "d_dts_lo",
-    "d_dts_hi",
-    // Counts behind the DTS mean and the differences.
-    "dts_n",
-    "pairs",
-    "d_dts_pairs",
-];
+/// Column names of `summary.csv`: baseline, group, n, errored; per measure its
+/// mean, lo, hi; per measure the paired difference's; then the counts behind the
+/// partial measures' means, the pairs, and the partial measures' pairs.
+pub fn csv_columns() -> Vec<String> {
+    let mut out = cells(&["baseline", "group", "n", "errored"]);
+    for prefix in ["", "d_"] {
+        for m in MEASURES {
+            for suffix in ["", "_lo", "_hi"] {
+                out.push(format!("{prefix}{}{suffix}", m.key()));
+            }
+        }
+    }
+    out.extend(
+        MEASURES
+            .iter()
+            .filter(|m| m.partial())
+            .map(|m| format!("{}_n", m.key())),
+    );
+    out.push("pairs".into());
+    out.extend(
+        MEASURES
+            .iter()
+            .filter(|m| m.partial())
+            .map(|m| format!("d_{}_pairs", m.key())),
+    );
+    out
+}
 
 /// `summary.csv` as text: one row per baseline × group; the reference baseline's
 /// difference cells (and any missing estimate) are empty.
 pub fn summary_csv(report: &Report) -> String {
-    let mut out = CSV_COLUMNS.join(",");
+    let mut out = csv_columns().join(",");
     out.push('\n');
     for s in &report.summaries {
         let d = report.diff(&s.baseline, s.group);
@@ -173,19 +191,21 @@ pub fn summary_csv(report: &Report) -> String {
             s.n.to_string(),
             s.errored.to_string(),
         ];
-        for e in [s.success, s.spl, s.dts] {
-            row.extend(csv_estimate(&e));
+        for (_, e) in s.estimates.iter() {
+            row.extend(csv_estimate(e));
         }
-        for e in [
-            d.and_then(|d| d.success),
-            d.and_then(|d| d.spl),
-            d.and_then(|d| d.dts),
-        ] {
-            row.extend(csv_estimate(&e));
+        for m in MEASURES {
+            row.extend(csv_estimate(&d.and_then(|d| d.estimate(m))));
         }
-        row.push(s.dts.map_or(0, |e| e.n).to_string());
+        for m in MEASURES.iter().filter(|m| m.partial()) {
+            row.push(s.estimate(*m).map_or(0, |e| e.n).to_string());
+        }
         row.push(d.map_or(String::new(), |d| d.pairs.to_string()));
-        row.push(d.map_or(String::new(), |d| d.dts.map_or(0, |e| e.n).to_string()));
+        for m in MEASURES.iter().filter(|m| m.partial()) {
+            row.push(d.map_or(String::new(), |d| {
+                d.estimate(*m).map_or(0, |e| e.n).to_string()
+            }));
+        }
         out.push_str(&row.join(","));
         out.push('\n');
     }
@@ -206,15 +226,12 @@ pub fn summary_md(report: &Report, header: &str) -> String {
         out.push_str("\n\n");
     }
     let _ = writeln!(out, "## Summary\n\nMean {}.\n", report.method_line());
-    let mut rows = vec![cells(&[
-        "baseline", "group", "n", "errored", "Success", "SPL", "DTS",
-    ])];
-    rows.extend(report.summaries.iter().map(|s| summary_cells(s, "–")));
     out.push_str(&markdown_table(
-        &rows,
-        &[false, false, true, true, false, false, false],
+        &summary_rows(report, "–"),
+        &summary_align(),
     ));
-    out.push_str("\nDTS: mean over the episodes with a finite DTS.\n");
+    out.push('\n');
+    out.push_str(&measure_notes());
 
     if let (Some(reference), false) = (report.reference(), report.diffs.is_empty()) {
         let _ = writeln!(
@@ -225,10 +242,7 @@ pub fn summary_md(report: &Report, header: &str) -> String {
             md_escape(reference)
         );
         let rows = diff_rows(report, |e| diff_cell(e, "–").replace('*', "\\*"));
-        out.push_str(&markdown_table(
-            &rows,
-            &[false, false, true, false, false, false],
-        ));
+        out.push_str(&markdown_table(&rows, &diff_align()));
     }
     out
 }
@@ -256,11 +270,7 @@ fn summary_cells(s: &Summary, missing: &str) -> Vec<String> {
         s.n.to_string(),
         s.errored.to_string(),
     ];
-    row.extend(
-        [s.success, s.spl, s.dts]
-            .iter()
-            .map(|e| estimate_cell(e, missing)),
-    );
+    row.extend(s.estimates.iter().map(|(_, e)| estimate_cell(e, missing)));
     row
 }
 
@@ -388,6 +398,7 @@ fn csv_estimate(e: &Option<Estimate>) -> [String; 3] {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::eval::EpisodeError;
     use crate::scene::Group;
 
     /// a: 30 % success; b: 90 % (a clear gain); c: a's results exactly. Big
@@ -408,7 +419,8 @@ mod tests {
                     steps: 200,
                     path_length: 9.0,
                     collisions: 1,
-                    error: (baseline == "c" && i == 0).then(|| "script error".to_string()),
+                    error: (baseline == "c" && i == 0)
+                        .then(|| EpisodeError::new(crate::eval::ErrorKind::Script, "script error")),
                     seed: i,
                 });
             }
@@ -432,14 +444,15 @@ mod tests {
         ));
         assert!(!csv.contains("NaN") && !csv.contains("inf"));
         let rows: Vec<Vec<&str>> = lines[1..].iter().map(|l| l.split(',').collect()).collect();
+        let columns = csv_columns();
         for r in &rows {
-            assert_eq!(r.len(), CSV_COLUMNS.len(), "{r:?}");
+            assert_eq!(r.len(), columns.len(), "{r:?}");
         }
         let keys: Vec<(&str, &str)> = rows.iter().map(|r| (r[0], r[1])).collect();
         assert_eq!(keys[..3], [("a", "all"), ("a", "big"), ("a", "small")]);
         assert_eq!(keys[3].0, "b");
         assert_eq!(keys[6].0, "c");
-        let col = |name: &str| CSV_COLUMNS.iter().position(|c| *c == name).unwrap();
+        let col = |name: &str| columns.iter().position(|c| c == name).unwrap();
         // The reference has no differences.
         let a_all = &rows[0];
         assert_eq!(&a_all[..4], ["a", "all", "60", "0"]);

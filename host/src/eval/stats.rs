@@ -10,9 +10,10 @@
 //!   with an `error`. Errored episodes stay in every mean with the measures they
 //!   ended with (see [`EpisodeRecord::error`]): dropping them would flatter a
 //!   baseline that crashes on hard episodes.
-//! * **Success, SPL** are means over all `n` episodes (success as 0/1).
-//! * **DTS** is the mean over the episodes whose DTS is present and finite; its own
-//!   count is [`Estimate::n`], which can be smaller than `n`. Episodes with no
+//! * **Measures** are those of [`MEASURES`](super::measures::MEASURES), each averaged over the episodes that
+//!   have a value ([`Measure::value`]): Success (as 0/1) and SPL over all `n`
+//!   episodes; DTS over the episodes whose DTS is present and finite, its own
+//!   count being [`Estimate::n`], which can be smaller than `n`. Episodes with no
 //!   reachable goal have no distance to average, and any stand-in value would set
 //!   the result.
 //! * **95 % percentile bootstrap interval.** From the `m` values being averaged,
@@ -27,7 +28,8 @@
 //!   reference record is in the group, give one difference `b − reference` each;
 //!   the estimate is their mean and the interval is the percentile bootstrap of the
 //!   differences — resampling episode ids, so the same index set is applied to both
-//!   baselines. For DTS only pairs where both DTS are finite are used.
+//!   baselines. A pair counts for a measure when both episodes have a value (for DTS,
+//!   both finite).
 //!   [`Estimate::excludes_zero`] flags intervals that do not contain 0.
 //!
 //! # Determinism
@@ -48,6 +50,7 @@ use std::collections::HashMap;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
+use super::measures::{Measure, PerMeasure};
 use super::EpisodeRecord;
 use crate::scene::Group;
 
@@ -144,9 +147,14 @@ pub struct Summary {
     pub group: GroupSel,
     pub n: usize,
     pub errored: usize,
-    pub success: Option<Estimate>,
-    pub spl: Option<Estimate>,
-    pub dts: Option<Estimate>,
+    /// One per measure of [`MEASURES`](super::measures::MEASURES).
+    pub estimates: PerMeasure<Option<Estimate>>,
+}
+
+impl Summary {
+    pub fn estimate(&self, m: Measure) -> Option<Estimate> {
+        *self.estimates.get(m)
+    }
 }
 
 /// `baseline − reference` over the episodes both ran, in one group. Estimates are
@@ -157,9 +165,14 @@ pub struct PairedDiff {
     pub reference: String,
     pub group: GroupSel,
     pub pairs: usize,
-    pub success: Option<Estimate>,
-    pub spl: Option<Estimate>,
-    pub dts: Option<Estimate>,
+    /// One per measure of [`MEASURES`](super::measures::MEASURES).
+    pub estimates: PerMeasure<Option<Estimate>>,
+}
+
+impl PairedDiff {
+    pub fn estimate(&self, m: Measure) -> Option<Estimate> {
+        *self.estimates.get(m)
+    }
 }
 
 /// Per baseline (in the given order, repeats removed) × group (`all`, `big`,
@@ -178,18 +191,17 @@ pub fn summarize(
                 .copied()
                 .filter(|r| group.contains(r.group))
                 .collect();
-            let success: Vec<f64> = in_group.iter().map(|r| bool01(r.success)).collect();
-            let spl: Vec<f64> = in_group.iter().map(|r| r.spl).collect();
-            let dts: Vec<f64> = in_group.iter().filter_map(|r| finite_dts(r)).collect();
-            let cell = |metric: &str| stream_key(&["summary", baseline, group.name(), metric]);
+            let estimates = PerMeasure::from_fn(|m| {
+                let values: Vec<f64> = in_group.iter().filter_map(|r| m.value(r)).collect();
+                let stream = stream_key(&["summary", baseline, group.name(), m.key()]);
+                bootstrap_mean(&values, cfg, stream)
+            });
             out.push(Summary {
                 baseline: baseline.to_string(),
                 group,
                 n: in_group.len(),
                 errored: in_group.iter().filter(|r| r.error.is_some()).count(),
-                success: bootstrap_mean(&success, cfg, cell("success")),
-                spl: bootstrap_mean(&spl, cfg, cell("spl")),
-                dts: bootstrap_mean(&dts, cfg, cell("dts")),
+                estimates,
             });
         }
     }
@@ -224,25 +236,21 @@ pub fn paired_differences(
                 .iter()
                 .filter(|(a, _)| group.contains(a.group))
                 .collect();
-            let success: Vec<f64> = in_group
-                .iter()
-                .map(|(a, b)| bool01(b.success) - bool01(a.success))
-                .collect();
-            let spl: Vec<f64> = in_group.iter().map(|(a, b)| b.spl - a.spl).collect();
-            let dts: Vec<f64> = in_group
-                .iter()
-                .filter_map(|(a, b)| Some(finite_dts(b)? - finite_dts(a)?))
-                .collect();
-            let cell =
-                |metric: &str| stream_key(&["paired", reference, baseline, group.name(), metric]);
+            // A pair counts for a measure when both episodes have a value.
+            let estimates = PerMeasure::from_fn(|m| {
+                let values: Vec<f64> = in_group
+                    .iter()
+                    .filter_map(|(a, b)| Some(m.value(b)? - m.value(a)?))
+                    .collect();
+                let stream = stream_key(&["paired", reference, baseline, group.name(), m.key()]);
+                bootstrap_mean(&values, cfg, stream)
+            });
             out.push(PairedDiff {
                 baseline: baseline.to_string(),
                 reference: reference.to_string(),
                 group,
                 pairs: in_group.len(),
-                success: bootstrap_mean(&success, cfg, cell("success")),
-                spl: bootstrap_mean(&spl, cfg, cell("spl")),
-                dts: bootstrap_mean(&dts, cfg, cell("dts")),
+                estimates,
             });
         }
     }
@@ -317,18 +325,6 @@ fn index<'r>(
     order.into_iter().zip(grouped).collect()
 }
 
-fn bool01(b: bool) -> f64 {
-    if b {
-        1.0
-    } else {
-        0.0
-    }
-}
-
-fn finite_dts(r: &EpisodeRecord) -> Option<f64> {
-    r.dts.filter(|d| d.is_finite())
-}
-
 /// A stable 64-bit key of the parts (FNV-1a, parts separated by a 0 byte): the
 /// std hasher is not guaranteed to stay the same across Rust releases, and the
 /// key selects the bootstrap stream, so it must.
@@ -388,7 +384,11 @@ mod tests {
         let s = summarize(&recs, &names(&["a"]), BootstrapConfig::default());
         let all = cell(&s, "a", GroupSel::All);
         assert_eq!(all.n, 50);
-        for (est, v) in [(all.success, 1.0), (all.spl, 0.7), (all.dts, 1.25)] {
+        for (est, v) in [
+            (all.estimate(Measure::Success), 1.0),
+            (all.estimate(Measure::Spl), 0.7),
+            (all.estimate(Measure::Dts), 1.25),
+        ] {
             let est = est.unwrap();
             // Every resample sums the same numbers in the same way as the mean.
             let ci = est.ci.unwrap();
@@ -403,7 +403,9 @@ mod tests {
             .map(|i| rec("a", i, Group::Small, i % 2 == 0, 0.0))
             .collect();
         let s = summarize(&recs, &names(&["a"]), BootstrapConfig::default());
-        let est = cell(&s, "a", GroupSel::All).success.unwrap();
+        let est = cell(&s, "a", GroupSel::All)
+            .estimate(Measure::Success)
+            .unwrap();
         assert_eq!(est.mean, 0.5);
         assert_eq!(est.n, 200);
         let ci = est.ci.unwrap();
@@ -414,9 +416,13 @@ mod tests {
         }
         // Small-only episodes: `big` is empty, `small` equals `all`.
         assert_eq!(cell(&s, "a", GroupSel::Big).n, 0);
-        assert!(cell(&s, "a", GroupSel::Big).success.is_none());
+        assert!(cell(&s, "a", GroupSel::Big)
+            .estimate(Measure::Success)
+            .is_none());
         // (Same values; the interval differs slightly, each cell has its own stream.)
-        let small = cell(&s, "a", GroupSel::Small).success.unwrap();
+        let small = cell(&s, "a", GroupSel::Small)
+            .estimate(Measure::Success)
+            .unwrap();
         assert_eq!((small.mean, small.n), (est.mean, est.n));
     }
 
@@ -437,7 +443,11 @@ mod tests {
         assert_eq!(d.len(), 3);
         let all = &d[0];
         assert_eq!((all.group, all.pairs), (GroupSel::All, 200));
-        for est in [all.success, all.spl, all.dts] {
+        for est in [
+            all.estimate(Measure::Success),
+            all.estimate(Measure::Spl),
+            all.estimate(Measure::Dts),
+        ] {
             let est = est.unwrap();
             assert_eq!(est.mean, 0.0);
             assert_eq!(est.ci, Some(Interval { lo: 0.0, hi: 0.0 }));
@@ -459,17 +469,17 @@ mod tests {
         let d = paired_differences(&recs, &names(&["a", "b"]), BootstrapConfig::default());
         let all = d.iter().find(|x| x.group == GroupSel::All).unwrap();
         assert_eq!(all.pairs, 100);
-        let ds = all.success.unwrap();
+        let ds = all.estimate(Measure::Success).unwrap();
         assert!((ds.mean - 0.5).abs() < 1e-12);
         assert!(ds.excludes_zero() && ds.ci.unwrap().lo > 0.3, "{ds:?}");
         // SPL is 0 for both: no difference.
-        assert!(!all.spl.unwrap().excludes_zero());
+        assert!(!all.estimate(Measure::Spl).unwrap().excludes_zero());
         // b's DTS is 0 where it succeeds and a's is not: DTS drops.
-        let dd = all.dts.unwrap();
+        let dd = all.estimate(Measure::Dts).unwrap();
         assert!(dd.mean < 0.0 && dd.excludes_zero(), "{dd:?}");
         let small = d.iter().find(|x| x.group == GroupSel::Small).unwrap();
         assert_eq!(small.pairs, 0);
-        assert!(small.success.is_none());
+        assert!(small.estimate(Measure::Success).is_none());
     }
 
     #[test]
@@ -509,15 +519,22 @@ mod tests {
         recs[1].dts = Some(f64::INFINITY);
         recs[2].dts = Some(2.0);
         recs[3].dts = Some(4.0);
-        recs[3].error = Some("plugin panicked".into());
+        recs[3].error = Some(crate::eval::EpisodeError::new(
+            crate::eval::ErrorKind::Plugin,
+            "plugin panicked",
+        ));
         let s = summarize(&recs, &names(&["a", "nobody"]), BootstrapConfig::default());
         let a = cell(&s, "a", GroupSel::All);
         assert_eq!((a.n, a.errored), (4, 1));
-        let dts = a.dts.unwrap();
+        let dts = a.estimate(Measure::Dts).unwrap();
         assert_eq!((dts.mean, dts.n), (3.0, 2));
         let nobody = cell(&s, "nobody", GroupSel::All);
         assert_eq!(nobody.n, 0);
-        assert!(nobody.success.is_none() && nobody.spl.is_none() && nobody.dts.is_none());
+        assert!(
+            nobody.estimate(Measure::Success).is_none()
+                && nobody.estimate(Measure::Spl).is_none()
+                && nobody.estimate(Measure::Dts).is_none()
+        );
     }
 
     #[test]
@@ -527,14 +544,16 @@ mod tests {
         assert!(paired_differences(&[], &names(&["a"]), cfg).is_empty());
         let d = paired_differences(&[], &names(&["a", "b", "a"]), cfg);
         assert_eq!(d.len(), 3);
-        assert!(d.iter().all(|x| x.pairs == 0 && x.success.is_none()));
+        assert!(d
+            .iter()
+            .all(|x| x.pairs == 0 && x.estimate(Measure::Success).is_none()));
         let one = [rec("a", 0, Group::Big, true, 1.0)];
         let no_boot = BootstrapConfig {
             resamples: 0,
             seed: 0,
         };
         let s = summarize(&one, &names(&["a"]), no_boot);
-        assert_eq!(s[0].success.unwrap().ci, None);
+        assert_eq!(s[0].estimate(Measure::Success).unwrap().ci, None);
         let s = summarize(
             &one,
             &names(&["a"]),
@@ -544,7 +563,7 @@ mod tests {
             },
         );
         assert_eq!(
-            s[0].success.unwrap().ci,
+            s[0].estimate(Measure::Success).unwrap().ci,
             Some(Interval { lo: 1.0, hi: 1.0 })
         );
     }
