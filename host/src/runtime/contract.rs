@@ -1,6 +1,7 @@
-//! The map contract of `plugin_api::Mapper::map`, checked in one place: every
-//! step of a run (the structure, cheap) and by `navlab plugins check` (the
-//! structure and every value).
+//! The contracts of `plugin_api::roles` that the host checks, written in one
+//! place: the map of `Mapper::map` (the structure, every step of a run; the
+//! values, on a rotating sample every step and in full by `navlab plugins check`)
+//! and the proposals of `ExplorationPolicy::propose` (every call).
 
 use std::fmt;
 
@@ -86,4 +87,177 @@ pub fn structure_problems(v: &MapView<'_>, first: Option<&MapShape>) -> Vec<Stri
         }
     }
     out
+}
+
+/// Everything wrong with a mapper's map against the contract of `Mapper::map`
+/// (and against the shape of the first step, when given): the structure the
+/// runtime checks every step, plus every value (finite; obstacle and explored in
+/// [0, 1]), which is too costly to scan every step of a run.
+pub fn map_problems(v: &MapView<'_>, first: Option<&MapShape>) -> Vec<String> {
+    let mut out = structure_problems(v, first);
+    let arrays: [(&str, &RSlice<'_, f32>, bool); 3] = [
+        ("obstacle", &v.obstacle, true),
+        ("explored", &v.explored, true),
+        ("semantic", &v.semantic, false),
+    ];
+    for (name, values, unit_range) in arrays {
+        let values = values.as_slice();
+        if let Some(k) = values.iter().position(|x| !x.is_finite()) {
+            let n = values.iter().filter(|x| !x.is_finite()).count();
+            out.push(format!(
+                "{name}[{k}] is {} ({n} non-finite values in all); every value must be finite",
+                values[k]
+            ));
+        } else if unit_range {
+            if let Some(k) = values.iter().position(|x| !(0.0..=1.0).contains(x)) {
+                out.push(format!(
+                    "{name}[{k}] is {}; {name} values must be in [0, 1]",
+                    values[k]
+                ));
+            }
+        }
+    }
+    out
+}
+
+/// What is wrong with a policy's proposals against the contract of
+/// `ExplorationPolicy::propose`.
+pub fn frontier_problems(
+    map: &MapView<'_>,
+    proposals: &[navlab_plugin_api::Frontier],
+) -> Vec<String> {
+    let mut out = Vec::new();
+    for (k, f) in proposals.iter().enumerate() {
+        if !(f.distance.is_finite() && f.distance >= 0.0) {
+            out.push(format!(
+                "frontier {k} has distance {}; distances must be finite and >= 0 (drop unreachable frontiers)",
+                f.distance
+            ));
+        }
+        if f.target[0] >= map.width || f.target[1] >= map.height {
+            out.push(format!(
+                "frontier {k} targets cell {:?}, outside the {}×{} map",
+                f.target, map.width, map.height
+            ));
+        }
+        if !f.centroid.iter().all(|c| c.is_finite()) {
+            out.push(format!(
+                "frontier {k} has centroid {:?}; it must be finite",
+                f.centroid
+            ));
+        }
+    }
+    out
+}
+
+/// Stride of [`sampled_value_problems`]: a prime, so that the sample does not
+/// line up with map rows or channels.
+pub const VALUE_SAMPLE_STRIDE: usize = 61;
+
+/// The value contract of [`map_problems`] on every [`VALUE_SAMPLE_STRIDE`]-th value
+/// of each array, starting at `step % VALUE_SAMPLE_STRIDE`: the runtime's
+/// per-step check. Every value is looked at within `VALUE_SAMPLE_STRIDE` steps, at
+/// 1/61 of a full scan's cost (measured in the pipeline bench).
+pub fn sampled_value_problems(v: &MapView<'_>, step: u32) -> Vec<String> {
+    let start = step as usize % VALUE_SAMPLE_STRIDE;
+    let arrays: [(&str, &RSlice<'_, f32>, bool); 3] = [
+        ("obstacle", &v.obstacle, true),
+        ("explored", &v.explored, true),
+        ("semantic", &v.semantic, false),
+    ];
+    let mut out = Vec::new();
+    for (name, values, unit_range) in arrays {
+        let values = values.as_slice();
+        let bad = (start..values.len())
+            .step_by(VALUE_SAMPLE_STRIDE)
+            .find(|&k| {
+                let x = values[k];
+                !x.is_finite() || (unit_range && !(0.0..=1.0).contains(&x))
+            });
+        if let Some(k) = bad {
+            let expected = if unit_range {
+                "finite and in [0, 1]"
+            } else {
+                "finite"
+            };
+            out.push(format!(
+                "{name}[{k}] is {}; {name} values must be {expected}",
+                values[k]
+            ));
+        }
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn view<'a>(obstacle: &'a [f32], explored: &'a [f32], semantic: &'a [f32]) -> MapView<'a> {
+        MapView {
+            width: 10,
+            height: 10,
+            channels: 2,
+            resolution: 0.05,
+            origin: [0.0, 0.0],
+            obstacle: RSlice::from_slice(obstacle),
+            explored: RSlice::from_slice(explored),
+            semantic: RSlice::from_slice(semantic),
+        }
+    }
+
+    #[test]
+    fn a_nan_anywhere_in_the_map_is_found_within_one_stride_of_steps() {
+        let (o, e) = (vec![0.0f32; 100], vec![1.0f32; 100]);
+        let mut sem = vec![0.25f32; 200];
+        sem[137] = f32::NAN;
+        let v = view(&o, &e, &sem);
+        let found: Vec<u32> = (0..VALUE_SAMPLE_STRIDE as u32)
+            .filter(|&s| !sampled_value_problems(&v, s).is_empty())
+            .collect();
+        // Exactly the step whose sample holds index 137.
+        assert_eq!(found, [(137 % VALUE_SAMPLE_STRIDE) as u32]);
+        let msg = &sampled_value_problems(&v, found[0])[0];
+        assert!(msg.contains("semantic[137] is NaN"), "{msg}");
+        assert!(map_problems(&v, None)[0].contains("semantic[137]"));
+    }
+
+    #[test]
+    fn obstacle_values_outside_the_unit_range_are_contract_violations() {
+        let mut o = vec![0.0f32; 100];
+        o[3] = 2.0;
+        let (e, sem) = (vec![1.0f32; 100], vec![0.0f32; 200]);
+        let v = view(&o, &e, &sem);
+        let msg = &sampled_value_problems(&v, 3)[0];
+        assert!(
+            msg.contains("obstacle[3] is 2") && msg.contains("[0, 1]"),
+            "{msg}"
+        );
+        assert!(sampled_value_problems(&v, 4).is_empty());
+    }
+
+    #[test]
+    fn frontiers_with_nan_distance_or_outside_the_map_are_reported() {
+        let (o, e, sem) = (vec![0.0f32; 100], vec![1.0f32; 100], vec![0.0f32; 200]);
+        let v = view(&o, &e, &sem);
+        let good = navlab_plugin_api::Frontier {
+            centroid: [0.2, 0.2],
+            target: [4, 4],
+            size: 3,
+            distance: 1.0,
+        };
+        assert!(frontier_problems(&v, &[good]).is_empty());
+        let nan = navlab_plugin_api::Frontier {
+            distance: f32::NAN,
+            ..good
+        };
+        let outside = navlab_plugin_api::Frontier {
+            target: [10, 2],
+            ..good
+        };
+        let p = frontier_problems(&v, &[good, nan, outside]);
+        assert_eq!(p.len(), 2, "{p:?}");
+        assert!(p[0].starts_with("frontier 1 has distance NaN"), "{}", p[0]);
+        assert!(p[1].contains("frontier 2 targets cell [10, 2], outside the 10×10 map"));
+    }
 }

@@ -15,18 +15,18 @@ use navlab_plugin_api as api;
 use navlab_plugin_api::{ExplorationBox, MapperBox, PlannerBox};
 
 use super::baseline::BaselineSpec;
-use super::contract::{structure_problems, MapShape};
+use super::contract::{frontier_problems, sampled_value_problems, structure_problems, MapShape};
 use super::ffi_bridge;
 use crate::episodes::EpisodeSpec;
-use crate::eval::EpisodeRecord;
+use crate::eval::{EpisodeError, EpisodeRecord, ErrorKind};
 use crate::plugins::Registry;
-use crate::scene::library::LoadedScene;
 use crate::scene::{ClassId, ClassTable};
 use crate::script::{Decision, DecisionState, GoalPolicy, MapSnapshot, Memory};
 use crate::sim::agent::AgentConfig;
 use crate::sim::detector::Detector;
-use crate::sim::episode::SimEpisode;
 use crate::sim::render::Renderer;
+use crate::world::episode::{EpisodeResult, SimEpisode};
+use crate::world::LoadedScene;
 
 /// A scene with its renderer, shared by every worker.
 pub struct SceneContext {
@@ -68,6 +68,9 @@ impl Components {
 pub struct Trace {
     /// Agent poses in the episode frame, one per step.
     pub poses: Vec<api::Pose2>,
+    /// The action taken at each step (a replay of them in a fresh `SimEpisode`
+    /// gives the same observations).
+    pub actions: Vec<api::Action>,
     /// Goals chosen, with the step they were chosen at.
     pub goals: Vec<(u32, Decision, Vec<[u32; 2]>)>,
     /// Detections of the goal class: (step, class, confidence).
@@ -101,8 +104,17 @@ pub struct EpisodeInputs<'a> {
     pub seed: u64,
 }
 
-fn ok<T>(r: RResult<T, api::PluginError>, what: &str) -> Result<T, String> {
-    r.into_result().map_err(|e| format!("{what}: {e}"))
+/// A plugin call's result; its error ends the episode as a plugin error.
+fn ok<T>(r: RResult<T, api::PluginError>, what: &str) -> Result<T, EpisodeError> {
+    r.into_result()
+        .map_err(|e| EpisodeError::new(ErrorKind::Plugin, format!("{what}: {e}")))
+}
+
+fn contract(what: &str, problems: &[String]) -> EpisodeError {
+    EpisodeError::new(
+        ErrorKind::Contract,
+        format!("{what} breaks the plugin contract: {}", problems.join("; ")),
+    )
 }
 
 /// Runs one episode. `comps` is `None` when the components could not be built (the
@@ -118,15 +130,32 @@ pub fn run(
         &inp.ctx.renderer,
         inp.detector,
         inp.agent.clone(),
-        inp.spec,
+        inp.spec.start(),
         inp.goal,
         inp.seed,
     );
-    let error = match comps {
-        None => Some("components could not be built".to_string()),
+    let mut error = match comps {
+        None => Some(EpisodeError::new(
+            ErrorKind::Plugin,
+            "components could not be built",
+        )),
         Some(c) => drive(inp, c, &mut sim, trace).err(),
     };
-    let r = sim.result();
+    // An episode the ground truth cannot score still gets a record: a failure,
+    // with what the agent did, and the reason.
+    let r = sim.result().unwrap_or_else(|e| {
+        error.get_or_insert(EpisodeError::new(ErrorKind::Simulator, e.to_string()));
+        EpisodeResult {
+            steps: sim.step_count(),
+            called_stop: false,
+            path_length: sim.path_length(),
+            collisions: sim.collisions(),
+            final_distance: None,
+            success: false,
+            spl: 0.0,
+            dts: None,
+        }
+    });
     let rec = EpisodeRecord {
         baseline: inp.baseline.name.clone(),
         episode: inp.spec.id.clone(),
@@ -157,7 +186,7 @@ fn drive(
     c: &mut Components,
     sim: &mut SimEpisode<'_>,
     mut trace: Option<&mut Trace>,
-) -> Result<(), String> {
+) -> Result<(), EpisodeError> {
     let info = ffi_bridge::episode_info(
         inp.classes,
         inp.goal,
@@ -199,7 +228,7 @@ fn drive(
         let o = ffi_bridge::observation(&obs, &mut dets);
         ok(c.mapper.update(&o), "mapper update")?;
         let map = ok(c.mapper.map(), "mapper map")?;
-        check_map(&map, &mut shape, inp.class_names.len())?;
+        check_map(&map, &mut shape, inp.class_names.len(), step)?;
         let agent = api::AgentState {
             pose,
             step,
@@ -215,6 +244,10 @@ fn drive(
         for _attempt in 0..3 {
             if let Some(why) = reason.take() {
                 let frontiers = ok(c.exploration.propose(&map, &agent), "exploration propose")?;
+                let problems = frontier_problems(&map, &frontiers);
+                if !problems.is_empty() {
+                    return Err(contract("exploration propose", &problems));
+                }
                 // The script reads the mapper's map in place, for this call only.
                 let d = MapSnapshot::scoped(
                     map.width,
@@ -238,7 +271,7 @@ fn drive(
                         inp.policy.decide(state)
                     },
                 )
-                .map_err(|e| e.to_string())?;
+                .map_err(|e| EpisodeError::new(ErrorKind::Script, e.to_string()))?;
                 let next = match &d {
                     Decision::Stop => None,
                     Decision::LookAround => None,
@@ -253,10 +286,13 @@ fn drive(
                     }),
                     Decision::Explore { frontier } => {
                         let f = frontiers.get(*frontier).copied().ok_or_else(|| {
-                            format!(
-                                "{}: explore(frontier) got frontier {frontier}, but only {} were proposed",
-                                inp.policy.path.display(),
-                                frontiers.len()
+                            EpisodeError::new(
+                                ErrorKind::Script,
+                                format!(
+                                    "{}: explore(frontier) got frontier {frontier}, but only {} were proposed",
+                                    inp.policy.path.display(),
+                                    frontiers.len()
+                                ),
                             )
                         })?;
                         Some(Current {
@@ -317,6 +353,9 @@ fn drive(
             current = None;
         }
         last_action = action;
+        if let Some(t) = trace.as_deref_mut() {
+            t.actions.push(action);
+        }
         collided = sim.act(ffi_bridge::to_sim_action(action));
     }
     if let Some(t) = trace {
@@ -340,13 +379,16 @@ fn drive(
     Ok(())
 }
 
-/// The map contract's structure (`runtime::contract`), every step, plus enough
-/// semantic channels for the class list.
+/// The map contract (`runtime::contract`) every step: the structure in full, plus
+/// enough semantic channels for the class list, plus the values of a rotating
+/// sample of cells ([`sampled_value_problems`]): a scan of every value would cost
+/// as much as the mapper's update, and a mapper that writes NaN keeps doing so.
 fn check_map(
     map: &api::MapView<'_>,
     shape: &mut Option<MapShape>,
     classes: usize,
-) -> Result<(), String> {
+    step: u32,
+) -> Result<(), EpisodeError> {
     let mut problems = structure_problems(map, shape.as_ref());
     if (map.channels as usize) < classes {
         problems.push(format!(
@@ -354,8 +396,11 @@ fn check_map(
             map.channels
         ));
     }
+    if problems.is_empty() {
+        problems = sampled_value_problems(map, step);
+    }
     if !problems.is_empty() {
-        return Err(format!("mapper map: {}", problems.join("; ")));
+        return Err(contract("mapper map", &problems));
     }
     shape.get_or_insert_with(|| MapShape::of(map));
     Ok(())

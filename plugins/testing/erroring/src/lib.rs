@@ -8,6 +8,8 @@
 //!   the explored map.
 //! * `shifting_mapper` — a valid map whose width changes at step
 //!   [`SHIFT_STEP`] (shapes must stay fixed within an episode).
+//! * `nan_mapper` — a map of the right shape whose semantic channels hold one NaN
+//!   (at index [`NAN_INDEX`]) from the first step: a value bug, not a shape bug.
 //! * `bad_frontiers` — proposes a frontier with a NaN distance and one whose target
 //!   lies outside the map.
 //!
@@ -25,6 +27,8 @@ use serde::{Deserialize, Serialize};
 pub const ERROR_STEP: u32 = 2;
 /// The step from which `shifting_mapper` reports a wider map.
 pub const SHIFT_STEP: u32 = 5;
+/// The semantic value `nan_mapper` sets to NaN.
+pub const NAN_INDEX: usize = 1000;
 
 #[derive(Debug, Clone, Default, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
@@ -124,6 +128,38 @@ impl Mapper for MalformedMapper {
         b.obstacle.pop();
         b.semantic.truncate((SIDE * SIDE) as usize);
         b.explored[7] = f32::NAN;
+        self.0 = b;
+        Ok(())
+    }
+    fn update(&mut self, _: &Observation<'_>) -> Result<(), PluginError> {
+        Ok(())
+    }
+    fn map(&self) -> MapView<'_> {
+        self.0.view()
+    }
+}
+
+pub struct NanMapper(Buffers);
+
+impl Component for NanMapper {
+    type Params = NoParams;
+    const NAME: &'static str = "nan_mapper";
+    const DESCRIPTION: &'static str = "test fixture: a well-shaped map with a NaN semantic value";
+    fn new(_: NoParams) -> Result<Self, PluginError> {
+        Ok(NanMapper(Buffers::new(SIDE, SIDE, 0)))
+    }
+}
+
+impl Mapper for NanMapper {
+    fn reset(&mut self, episode: &EpisodeInfo) -> Result<(), PluginError> {
+        let mut b = Buffers::new(SIDE, SIDE, episode.classes.len() as u32);
+        // The lower half explored: frontiers along the middle, so that an episode
+        // goes on long enough for the runtime's sampled check to reach the NaN.
+        let half = b.explored.len() / 2;
+        b.explored[..half].iter_mut().for_each(|v| *v = 1.0);
+        if let Some(v) = b.semantic.get_mut(NAN_INDEX) {
+            *v = f32::NAN;
+        }
         self.0 = b;
         Ok(())
     }
@@ -246,7 +282,7 @@ impl ExplorationPolicy for BadFrontiers {
 
 export_plugin! {
     description: "Test fixture: components that return errors or malformed maps",
-    mappers: [ErroringMapper, MalformedMapper, ShiftingMapper],
+    mappers: [ErroringMapper, MalformedMapper, NanMapper, ShiftingMapper],
     explorations: [BadFrontiers],
     planners: [ErroringPlanner],
 }
