@@ -3,9 +3,10 @@
 //!
 //! Inputs come from the simulator: a training-house episode of the "nearest
 //! frontier" baseline (`scripts/experiments/exploration.rhai`) is driven for
-//! [`DRIVE_STEPS`] steps — render, detect, `semantic_mapper`, `frontier`, the
-//! detected-or-nearest-frontier decision, `fmm_planner`, act — which leaves a real
-//! 480×480 map, agent pose and last 160×120 frame. Then, per call:
+//! [`DRIVE_STEPS`] steps by the runtime's own episode loop — render, detect,
+//! `semantic_mapper`, `frontier`, the baseline's goal script, `fmm_planner`, act —
+//! which leaves a real 480×480 map, agent pose and last 160×120 frame. Then, per
+//! call:
 //!
 //! * `update`: `semantic_mapper` on the last frame (depth projection, height
 //!   binning, ray fill, semantic votes);
@@ -16,8 +17,9 @@
 //! Each is measured twice: `static` calls the plugin type linked as an rlib,
 //! `dynamic` calls the same component built by `cargo build --release` and loaded
 //! from `target/release/*.so` through `Registry` (abi_stable trait object, guarded
-//! by `catch_unwind`). Both instances are driven through the same episode with the
-//! same observations, so they hold identical state; the maps are checked equal.
+//! by `catch_unwind`). Both mappers have seen the same frames (the static one by a
+//! replay of the episode's actions), so they hold identical state; the maps are
+//! checked equal.
 //! Repeated calls do the same work: the mapper keeps the maximum over frames, so
 //! re-applying the last frame changes nothing, and the planner and the frontier
 //! policy recompute from the map each call.
@@ -37,11 +39,12 @@ use std::time::Instant;
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use navlab::plugins::Registry;
-use navlab::runtime::ffi_bridge::episode_info;
+use navlab::runtime::episode::{self, Components, EpisodeInputs, Trace};
+use navlab::runtime::ffi_bridge::{episode_info, to_sim_action};
 use navlab::runtime::run::{episode_seed, prepare, Prepared, RunOptions};
-use navlab::sim::agent::{Action, AgentConfig};
-use navlab::sim::episode::SimEpisode;
+use navlab::sim::agent::AgentConfig;
 use navlab::sim::CameraConfig;
+use navlab::world::episode::SimEpisode;
 use navlab_plugin_api::abi_stable::std_types::{RSlice, RVec};
 use navlab_plugin_api::{
     self as api, Component, ExplorationBox, ExplorationPolicy, MapView, Mapper, MapperBox, Planner,
@@ -54,8 +57,6 @@ use semantic_mapper::SemanticMapper;
 
 /// Steps driven before measuring.
 const DRIVE_STEPS: u32 = 150;
-/// Steps between decisions (the experiments' default `decide_every`).
-const DECIDE_EVERY: u32 = 25;
 
 /// An observation owned by the bench (the simulator's borrows its frame).
 struct OwnedObs {
@@ -134,7 +135,7 @@ fn library_dir() -> PathBuf {
     deps.parent().expect("target/release").to_path_buf()
 }
 
-fn copy_obs(o: &navlab::sim::episode::Observation<'_>) -> OwnedObs {
+fn copy_obs(o: &navlab::world::episode::Observation<'_>) -> OwnedObs {
     OwnedObs {
         width: o.frame.width as u32,
         height: o.frame.height as u32,
@@ -181,17 +182,50 @@ fn same_map(a: &MapView<'_>, b: &MapView<'_>) -> bool {
         && a.semantic.as_slice() == b.semantic.as_slice()
 }
 
-/// Drives one episode for [`DRIVE_STEPS`] steps with both component sets; `None`
-/// if it ended earlier (the agent stopped at its goal).
+/// Drives one episode of the baseline for [`DRIVE_STEPS`] steps through the
+/// runtime's own episode loop (`runtime::episode::run`, the goal script included)
+/// with the loaded components, then replays its actions in a fresh simulator
+/// episode into the statically linked mapper, so that both mappers have seen the
+/// same frames. Exploration and planner are built fresh on both sides (no
+/// blacklist, no collision marks), so both sides hold identical state. `None` if
+/// the episode ended earlier (the agent stopped at its goal).
 fn drive(prep: &Prepared, reg: &Registry, e: &navlab::episodes::EpisodeSpec) -> Option<Fixture> {
     let b = &prep.exp.baselines[0];
+    let seed = episode_seed(prep.seed, &e.id);
+    let goal = prep.goal_class(e);
+    let ctx = &prep.contexts[&e.scene];
     let info = episode_info(
         &prep.lib.classes,
-        prep.goal_class(e),
-        prep.contexts[&e.scene].renderer.camera(),
+        goal,
+        ctx.renderer.camera(),
         &prep.opts.agent,
-        episode_seed(prep.seed, &e.id),
+        seed,
     );
+    let agent_cfg = AgentConfig {
+        max_steps: DRIVE_STEPS,
+        ..prep.opts.agent.clone()
+    };
+    let inputs = EpisodeInputs {
+        ctx,
+        classes: &prep.lib.classes,
+        class_names: &prep.class_names,
+        detector: &prep.detector,
+        agent: &agent_cfg,
+        spec: e,
+        goal,
+        baseline: b,
+        policy: &prep.policies[0],
+        seed,
+    };
+    let mut comps = Components::build(reg, b).expect("the baseline's components");
+    let mut trace = Trace::default();
+    let (rec, errored) = episode::run(&inputs, Some(&mut comps), Some(&mut trace));
+    assert!(!errored, "{}: {:?}", e.id, rec.error);
+    if rec.steps < DRIVE_STEPS {
+        eprintln!("{}: ended before {DRIVE_STEPS} steps, next episode", e.id);
+        return None;
+    }
+
     let mut s = Static {
         mapper: SemanticMapper::new(Default::default()).unwrap(),
         exploration: FrontierExploration::new(Default::default()).unwrap(),
@@ -204,7 +238,7 @@ fn drive(prep: &Prepared, reg: &Registry, e: &navlab::episodes::EpisodeSpec) -> 
         .unwrap(),
     };
     let mut d = Dynamic {
-        mapper: reg.mapper(&b.mapper.name, &b.mapper.params).unwrap(),
+        mapper: comps.mapper,
         exploration: reg
             .exploration(&b.exploration.name, &b.exploration.params)
             .unwrap(),
@@ -213,108 +247,39 @@ fn drive(prep: &Prepared, reg: &Registry, e: &navlab::episodes::EpisodeSpec) -> 
     s.mapper.reset(&info).unwrap();
     s.exploration.reset(&info).unwrap();
     s.planner.reset(&info).unwrap();
-    ok(d.mapper.reset(&info));
     ok(d.exploration.reset(&info));
     ok(d.planner.reset(&info));
 
     let mut sim = SimEpisode::new(
-        &prep.contexts[&e.scene].scene,
-        &prep.contexts[&e.scene].renderer,
+        &ctx.scene,
+        &ctx.renderer,
         &prep.detector,
-        prep.opts.agent.clone(),
-        e,
-        prep.goal_class(e),
-        episode_seed(prep.seed, &e.id),
+        agent_cfg.clone(),
+        e.start(),
+        goal,
+        seed,
     );
-    let mut goal: Option<(api::Goal, Option<api::Frontier>, u32)> = None;
     let mut collided = false;
-    let mut last_action = api::Action::TurnLeft;
-    loop {
-        if sim.is_done() {
-            eprintln!("{}: ended before {DRIVE_STEPS} steps, next episode", e.id);
-            return None;
-        }
+    for &a in &trace.actions {
         let obs = copy_obs(&sim.observe());
-        let o = obs.view();
-        s.mapper.update(&o).unwrap();
-        ok(d.mapper.update(&o));
-        let agent = api::AgentState {
-            pose: obs.pose,
-            step: obs.step,
-            collided,
-            last_action,
-        };
-        if obs.step == DRIVE_STEPS {
-            return fixture(e, obs, agent, s, d, &prep.class_names);
-        }
-        let map = s.mapper.map();
-        let dmap = ok(d.mapper.map());
-        let mut decide = goal.as_ref().is_none_or(|g| obs.step >= g.2 + DECIDE_EVERY);
-        let mut action = api::Action::TurnLeft;
-        for _ in 0..3 {
-            if decide {
-                decide = false;
-                // detected_or_frontier: the goal once mapped, else the nearest frontier.
-                let fs = s.exploration.propose(&map, &agent).unwrap();
-                let dfs = ok(d.exploration.propose(&dmap, &agent));
-                assert_eq!(fs, dfs, "static and dynamic frontiers differ");
-                let target = cells_of(&map, obs.goal_class as u32);
-                goal = if !target.is_empty() {
-                    Some((
-                        api::Goal {
-                            cells: target.into(),
-                            stop_on_arrival: true,
-                        },
-                        None,
-                        obs.step,
-                    ))
-                } else {
-                    fs.first().map(|f| {
-                        (
-                            api::Goal {
-                                cells: vec![f.target].into(),
-                                stop_on_arrival: false,
-                            },
-                            Some(*f),
-                            obs.step,
-                        )
-                    })
-                };
-            }
-            let Some((g, f, _)) = &goal else { break };
-            let p = s.planner.plan(&map, &agent, g).unwrap();
-            let dp = ok(d.planner.plan(&dmap, &agent, g));
-            assert_eq!(p, dp, "static and dynamic plans differ");
-            match p.status {
-                api::PlanStatus::Planning => {
-                    action = p.action;
-                    break;
-                }
-                api::PlanStatus::Reached if g.stop_on_arrival => {
-                    action = api::Action::Stop;
-                    break;
-                }
-                api::PlanStatus::Reached => decide = true,
-                api::PlanStatus::Unreachable => {
-                    if let Some(f) = f {
-                        s.exploration.reject(f);
-                        ok(d.exploration.reject(f));
-                    }
-                    decide = true;
-                }
-            }
-        }
-        if decide {
-            goal = None;
-        }
-        last_action = action;
-        collided = sim.act(match action {
-            api::Action::Stop => Action::Stop,
-            api::Action::MoveForward => Action::MoveForward,
-            api::Action::TurnLeft => Action::TurnLeft,
-            api::Action::TurnRight => Action::TurnRight,
-        });
+        s.mapper.update(&obs.view()).unwrap();
+        collided = sim.act(to_sim_action(a));
     }
+    // The frame at DRIVE_STEPS, which neither side has seen yet.
+    let obs = copy_obs(&sim.observe());
+    s.mapper.update(&obs.view()).unwrap();
+    ok(d.mapper.update(&obs.view()));
+    let agent = api::AgentState {
+        pose: obs.pose,
+        step: obs.step,
+        collided,
+        last_action: trace
+            .actions
+            .last()
+            .copied()
+            .unwrap_or(api::Action::TurnLeft),
+    };
+    fixture(e, obs, agent, s, d, &prep.class_names)
 }
 
 fn fixture(
