@@ -1,0 +1,292 @@
+use std::path::{Path, PathBuf};
+
+use super::*;
+use crate::scene::house::RoomKind;
+use crate::scene::stats::HouseStats;
+
+/// Seeds of the checked-in houses: `generate_houses(TRAIN_SEED, 8, Split::Train,
+/// "train", ..)` and `generate_houses(TEST_SEED, 2, Split::Test, "test", ..)`.
+const TRAIN_SEED: u64 = 1;
+const TEST_SEED: u64 = 2;
+const CHECKED_IN: [(Split, &str, u64, usize); 2] = [
+    (Split::Train, "train", TRAIN_SEED, 8),
+    (Split::Test, "test", TEST_SEED, 2),
+];
+
+struct Data {
+    classes: ClassTable,
+    affinity: AffinityTable,
+    rooms: RoomsConfig,
+}
+
+fn scenes() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../scenes")
+}
+
+fn data() -> Data {
+    let dir = scenes();
+    let classes = ClassTable::load(&dir.join("classes.toml")).unwrap();
+    let affinity = AffinityTable::load(&dir.join("affinity.toml"), &classes).unwrap();
+    let rooms = RoomsConfig::load(&dir.join("rooms.toml"), &classes).unwrap();
+    Data {
+        classes,
+        affinity,
+        rooms,
+    }
+}
+
+fn generate(d: &Data, seed: u64) -> House {
+    generate_house("g", Split::Other, seed, &d.classes, &d.affinity, &d.rooms)
+        .unwrap_or_else(|e| panic!("{e}"))
+}
+
+/// What every generated house must satisfy beyond `validate`.
+fn check_generated(h: &House, d: &Data) {
+    let n = h.rooms.len();
+    assert!((8..=12).contains(&n), "{}: {n} rooms", h.name);
+    let count = |k: RoomKind| h.rooms.iter().filter(|r| r.kind == k).count();
+    assert_eq!(count(RoomKind::Kitchen), 1);
+    assert_eq!(count(RoomKind::DiningRoom), 1);
+    assert_eq!(count(RoomKind::LivingRoom), 1);
+    assert!((2..=3).contains(&count(RoomKind::Bedroom)));
+    assert!(count(RoomKind::Bathroom) >= 1);
+    assert!(count(RoomKind::Study) >= 1);
+    assert!(count(RoomKind::Hallway) >= 1);
+    let solids = Solids::build(h, &d.classes);
+    let trav = Traversability::build(h, &solids);
+    let stats = HouseStats::of(h, &d.classes, &trav);
+    assert!(
+        (100.0..=200.0).contains(&stats.total_area),
+        "{}: {} m²",
+        h.name,
+        stats.total_area
+    );
+    for big in d.classes.in_group(Group::Big) {
+        assert!(
+            stats.count(d.classes.name(big)) >= 1,
+            "{}: no {}",
+            h.name,
+            d.classes.name(big)
+        );
+    }
+    for small in d.classes.in_group(Group::Small) {
+        let c = stats.count(d.classes.name(small));
+        assert!(
+            (3..=6).contains(&c),
+            "{}: {c} {}",
+            h.name,
+            d.classes.name(small)
+        );
+    }
+    // Small objects stand on receptacles their affinity row lists.
+    for o in &h.objects {
+        let c = d.classes.id(&o.class).unwrap();
+        if d.classes.group(c) != Group::Small {
+            continue;
+        }
+        let rec = &h.objects[h.object_index(o.on.as_deref().unwrap()).unwrap()];
+        let rc = d.classes.id(&rec.class).unwrap();
+        assert!(
+            d.affinity.receptacles(c).iter().any(|&(r, _)| r == rc),
+            "{} on {}",
+            o.id,
+            rec.id
+        );
+    }
+    // Every room edge is covered by walls: the exterior is closed.
+    for r in &h.rooms {
+        for i in 0..4 {
+            let (a, b) = (r.outline[i], r.outline[(i + 1) % 4]);
+            let mid = [(a[0] + b[0]) / 2.0, (a[1] + b[1]) / 2.0];
+            for t in [0.05, 0.5, 0.95] {
+                let p = [a[0] + (b[0] - a[0]) * t, a[1] + (b[1] - a[1]) * t];
+                let covered = h.walls.iter().any(|w| {
+                    (w.from[0] == w.to[0]
+                        && w.from[0] == p[0]
+                        && p[1] >= w.from[1].min(w.to[1])
+                        && p[1] <= w.from[1].max(w.to[1]))
+                        || (w.from[1] == w.to[1]
+                            && w.from[1] == p[1]
+                            && p[0] >= w.from[0].min(w.to[0])
+                            && p[0] <= w.from[0].max(w.to[0]))
+                });
+                assert!(
+                    covered,
+                    "{}: edge of {} near {mid:?} has no wall",
+                    h.name, r.id
+                );
+            }
+        }
+    }
+    validate(h, &d.classes, &solids, &trav).unwrap_or_else(|issues| {
+        panic!(
+            "{}: {}",
+            h.name,
+            issues
+                .iter()
+                .map(|i| i.to_string())
+                .collect::<Vec<_>>()
+                .join("\n")
+        )
+    });
+}
+
+#[test]
+fn rooms_config_loads() {
+    let d = data();
+    assert_eq!(d.rooms.rooms.len(), 7);
+    assert_eq!(d.rooms.house.rooms, [8, 12]);
+}
+
+#[test]
+fn generated_houses_meet_the_bounds() {
+    let d = data();
+    for seed in [3, 11, 12345] {
+        let h = generate(&d, seed);
+        check_generated(&h, &d);
+    }
+}
+
+#[test]
+fn generation_is_deterministic() {
+    let d = data();
+    let a = generate(&d, 77);
+    let b = generate(&d, 77);
+    assert_eq!(house_file_text(&a), house_file_text(&b));
+    assert_eq!(a.seed, Some(77));
+    let c = generate(&d, 78);
+    assert_ne!(a.to_toml(), c.to_toml());
+}
+
+#[test]
+fn batch_seeds_are_recorded_and_fit_toml() {
+    let d = data();
+    let hs = generate_houses(9, 2, Split::Test, "t", &d.classes, &d.affinity, &d.rooms).unwrap();
+    assert_eq!(hs[0].name, "t_00");
+    assert_eq!(hs[1].name, "t_01");
+    assert_eq!(hs[1].seed, Some(house_seed(9, 1)));
+    assert!(house_seed(u64::MAX, 3) <= i64::MAX as u64);
+    let e = generate_house(
+        "big",
+        Split::Other,
+        u64::MAX,
+        &d.classes,
+        &d.affinity,
+        &d.rooms,
+    )
+    .unwrap_err();
+    assert!(matches!(e, GenerateError::SeedTooLarge { .. }), "{e}");
+}
+
+#[test]
+fn a_config_that_cannot_work_is_an_error() {
+    let d = data();
+    let mut rooms = d.rooms.clone();
+    // No stoves or counters anywhere: fry pans have nowhere to go.
+    for spec in rooms.rooms.values_mut() {
+        spec.furniture
+            .retain(|f| f.class != "stove" && f.class != "kitchen_counter");
+    }
+    let e = generate_house("x", Split::Other, 1, &d.classes, &d.affinity, &rooms).unwrap_err();
+    assert!(e.to_string().contains("fry_pan"), "{e}");
+}
+
+fn config_error(text: &str) -> String {
+    let d = data();
+    RoomsConfig::parse(Path::new("rooms.toml"), text, &d.classes)
+        .unwrap_err()
+        .to_string()
+}
+
+#[test]
+fn config_errors_name_the_field() {
+    let good = std::fs::read_to_string(scenes().join("rooms.toml")).unwrap();
+    let e = config_error(&good.replace(r#"class = "couch""#, r#"class = "sofa""#));
+    assert!(
+        e.contains("room.living_room.furniture")
+            && e.contains("`sofa`")
+            && e.contains("known classes"),
+        "{e}"
+    );
+    let e = config_error(&good.replace("[room.study]", "[room.office]"));
+    assert!(
+        e.contains("`[room.office]`") && e.contains("known types"),
+        "{e}"
+    );
+    let e = config_error(&good.replace(r#"place = "front", of = "couch""#, r#"place = "front""#));
+    assert!(e.contains("coffee_table") && e.contains("needs `of"), "{e}");
+    let e = config_error(&good.replace(r#"of = "tv_stand""#, r#"of = "bookshelf""#));
+    assert!(e.contains("listed earlier"), "{e}");
+    let e = config_error(&good.replace("stack_prob = 0.5", "stack_prob = 1.5"));
+    assert!(e.contains("house.stack_prob"), "{e}");
+    let e = config_error(&good.replace("door_clearance = 0.6", "door_clearence = 0.6"));
+    assert!(
+        e.starts_with("rooms.toml:") && e.contains("door_clearence"),
+        "{e}"
+    );
+    let e = config_error(&good.replace(
+        r#"{ class = "toilet", place = "wall" },"#,
+        r#"{ class = "mug", place = "wall" },"#,
+    ));
+    assert!(e.contains("small goal classes"), "{e}");
+}
+
+/// Every checked-in house loads, passes `validate` and the generator's own bounds,
+/// and is exactly what its recorded seed regenerates.
+#[test]
+fn checked_in_houses_are_valid_and_reproducible() {
+    let d = data();
+    for (split, dir, seed, count) in CHECKED_IN {
+        let mut names: Vec<String> = std::fs::read_dir(scenes().join(dir))
+            .unwrap()
+            .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+            .filter(|n| n.ends_with(".toml"))
+            .collect();
+        names.sort();
+        let expected: Vec<String> = (0..count).map(|i| format!("{dir}_{i:02}.toml")).collect();
+        assert_eq!(names, expected, "scenes/{dir}");
+        for (i, file) in expected.iter().enumerate() {
+            let path = scenes().join(dir).join(file);
+            let text = std::fs::read_to_string(&path).unwrap();
+            let house = House::load(&path, &d.classes).unwrap_or_else(|e| panic!("{e}"));
+            assert_eq!(house.split, split);
+            assert_eq!(house.seed, Some(house_seed(seed, i)), "{file}");
+            check_generated(&house, &d);
+            let again = generate_house(
+                &house.name,
+                split,
+                house.seed.unwrap(),
+                &d.classes,
+                &d.affinity,
+                &d.rooms,
+            )
+            .unwrap();
+            assert!(
+                house_file_text(&again) == text,
+                "{file} differs from what its seed generates; rerun `regenerate_checked_in_houses`"
+            );
+        }
+    }
+}
+
+/// Rewrites `scenes/train` and `scenes/test` from the fixed seeds:
+/// `cargo test -p navlab --lib regenerate_checked_in_houses -- --ignored`.
+#[test]
+#[ignore = "writes scenes/train and scenes/test"]
+fn regenerate_checked_in_houses() {
+    let d = data();
+    let mut all = Vec::new();
+    for (split, dir, seed, count) in CHECKED_IN {
+        let out = scenes().join(dir);
+        std::fs::create_dir_all(&out).unwrap();
+        let houses =
+            generate_houses(seed, count, split, dir, &d.classes, &d.affinity, &d.rooms).unwrap();
+        for h in houses {
+            std::fs::write(out.join(format!("{}.toml", h.name)), house_file_text(&h)).unwrap();
+            let solids = Solids::build(&h, &d.classes);
+            let trav = Traversability::build(&h, &solids);
+            all.push(HouseStats::of(&h, &d.classes, &trav));
+        }
+    }
+    println!("{}", HouseStats::markdown_table(&all, &d.classes));
+}
