@@ -6,6 +6,8 @@
 //! * [`house`] — the house file format ([`House`]) and its loader.
 //! * [`solids`] — a house compiled into oriented boxes ([`Solid`]): what the renderer,
 //!   the traversability grid and validation all work on.
+//! * [`traversability`] — the 5 cm grid of cells where the agent's disc fits
+//!   ([`Traversability`]); `truth` builds goal distances on it.
 //! * [`error`] — [`SceneError`], every way a scene file can be wrong.
 //! * [`generate`] — the procedural house generator and its data, `scenes/rooms.toml`.
 //! * [`stats`] — per-house summaries (rooms, objects by group and class, areas).
@@ -19,6 +21,7 @@ pub mod house;
 pub mod library;
 pub mod solids;
 pub mod stats;
+pub mod traversability;
 pub mod validate;
 
 pub use affinity::AffinityTable;
@@ -28,4 +31,5 @@ pub use generate::{generate_house, generate_houses, GenerateError, RoomsConfig};
 pub use house::{Doorway, House, Object, Room, RoomKind, Split, Wall};
 pub use solids::{Solid, SolidKind, Solids};
 pub use stats::HouseStats;
+pub use traversability::Traversability;
 pub use validate::{validate, ValidationIssue};

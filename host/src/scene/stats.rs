@@ -6,7 +6,7 @@ use std::fmt;
 
 use super::classes::{ClassTable, Group};
 use super::house::{polygon_area, House, RoomKind, Split};
-use crate::truth::Traversability;
+use super::traversability::Traversability;
 
 #[derive(Debug, Clone, PartialEq)]
 pub struct HouseStats {

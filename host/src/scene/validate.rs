@@ -23,7 +23,7 @@ use std::fmt;
 use super::classes::{ClassTable, Group};
 use super::house::{point_in_polygon, House};
 use super::solids::{Solid, SolidKind, Solids};
-use crate::truth::{Traversability, AGENT_HEIGHT};
+use super::traversability::{Traversability, AGENT_HEIGHT};
 
 /// Penetrations (footprint or height) up to this many metres count as touching.
 pub const TOUCH_TOLERANCE: f64 = 1e-3;

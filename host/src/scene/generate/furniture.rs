@@ -18,7 +18,7 @@ use crate::scene::solids::{Solid, SolidKind, Solids};
 use crate::scene::validate::{
     nearest_reachable, overlap_depth, z_overlap, MIN_ISLAND_AREA, REACH_DISTANCE, TOUCH_TOLERANCE,
 };
-use crate::truth::Traversability;
+use crate::scene::traversability::Traversability;
 
 /// Times a room is furnished afresh before the attempt is given up.
 pub(super) const ROOM_TRIES: usize = 6;

@@ -58,7 +58,7 @@ use super::classes::{ClassTable, Group};
 use super::house::{Doorway, House, Room, Split, Wall};
 use super::solids::Solids;
 use super::validate::validate;
-use crate::truth::Traversability;
+use super::traversability::Traversability;
 pub use config::{FurnitureSpec, HouseParams, Place, RoomSpec, RoomsConfig, Zone};
 use doors::PlanDoor;
 use furniture::ROOM_TRIES;

@@ -16,7 +16,7 @@ use crate::scene::solids::{Solid, Solids};
 use crate::scene::validate::{
     footprint_within, nearest_reachable, overlap_depth, z_overlap, REACH_DISTANCE, TOUCH_TOLERANCE,
 };
-use crate::truth::Traversability;
+use crate::scene::traversability::Traversability;
 
 /// Candidate placements tried per small object.
 const SMALL_TRIES: usize = 80;

@@ -1,10 +1,15 @@
 //! The traversability grid: a cell is free when its centre is inside the house and the
 //! agent's disc (radius [`AGENT_RADIUS`]) centred there touches no solid that reaches
 //! below the agent's height.
+//!
+//! Pure house geometry, so it lives with the house: validation and the generator need
+//! it, and `truth` (goal distances, metrics) builds on it — the dependency runs
+//! truth → scene only. `truth` re-exports it for its callers.
 
 use nav_common::GridGeom;
 
-use crate::scene::{house::point_in_polygon, House, Solids};
+use super::house::{point_in_polygon, House};
+use super::solids::Solids;
 
 /// Agent radius, metres (SemExp / habitat ObjectNav).
 pub const AGENT_RADIUS: f64 = 0.18;
