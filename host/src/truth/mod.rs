@@ -9,6 +9,6 @@
 pub mod goals;
 pub mod metrics;
 
+pub use crate::scene::traversability::{Traversability, AGENT_HEIGHT, AGENT_RADIUS, GRID_RES};
 pub use goals::{ClassGoal, GoalDistances, InstanceGoal, REACH_DISTANCE, SUCCESS_DISTANCE};
 pub use metrics::{measure, measure_with, EpisodeOutcome, Measures, MetricsError};
-pub use crate::scene::traversability::{Traversability, AGENT_HEIGHT, AGENT_RADIUS, GRID_RES};

@@ -15,10 +15,10 @@ use super::Gen;
 use crate::scene::classes::ClassId;
 use crate::scene::house::{House, Object, Room, Split, Wall};
 use crate::scene::solids::{Solid, SolidKind, Solids};
+use crate::scene::traversability::Traversability;
 use crate::scene::validate::{
     nearest_reachable, overlap_depth, z_overlap, MIN_ISLAND_AREA, REACH_DISTANCE, TOUCH_TOLERANCE,
 };
-use crate::scene::traversability::Traversability;
 
 /// Times a room is furnished afresh before the attempt is given up.
 pub(super) const ROOM_TRIES: usize = 6;

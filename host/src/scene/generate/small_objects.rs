@@ -13,10 +13,10 @@ use super::Gen;
 use crate::scene::classes::{ClassId, Group};
 use crate::scene::house::{House, Object};
 use crate::scene::solids::{Solid, Solids};
+use crate::scene::traversability::Traversability;
 use crate::scene::validate::{
     footprint_within, nearest_reachable, overlap_depth, z_overlap, REACH_DISTANCE, TOUCH_TOLERANCE,
 };
-use crate::scene::traversability::Traversability;
 
 /// Candidate placements tried per small object.
 const SMALL_TRIES: usize = 80;
