@@ -1,10 +1,13 @@
 //! Bad scene input, one case each: every error names the file and the line/column,
-//! the object id or the field, and what was expected (issue 2, "Bad input").
+//! the object id or the field, and what was expected (issue 2, "Bad input"); and
+//! input too large to load, refused before any grid is allocated (issue 8).
 
 use std::path::{Path, PathBuf};
 
 use navlab::scene::library::LoadedScene;
-use navlab::scene::{ClassTable, House};
+use navlab::scene::limits::{MAX_HOUSE_EXTENT, MAX_OBJECTS};
+use navlab::scene::validate::MAX_LISTED_ISSUES;
+use navlab::scene::{validate, validate_file, ClassTable, House, Solids, Traversability};
 use navlab::sim::camera::CameraConfig;
 
 fn root() -> PathBuf {
@@ -89,6 +92,124 @@ fn unreachable_goal_is_named() {
         e.contains("chair_0") || e.contains("living_0") || e.contains("kitchen_0"),
         "{e}"
     );
+}
+
+const LIVING_OUTLINE: &str = "outline = [[4.0, 0.0], [8.0, 0.0], [8.0, 4.0], [4.0, 4.0]]";
+
+/// The fixture with the living room stretched to `side` metres east and north.
+fn stretched(side: f64) -> String {
+    fixture().replace(
+        LIVING_OUTLINE,
+        &format!(
+            "outline = [[4.0, 0.0], [{side:.1}, 0.0], [{side:.1}, {side:.1}], [4.0, {side:.1}]]"
+        ),
+    )
+}
+
+#[test]
+fn a_10_km_house_is_refused_before_any_grid_is_allocated() {
+    // `House::parse` refuses it: nothing (solids, grids) is built from a house that
+    // does not parse. Its 5 cm grid would be 4·10¹⁰ cells; 1 km used to take 3.8 GB.
+    for side in [10_000.0, 1_000.0] {
+        let e = House::parse(Path::new("edited.toml"), &stretched(side), &classes())
+            .unwrap_err()
+            .to_string();
+        assert!(e.starts_with("edited.toml: "), "{e}");
+        // The west wall's outer face is at x = -0.05.
+        assert!(
+            e.contains(&format!("spans {:.2} m along x", side + 0.05))
+                && e.contains("from wall 0 `from` at x = -0.05")
+                && e.contains(&format!(
+                    "to room `living_0` outline point 1 at x = {side:.2}"
+                ))
+                && e.contains("limit of 40 m per side")
+                && e.contains("MAX_HOUSE_EXTENT"),
+            "{e}"
+        );
+    }
+}
+
+#[test]
+fn a_38_m_house_is_within_the_extent_limit() {
+    // A later issue wants a 38 m house; the limit must not stand in its way.
+    assert!(MAX_HOUSE_EXTENT >= 38.0);
+    let house = House::parse(Path::new("edited.toml"), &stretched(38.0), &classes()).unwrap();
+    house.check_limits(Path::new("edited.toml")).unwrap();
+}
+
+#[test]
+fn a_far_away_object_counts_towards_the_extent() {
+    // The grids cover every solid, not only the rooms.
+    let e = error_of(|t| {
+        t.replace(
+            "position = [6.5, 2.5, 0.0]",
+            "position = [6.5, 5000.0, 0.0]",
+        )
+    });
+    assert!(
+        e.contains("along y") && e.contains("object `chair_0`") && e.contains("MAX_HOUSE_EXTENT"),
+        "{e}"
+    );
+}
+
+/// `n` cabinets appended to the fixture, all at the same spot of the living room.
+fn with_cabinets(n: usize) -> String {
+    let mut text = fixture();
+    for k in 0..n {
+        text.push_str(&format!(
+            "\n[[object]]\nid = \"cabinet_{k}\"\nclass = \"cabinet\"\nsize = [0.5, 0.4, 0.8]\nposition = [5.0, 1.0, 0.0]\n"
+        ));
+    }
+    text
+}
+
+#[test]
+fn too_many_objects_are_refused_with_the_limit_named() {
+    // 3 objects in the fixture: one over the limit.
+    let e = House::parse(
+        Path::new("edited.toml"),
+        &with_cabinets(MAX_OBJECTS - 2),
+        &classes(),
+    )
+    .unwrap_err()
+    .to_string();
+    assert!(
+        e.starts_with("edited.toml: ")
+            && e.contains(&format!("{} `[[object]]` tables", MAX_OBJECTS + 1))
+            && e.contains(&format!("limit of {MAX_OBJECTS}"))
+            && e.contains("MAX_OBJECTS"),
+        "{e}"
+    );
+}
+
+#[test]
+fn overlapping_objects_report_the_first_problems_and_count_the_rest() {
+    // As many objects as the limit allows, all on one spot: about two million
+    // overlapping pairs, which used to make a 151 MB message.
+    let c = classes();
+    let path = Path::new("edited.toml");
+    let house = House::parse(path, &with_cabinets(MAX_OBJECTS - 3), &c).unwrap();
+    let solids = Solids::build(&house, &c);
+    let trav = Traversability::build(&house, &solids);
+    let all = validate(&house, &c, &solids, &trav).unwrap_err().len();
+    assert!(all > 1_000_000, "{all}");
+    let e = validate_file(path, &house, &c, &solids, &trav)
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.starts_with("edited.toml: objects `cabinet_0` and `cabinet_1` overlap"),
+        "{}",
+        &e[..200]
+    );
+    assert_eq!(e.matches(" overlap (by ").count(), MAX_LISTED_ISSUES, "{e}");
+    assert!(
+        e.ends_with(&format!(
+            "… and {} more ({all} issues in all)",
+            all - MAX_LISTED_ISSUES
+        )),
+        "{e}"
+    );
+    assert!(e.len() < 2_000, "{} bytes", e.len());
 }
 
 #[test]

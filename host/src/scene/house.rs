@@ -10,6 +10,7 @@ use serde::{Deserialize, Serialize};
 
 use super::classes::{ClassId, ClassTable, Group};
 use super::error::{read, SceneError};
+use super::limits;
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
@@ -138,14 +139,16 @@ pub struct Object {
 
 impl House {
     /// Reads and parses a house file and checks what can be checked without geometry:
-    /// classes, ids, receptacles, finite numbers. Geometric checks (overlaps, bounds,
-    /// reachability) are in `scene::validate`.
+    /// the size limits of [`limits`] (before anything is compiled or allocated),
+    /// classes, ids, receptacles, finite numbers. Geometric checks (overlaps,
+    /// bounds, reachability) are in `scene::validate`.
     pub fn load(path: &Path, classes: &ClassTable) -> Result<Self, SceneError> {
         let text = read(path)?;
         Self::parse(path, &text, classes)
     }
 
     pub fn parse(path: &Path, text: &str, classes: &ClassTable) -> Result<Self, SceneError> {
+        limits::check_file_size(path, text)?;
         let house: House =
             toml::from_str(text).map_err(|e| SceneError::from_toml(path, text, e))?;
         house.check(path, classes)?;
@@ -168,7 +171,17 @@ impl House {
         self.objects.iter().position(|o| o.id == id)
     }
 
+    /// The counts and extent limits of [`limits`] alone, for a house built in code
+    /// rather than parsed (`House::parse` checks them already): call it before
+    /// building `Solids` or a grid of a house of unknown origin.
+    pub fn check_limits(&self, path: &Path) -> Result<(), SceneError> {
+        limits::check_counts(path, self)?;
+        limits::check_extent(path, self)
+    }
+
     fn check(&self, path: &Path, classes: &ClassTable) -> Result<(), SceneError> {
+        // Counts first, before any per-item check: a 100,000-object file stops here.
+        limits::check_counts(path, self)?;
         let bad = |what: String| SceneError::invalid(PathBuf::from(path), what);
         let positive = |v: f64| v.is_finite() && v > 0.0;
         if !positive(self.wall_height) || !positive(self.wall_thickness) {
@@ -268,7 +281,8 @@ impl House {
                 }
             }
         }
-        Ok(())
+        // Last: it needs the finite coordinates and sizes checked above.
+        limits::check_extent(path, self)
     }
 }
 

@@ -11,6 +11,8 @@
 //! * [`error`] — [`SceneError`], every way a scene file can be wrong.
 //! * [`generate`] — the procedural house generator and its data, `scenes/rooms.toml`.
 //! * [`stats`] — per-house summaries (rooms, objects by group and class, areas).
+//! * [`limits`] — how large a house may be (extent, counts), checked when it is
+//!   parsed, before any grid is allocated.
 //! * [`validate`] — geometric checks of a house (overlaps, bounds, reachability).
 
 pub mod affinity;
@@ -19,6 +21,7 @@ pub mod error;
 pub mod generate;
 pub mod house;
 pub mod library;
+pub mod limits;
 pub mod solids;
 pub mod stats;
 pub mod traversability;
@@ -32,4 +35,4 @@ pub use house::{Doorway, House, Object, Room, RoomKind, Split, Wall};
 pub use solids::{Solid, SolidKind, Solids};
 pub use stats::HouseStats;
 pub use traversability::Traversability;
-pub use validate::{validate, ValidationIssue};
+pub use validate::{describe_issues, validate, validate_file, ValidationIssue};

@@ -15,12 +15,17 @@
 //! * the free space falls apart: a free component other than the largest is larger
 //!   than [`MIN_ISLAND_AREA`].
 //!
+//! Error messages list the first [`MAX_LISTED_ISSUES`] issues and count the rest
+//! ([`describe_issues`], [`validate_file`]).
+//!
 //! The generator uses the same predicates ([`overlap_depth`], [`nearest_reachable`])
 //! while it places things, so what it produces and what this module accepts agree.
 
 use std::fmt;
+use std::path::Path;
 
 use super::classes::{ClassTable, Group};
+use super::error::SceneError;
 use super::house::{point_in_polygon, House};
 use super::solids::{Solid, SolidKind, Solids};
 use super::traversability::{Traversability, AGENT_HEIGHT};
@@ -269,6 +274,43 @@ pub fn validate(
     } else {
         Err(issues)
     }
+}
+
+/// At most this many validation issues are spelled out in an error message; the rest
+/// are counted. A house with 2,000 objects piled on one spot has two million
+/// overlapping pairs, and a message listing them all runs to 150 MB.
+pub const MAX_LISTED_ISSUES: usize = 10;
+
+/// The first [`MAX_LISTED_ISSUES`] issues, `; `-separated, then "… and N more" for
+/// the rest: what an error message about a house's issues says.
+pub fn describe_issues(issues: &[ValidationIssue]) -> String {
+    let mut text = issues
+        .iter()
+        .take(MAX_LISTED_ISSUES)
+        .map(|i| i.to_string())
+        .collect::<Vec<_>>()
+        .join("; ");
+    if issues.len() > MAX_LISTED_ISSUES {
+        text.push_str(&format!(
+            "; … and {} more ({} issues in all)",
+            issues.len() - MAX_LISTED_ISSUES,
+            issues.len()
+        ));
+    }
+    text
+}
+
+/// [`validate`], as the error a loader reports: the file's name and
+/// [`describe_issues`].
+pub fn validate_file(
+    path: &Path,
+    house: &House,
+    classes: &ClassTable,
+    solids: &Solids,
+    trav: &Traversability,
+) -> Result<(), SceneError> {
+    validate(house, classes, solids, trav)
+        .map_err(|issues| SceneError::invalid(path, describe_issues(&issues)))
 }
 
 /// Free components other than the largest that exceed [`MIN_ISLAND_AREA`].
@@ -712,6 +754,34 @@ mod tests {
         assert!(island.to_string().contains("is cut off"), "{island}");
         // Goals in the cut-off room are unreachable and reported as such, too.
         assert!(issues.len() >= 2, "{issues:?}");
+    }
+
+    #[test]
+    fn long_issue_lists_show_the_first_few_and_count_the_rest() {
+        let issue = |k: usize| ValidationIssue::OutsideHouse {
+            object: format!("plant_{k}"),
+            corner: [9.0, 2.0],
+        };
+        let few: Vec<ValidationIssue> = (0..2).map(issue).collect();
+        assert_eq!(
+            describe_issues(&few),
+            format!("{}; {}", few[0], few[1]),
+            "a short list is shown whole"
+        );
+        let many: Vec<ValidationIssue> = (0..MAX_LISTED_ISSUES + 5).map(issue).collect();
+        let text = describe_issues(&many);
+        assert_eq!(
+            text.matches("is outside the house").count(),
+            MAX_LISTED_ISSUES
+        );
+        assert!(
+            text.contains("`plant_9`") && !text.contains("`plant_10`"),
+            "{text}"
+        );
+        assert!(
+            text.ends_with("; … and 5 more (15 issues in all)"),
+            "{text}"
+        );
     }
 
     #[test]

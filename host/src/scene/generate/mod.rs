@@ -57,8 +57,8 @@ use super::affinity::AffinityTable;
 use super::classes::{ClassTable, Group};
 use super::house::{Doorway, House, Room, Split, Wall};
 use super::solids::Solids;
-use super::validate::validate;
 use super::traversability::Traversability;
+use super::validate::{describe_issues, validate};
 pub use config::{FurnitureSpec, HouseParams, Place, RoomSpec, RoomsConfig, Zone};
 use doors::PlanDoor;
 use furniture::ROOM_TRIES;
@@ -351,13 +351,8 @@ impl Gen<'_> {
             .map_err(|e| format!("the generated file does not load: {e}"))?;
         let solids = Solids::build(&house, self.classes);
         let trav = Traversability::build(&house, &solids);
-        validate(&house, self.classes, &solids, &trav).map_err(|issues| {
-            issues
-                .iter()
-                .map(|i| i.to_string())
-                .collect::<Vec<_>>()
-                .join("; ")
-        })?;
+        validate(&house, self.classes, &solids, &trav)
+            .map_err(|issues| describe_issues(&issues))?;
         Ok(house)
     }
 }
