@@ -95,6 +95,7 @@ fn unreachable_goal_is_named() {
 }
 
 const LIVING_OUTLINE: &str = "outline = [[4.0, 0.0], [8.0, 0.0], [8.0, 4.0], [4.0, 4.0]]";
+const KITCHEN_OUTLINE: &str = "outline = [[0.0, 0.0], [4.0, 0.0], [4.0, 4.0], [0.0, 4.0]]";
 
 /// The fixture with the living room stretched to `side` metres east and north.
 fn stretched(side: f64) -> String {
@@ -210,6 +211,33 @@ fn overlapping_objects_report_the_first_problems_and_count_the_rest() {
         "{e}"
     );
     assert!(e.len() < 2_000, "{} bytes", e.len());
+}
+
+#[test]
+fn a_self_intersecting_room_outline_is_refused() {
+    // A small crossing near a corner (its area is nearly the room's, and it used to
+    // load) and a figure-eight (its lobes cancel: it used to be "zero area").
+    let e = error_of(|t| {
+        t.replace(
+            KITCHEN_OUTLINE,
+            "outline = [[0.0, 0.0], [4.0, 0.0], [4.0, 4.0], [0.0, 4.0], [0.1, 4.1]]",
+        )
+    });
+    assert!(
+        e.starts_with("edited.toml: room `kitchen_0`'s outline crosses itself between edge 2 ([4.0, 4.0] → [0.0, 4.0]) and edge 4 ([0.1, 4.1] → [0.0, 0.0])"),
+        "{e}"
+    );
+    let e = error_of(|t| {
+        t.replace(
+            LIVING_OUTLINE,
+            "outline = [[4.0, 0.0], [8.0, 4.0], [8.0, 0.0], [4.0, 4.0]]",
+        )
+    });
+    assert!(
+        e.starts_with("edited.toml: room `living_0`'s outline crosses itself between edge 0 ")
+            && e.contains("and edge 2 "),
+        "{e}"
+    );
 }
 
 #[test]

@@ -140,8 +140,8 @@ pub struct Object {
 impl House {
     /// Reads and parses a house file and checks what can be checked without geometry:
     /// the size limits of [`limits`] (before anything is compiled or allocated),
-    /// classes, ids, receptacles, finite numbers. Geometric checks (overlaps,
-    /// bounds, reachability) are in `scene::validate`.
+    /// classes, ids, receptacles, finite numbers, simple room outlines. Geometric
+    /// checks (overlaps, bounds, reachability) are in `scene::validate`.
     pub fn load(path: &Path, classes: &ClassTable) -> Result<Self, SceneError> {
         let text = read(path)?;
         Self::parse(path, &text, classes)
@@ -180,7 +180,8 @@ impl House {
     }
 
     fn check(&self, path: &Path, classes: &ClassTable) -> Result<(), SceneError> {
-        // Counts first, before any per-item check: a 100,000-object file stops here.
+        // Counts first, before any per-item check: a 100,000-object file stops here
+        // (and the outline crossing test below is quadratic in the outline's points).
         limits::check_counts(path, self)?;
         let bad = |what: String| SceneError::invalid(PathBuf::from(path), what);
         let positive = |v: f64| v.is_finite() && v > 0.0;
@@ -202,6 +203,17 @@ impl House {
                 return Err(bad(format!(
                     "room `{}`: outline needs at least 3 finite [x, y] points",
                     r.id
+                )));
+            }
+            // Before the area test: a figure-eight's lobes cancel to "zero area".
+            if let Some((i, j)) = self_crossing(&r.outline) {
+                let n = r.outline.len();
+                let edge = |k: usize| format!("{:?} → {:?}", r.outline[k], r.outline[(k + 1) % n]);
+                return Err(bad(format!(
+                    "room `{}`'s outline crosses itself between edge {i} ({}) and edge {j} ({}); an outline must be a simple polygon (edge k runs from point k to point k + 1)",
+                    r.id,
+                    edge(i),
+                    edge(j)
                 )));
             }
             if polygon_area(&r.outline).abs() < 1e-6 {
@@ -318,4 +330,134 @@ pub fn point_in_polygon(p: [f64; 2], poly: &[[f64; 2]]) -> bool {
         j = i;
     }
     inside
+}
+
+/// The first pair of edges `(i, j)`, `i < j`, of the closed polygon `p` that cross
+/// or touch, where edge `k` runs from point `k` to point `k + 1` (the last edge back
+/// to point 0); `None` for a simple polygon.
+///
+/// Non-adjacent edges may not meet at all (touching counts: the outline would pinch
+/// the room into two); adjacent edges share their common point only, so one that
+/// folds back along the other counts too. Repeated consecutive points (zero-length
+/// edges) are skipped, not reported. Exact orientation tests, no tolerance: O(n²),
+/// fine for the outline sizes [`MAX_OUTLINE_POINTS`](super::limits::MAX_OUTLINE_POINTS)
+/// allows.
+pub fn self_crossing(p: &[[f64; 2]]) -> Option<(usize, usize)> {
+    // Edges as (index of the edge in `p`, start, end), without zero-length ones.
+    let n = p.len();
+    let edges: Vec<(usize, [f64; 2], [f64; 2])> = (0..n)
+        .map(|k| (k, p[k], p[(k + 1) % n]))
+        .filter(|(_, a, b)| a != b)
+        .collect();
+    let m = edges.len();
+    for x in 0..m {
+        for y in x + 1..m {
+            let (i, a, b) = edges[x];
+            let (j, c, d) = edges[y];
+            let adjacent = y == x + 1 || (x == 0 && y == m - 1);
+            let meet = if !adjacent {
+                segments_meet(a, b, c, d)
+            } else if y == x + 1 {
+                folds_back(a, b, d)
+            } else {
+                folds_back(c, d, b)
+            };
+            if meet && m > 2 {
+                return Some((i, j));
+            }
+        }
+    }
+    None
+}
+
+/// Twice the signed area of triangle a, b, c: > 0 when counter-clockwise, 0 when
+/// collinear.
+fn orient(a: [f64; 2], b: [f64; 2], c: [f64; 2]) -> f64 {
+    (b[0] - a[0]) * (c[1] - a[1]) - (b[1] - a[1]) * (c[0] - a[0])
+}
+
+/// Whether `q`, collinear with segment a–b, lies within its bounding box (so on it).
+fn on_segment(a: [f64; 2], b: [f64; 2], q: [f64; 2]) -> bool {
+    q[0] >= a[0].min(b[0])
+        && q[0] <= a[0].max(b[0])
+        && q[1] >= a[1].min(b[1])
+        && q[1] <= a[1].max(b[1])
+}
+
+/// Whether closed segments a–b and c–d have a point in common (crossing, touching
+/// or overlapping).
+fn segments_meet(a: [f64; 2], b: [f64; 2], c: [f64; 2], d: [f64; 2]) -> bool {
+    let (d1, d2) = (orient(c, d, a), orient(c, d, b));
+    let (d3, d4) = (orient(a, b, c), orient(a, b, d));
+    if ((d1 > 0.0 && d2 < 0.0) || (d1 < 0.0 && d2 > 0.0))
+        && ((d3 > 0.0 && d4 < 0.0) || (d3 < 0.0 && d4 > 0.0))
+    {
+        return true;
+    }
+    (d1 == 0.0 && on_segment(c, d, a))
+        || (d2 == 0.0 && on_segment(c, d, b))
+        || (d3 == 0.0 && on_segment(a, b, c))
+        || (d4 == 0.0 && on_segment(a, b, d))
+}
+
+/// For consecutive edges a → b → c: whether b → c runs back along a → b (collinear,
+/// turning by 180°), so the two overlap beyond their shared point.
+fn folds_back(a: [f64; 2], b: [f64; 2], c: [f64; 2]) -> bool {
+    orient(a, b, c) == 0.0 && (a[0] - b[0]) * (c[0] - b[0]) + (a[1] - b[1]) * (c[1] - b[1]) > 0.0
+}
+
+#[cfg(test)]
+mod tests {
+    use super::self_crossing;
+
+    #[test]
+    fn simple_outlines_do_not_cross() {
+        let square = [[0.0, 0.0], [4.0, 0.0], [4.0, 4.0], [0.0, 4.0]];
+        assert_eq!(self_crossing(&square), None);
+        // An L, a point in the middle of an edge (a T-junction), a repeated point.
+        let l = [
+            [0.0, 0.0],
+            [4.0, 0.0],
+            [4.0, 2.0],
+            [2.0, 2.0],
+            [2.0, 4.0],
+            [0.0, 4.0],
+        ];
+        assert_eq!(self_crossing(&l), None);
+        let t = [[0.0, 0.0], [2.0, 0.0], [4.0, 0.0], [4.0, 4.0], [0.0, 4.0]];
+        assert_eq!(self_crossing(&t), None);
+        let dup = [
+            [0.0, 0.0],
+            [4.0, 0.0],
+            [4.0, 0.0],
+            [4.0, 4.0],
+            [0.0, 4.0],
+            [0.0, 0.0],
+        ];
+        assert_eq!(self_crossing(&dup), None);
+    }
+
+    #[test]
+    fn crossings_touches_and_folds_are_found() {
+        // A figure-eight: edges 0 and 2 cross in the middle.
+        let eight = [[0.0, 0.0], [4.0, 4.0], [4.0, 0.0], [0.0, 4.0]];
+        assert_eq!(self_crossing(&eight), Some((0, 2)));
+        // Two triangles pinched at (2, 2), visited twice: non-adjacent edges touch
+        // there without crossing, which still cuts the room in two.
+        let pinch = [
+            [0.0, 0.0],
+            [2.0, 2.0],
+            [4.0, 0.0],
+            [4.0, 4.0],
+            [2.0, 2.0],
+            [0.0, 4.0],
+        ];
+        assert!(self_crossing(&pinch).is_some());
+        // A spike: edge 2 runs back along edge 1.
+        let spike = [[0.0, 0.0], [4.0, 0.0], [6.0, 0.0], [5.0, 0.0], [4.0, 4.0]];
+        assert_eq!(self_crossing(&spike), Some((1, 2)));
+        // The last edge (back to point 0) crossing an earlier one is found too.
+        let wrap = [[0.0, 0.0], [4.0, 0.0], [4.0, 4.0], [0.0, 4.0], [0.1, 4.1]];
+        assert_eq!(self_crossing(&wrap), Some((2, 4)));
+    }
 }
