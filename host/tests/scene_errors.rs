@@ -5,7 +5,7 @@
 use std::path::{Path, PathBuf};
 
 use navlab::scene::library::LoadedScene;
-use navlab::scene::limits::{MAX_HOUSE_EXTENT, MAX_OBJECTS};
+use navlab::scene::limits::MAX_OBJECTS;
 use navlab::scene::validate::MAX_LISTED_ISSUES;
 use navlab::scene::{validate, validate_file, ClassTable, House, Solids, Traversability};
 use navlab::sim::camera::CameraConfig;
@@ -133,7 +133,6 @@ fn a_10_km_house_is_refused_before_any_grid_is_allocated() {
 #[test]
 fn a_38_m_house_is_within_the_extent_limit() {
     // A later issue wants a 38 m house; the limit must not stand in its way.
-    assert!(MAX_HOUSE_EXTENT >= 38.0);
     let house = House::parse(Path::new("edited.toml"), &stretched(38.0), &classes()).unwrap();
     house.check_limits(Path::new("edited.toml")).unwrap();
 }

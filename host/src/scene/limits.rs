@@ -6,8 +6,8 @@
 //! and the grids cost time in proportion to the number of things in the house (every
 //! object pair is tested for overlap). So the extent and the counts are bounded here,
 //! with errors that name the file, the field, the value and the limit, instead of
-//! running out of memory later. The limits are generous: the generated houses are
-//! about 14 m × 10 m with 8–12 rooms, 25–35 walls and 60–130 objects.
+//! running out of memory later. The limits are generous: the checked-in houses are
+//! 11–14 m × 10–12 m with 8–12 rooms, 25–37 walls and 60–75 objects.
 
 use std::path::Path;
 
@@ -29,7 +29,7 @@ pub const MAX_DOORWAYS_PER_WALL: usize = 16;
 /// Most `[[object]]` tables in a house (validation tests every pair for overlap).
 pub const MAX_OBJECTS: usize = 2_000;
 /// Largest house file, bytes; checked before the TOML is parsed. A house at every
-/// other limit is well under 1 MB.
+/// other limit is about 1 MB.
 pub const MAX_FILE_BYTES: usize = 16 * 1024 * 1024;
 
 /// The size of a house file's text against [`MAX_FILE_BYTES`].
