@@ -6,9 +6,13 @@
 //! * [`house`] — the house file format ([`House`]) and its loader.
 //! * [`solids`] — a house compiled into oriented boxes ([`Solid`]): what the renderer,
 //!   the traversability grid and validation all work on.
+//! * [`traversability`] — the 5 cm grid of cells where the agent's disc fits
+//!   ([`Traversability`]); `truth` builds goal distances on it.
 //! * [`error`] — [`SceneError`], every way a scene file can be wrong.
 //! * [`generate`] — the procedural house generator and its data, `scenes/rooms.toml`.
 //! * [`stats`] — per-house summaries (rooms, objects by group and class, areas).
+//! * [`limits`] — how large a house may be (extent, counts), checked when it is
+//!   parsed, before any grid is allocated.
 //! * [`validate`] — geometric checks of a house (overlaps, bounds, reachability).
 
 pub mod affinity;
@@ -16,8 +20,10 @@ pub mod classes;
 pub mod error;
 pub mod generate;
 pub mod house;
+pub mod limits;
 pub mod solids;
 pub mod stats;
+pub mod traversability;
 pub mod validate;
 
 pub use affinity::AffinityTable;
@@ -27,4 +33,5 @@ pub use generate::{generate_house, generate_houses, GenerateError, RoomsConfig};
 pub use house::{Doorway, House, Object, Room, RoomKind, Split, Wall};
 pub use solids::{Solid, SolidKind, Solids};
 pub use stats::HouseStats;
-pub use validate::{validate, ValidationIssue};
+pub use traversability::Traversability;
+pub use validate::{describe_issues, validate, validate_file, ValidationIssue};

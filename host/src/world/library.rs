@@ -8,7 +8,8 @@ use std::path::{Path, PathBuf};
 use crate::scene::error::SceneError;
 use crate::scene::{validate, AffinityTable, ClassId, ClassTable, House, Solids};
 use crate::sim::detector::DetectorConfig;
-use crate::truth::{GoalDistances, Traversability};
+use crate::scene::Traversability;
+use crate::truth::GoalDistances;
 
 /// A `scenes/` folder: `classes.toml`, `affinity.toml`, `detector.toml`, and house
 /// files in its sub-folders (`train/`, `test/`, any other), found by file stem.
@@ -111,13 +112,13 @@ impl LoadedScene {
         Self::from_house(path, house, classes)
     }
 
+    /// Validates a house built in code or parsed, and builds its ground truth. The
+    /// size limits come first: nothing is allocated for a house beyond them.
     pub fn from_house(path: &Path, house: House, classes: &ClassTable) -> Result<Self, SceneError> {
+        house.check_limits(path)?;
         let solids = Solids::build(&house, classes);
         let trav = Traversability::build(&house, &solids);
-        if let Err(issues) = validate::validate(&house, classes, &solids, &trav) {
-            let list: Vec<String> = issues.iter().map(|i| i.to_string()).collect();
-            return Err(SceneError::invalid(path, list.join("; ")));
-        }
+        validate::validate_file(path, &house, classes, &solids, &trav)?;
         let goals = GoalDistances::build(&house, classes, &solids, &trav);
         let object_classes = house.object_classes(classes);
         Ok(LoadedScene {
