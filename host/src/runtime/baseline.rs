@@ -24,6 +24,7 @@ use std::path::{Path, PathBuf};
 
 use rhai::{Dynamic, Map};
 
+use crate::script::error::function_spans;
 use crate::script::sandbox::{self, Limits};
 use crate::script::ScriptError;
 
@@ -63,10 +64,18 @@ impl ExperimentSpec {
     pub fn load(path: &Path, scripts_root: &Path) -> Result<Self, ScriptError> {
         let text = std::fs::read_to_string(path)
             .map_err(|e| err(path, format!("cannot read the experiment script: {e}")))?;
-        let engine = sandbox::engine(Limits::default());
-        let value: Dynamic = engine
-            .eval(&text)
-            .map_err(|e| ScriptError::eval(path, &e))?;
+        let limits = Limits::default();
+        let engine = sandbox::engine(limits);
+        let value: Dynamic = engine.eval(&text).map_err(|e| {
+            // Where a limit was hit, rhai says only the outermost call (sandbox doc).
+            let last = if sandbox::is_limit(&e) {
+                let tracing = sandbox::tracing_engine(limits);
+                sandbox::last_position(|| tracing.eval::<Dynamic>(&text))
+            } else {
+                rhai::Position::NONE
+            };
+            ScriptError::eval(path, &e, last, &limits, &function_spans(&text))
+        })?;
         let map = value.try_cast::<Map>().ok_or_else(|| {
             err(
                 path,

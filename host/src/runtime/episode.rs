@@ -249,7 +249,7 @@ fn drive(
                         },
                         frontier: None,
                         chosen_at: step,
-                        kind: "goto",
+                        kind: "go_to",
                     }),
                     Decision::Explore { frontier } => {
                         let f = frontiers.get(*frontier).copied().ok_or_else(|| {

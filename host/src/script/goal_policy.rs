@@ -30,7 +30,7 @@ use std::sync::{Arc, Mutex};
 
 use rhai::{Array, Dynamic, Engine, Map, Scope, AST};
 
-use super::error::ScriptError;
+use super::error::{function_spans, FnSpan, ScriptError};
 use super::sandbox::{self, Limits};
 
 /// What `decide` returned.
@@ -237,6 +237,10 @@ impl Memory {
         }
         m.insert(key.into(), value);
         Ok(())
+    }
+
+    fn snapshot(&self) -> Map {
+        self.0.lock().unwrap_or_else(|e| e.into_inner()).clone()
     }
 
     fn recall(&self, key: &str) -> Dynamic {
@@ -520,6 +524,9 @@ pub struct GoalPolicy {
     pub path: PathBuf,
     engine: Engine,
     ast: AST,
+    limits: Limits,
+    /// The script's function definitions, to place errors rhai gives no position.
+    functions: Vec<FnSpan>,
 }
 
 impl std::fmt::Debug for GoalPolicy {
@@ -548,7 +555,7 @@ impl GoalPolicy {
         register(&mut engine);
         let ast = engine
             .compile(text)
-            .map_err(|e| ScriptError::parse(path, &e))?;
+            .map_err(|e| ScriptError::parse(path, &e, &limits))?;
         if !ast
             .iter_functions()
             .any(|f| f.name == "decide" && f.params.len() == 1)
@@ -564,22 +571,60 @@ impl GoalPolicy {
             path: path.to_path_buf(),
             engine,
             ast,
+            limits,
+            functions: function_spans(text),
         })
     }
 
     /// Calls `decide(state)`.
     pub fn decide(&self, state: DecisionState) -> Result<Decision, ScriptError> {
-        let mut scope = Scope::new();
+        // What the memory held before the call, for a traced re-run (sandbox doc):
+        // the call may have changed it before it failed.
+        let memory_before = state.memory.snapshot();
+        let state = Arc::new(state);
         let out: Dynamic = self
             .engine
-            .call_fn(&mut scope, &self.ast, "decide", (State(Arc::new(state)),))
-            .map_err(|e| ScriptError::eval(&self.path, &e))?;
+            .call_fn(
+                &mut Scope::new(),
+                &self.ast,
+                "decide",
+                (State(state.clone()),),
+            )
+            .map_err(|e| {
+                let last = if sandbox::is_limit(&e) {
+                    let mut tracing = sandbox::tracing_engine(self.limits);
+                    register(&mut tracing);
+                    let again = DecisionState {
+                        memory: Memory(Arc::new(Mutex::new(memory_before))),
+                        ..(*state).clone()
+                    };
+                    sandbox::last_position(|| {
+                        tracing.call_fn::<Dynamic>(
+                            &mut Scope::new(),
+                            &self.ast,
+                            "decide",
+                            (State(Arc::new(again)),),
+                        )
+                    })
+                } else {
+                    rhai::Position::NONE
+                };
+                ScriptError::eval(&self.path, &e, last, &self.limits, &self.functions)
+            })?;
         let type_name = out.type_name().to_string();
-        out.try_cast::<Decision>().ok_or_else(|| ScriptError {
-            script: self.path.clone(),
-            line: 0,
-            column: 0,
-            message: format!("decide returned a {type_name}; it must return go_to(cells, stop), explore(frontier), look_around() or stop()"),
+        // The value is checked after the call has returned, so rhai has no position
+        // for it; the definition of `decide` is where to look.
+        let at = self
+            .functions
+            .iter()
+            .find(|f| f.name == "decide")
+            .map_or((0, 0), |f| f.start);
+        out.try_cast::<Decision>().ok_or_else(|| {
+            ScriptError::at(
+                &self.path,
+                at,
+                format!("decide returned a {type_name}; it must return go_to(cells, stop), explore(frontier), look_around() or stop()"),
+            )
         })
     }
 }
@@ -703,9 +748,9 @@ mod tests {
             e.message.contains("recursed too deeply") || e.message.contains("call"),
             "{e}"
         );
-        let e = run("fn decide(s) { let a = []; loop { a.push(1); } }").unwrap_err();
+        let e = run("fn decide(s) {\n  let a = [];\n  loop { a.push(1); }\n}").unwrap_err();
         assert!(
-            e.message.contains("size limit") || e.message.contains("operations"),
+            e.message.contains("array size limit (1000 elements") && e.line == 3,
             "{e}"
         );
     }
