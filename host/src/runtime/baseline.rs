@@ -60,32 +60,43 @@ pub const DEFAULT_DECIDE_EVERY: u32 = 25;
 
 impl ExperimentSpec {
     /// Evaluates an experiment script. `scripts_root` is the folder holding
-    /// `goal_policies/` (the script's grandparent by default).
+    /// `goal_policies/` (the script's grandparent by default); the grandparent of the
+    /// script's canonical path is searched after it, so that a path without two
+    /// components (`./baselines.rhai`, run from `scripts/experiments`) still finds
+    /// the policies beside the experiments.
     pub fn load(path: &Path, scripts_root: &Path) -> Result<Self, ScriptError> {
         let text = std::fs::read_to_string(path)
             .map_err(|e| err(path, format!("cannot read the experiment script: {e}")))?;
+        Self::parse(path, &text, scripts_root)
+    }
+
+    /// Evaluates the text of an experiment script; `path` names it in errors and
+    /// places its goal policies (see [`ExperimentSpec::load`]).
+    pub fn parse(path: &Path, text: &str, scripts_root: &Path) -> Result<Self, ScriptError> {
         let limits = Limits::default();
         let engine = sandbox::engine(limits);
-        let value: Dynamic = engine.eval(&text).map_err(|e| {
+        let value: Dynamic = engine.eval(text).map_err(|e| {
             // Where a limit was hit, rhai says only the outermost call (sandbox doc).
             let last = if sandbox::is_limit(&e) {
                 let tracing = sandbox::tracing_engine(limits);
-                sandbox::last_position(|| tracing.eval::<Dynamic>(&text))
+                sandbox::last_position(|| tracing.eval::<Dynamic>(text))
             } else {
                 rhai::Position::NONE
             };
-            ScriptError::eval(path, &e, last, &limits, &function_spans(&text))
+            ScriptError::eval(path, &e, last, &limits, &function_spans(text))
         })?;
+        let type_name = value.type_name().to_string();
         let map = value.try_cast::<Map>().ok_or_else(|| {
             err(
                 path,
-                "an experiment script must evaluate to a map #{ episodes: .., baselines: [..] }",
+                format!("the script's value is a {type_name}; an experiment script must evaluate to a map #{{ episodes: .., baselines: [..] }}"),
             )
         })?;
-        Self::from_map(path, scripts_root, map)
+        let dirs = policy_dirs(path, scripts_root);
+        Self::from_map(path, &dirs, map)
     }
 
-    fn from_map(path: &Path, scripts_root: &Path, mut m: Map) -> Result<Self, ScriptError> {
+    fn from_map(path: &Path, policy_dirs: &[PathBuf], mut m: Map) -> Result<Self, ScriptError> {
         let f = Fields {
             path,
             ctx: String::new(),
@@ -117,7 +128,7 @@ impl ExperimentSpec {
             let bm = b
                 .try_cast::<Map>()
                 .ok_or_else(|| err(path, format!("{ctx} must be a map")))?;
-            baselines.push(baseline(path, scripts_root, &ctx, bm)?);
+            baselines.push(baseline(path, policy_dirs, &ctx, bm)?);
         }
         let mut names = std::collections::HashSet::new();
         for b in &baselines {
@@ -157,7 +168,7 @@ impl ExperimentSpec {
 
 fn baseline(
     path: &Path,
-    scripts_root: &Path,
+    policy_dirs: &[PathBuf],
     ctx: &str,
     mut m: Map,
 ) -> Result<BaselineSpec, ScriptError> {
@@ -224,19 +235,7 @@ fn baseline(
             ),
         ));
     }
-    let goal_policy = scripts_root
-        .join("goal_policies")
-        .join(format!("{policy}.rhai"));
-    if !goal_policy.is_file() {
-        return Err(err(
-            path,
-            format!(
-                "{ctx}.goal_policy: no script {} ({})",
-                goal_policy.display(),
-                known_policies(scripts_root)
-            ),
-        ));
-    }
+    let goal_policy = find_policy(path, policy_dirs, ctx, &policy)?;
     Ok(BaselineSpec {
         name,
         mapper,
@@ -248,21 +247,75 @@ fn baseline(
     })
 }
 
-fn known_policies(root: &Path) -> String {
-    let mut v: Vec<String> = std::fs::read_dir(root.join("goal_policies"))
-        .map(|d| {
+/// The folders searched for goal policies, in order: `<scripts_root>/goal_policies`,
+/// then `goal_policies/` in the grandparent of the experiment's canonical path
+/// (the same folder, unless `scripts_root` came from a path like `./x.rhai`).
+fn policy_dirs(experiment: &Path, scripts_root: &Path) -> Vec<PathBuf> {
+    let mut dirs = vec![scripts_root.join("goal_policies")];
+    let beside = std::fs::canonicalize(experiment)
+        .ok()
+        .and_then(|p| Some(p.parent()?.parent()?.join("goal_policies")));
+    if let Some(b) = beside {
+        let same = |d: &PathBuf| std::fs::canonicalize(d).is_ok_and(|c| c == b) || *d == b;
+        if !dirs.iter().any(same) {
+            dirs.push(b);
+        }
+    }
+    dirs
+}
+
+/// `<dir>/<name>.rhai` in the first of `dirs` that has it.
+fn find_policy(
+    path: &Path,
+    dirs: &[PathBuf],
+    ctx: &str,
+    name: &str,
+) -> Result<PathBuf, ScriptError> {
+    // A name, not a path: a policy outside goal_policies/ is not one the
+    // experiment's folder layout vouches for.
+    if name.is_empty() || name.starts_with('.') || name.contains(['/', '\\', '\0']) {
+        return Err(err(
+            path,
+            format!(
+                "{ctx}.goal_policy `{name}` must be the name of a script in goal_policies/ (no folders, no extension)"
+            ),
+        ));
+    }
+    let file = format!("{name}.rhai");
+    if let Some(p) = dirs.iter().map(|d| d.join(&file)).find(|p| p.is_file()) {
+        return Ok(p);
+    }
+    let searched: Vec<String> = dirs.iter().map(|d| d.display().to_string()).collect();
+    Err(err(
+        path,
+        format!(
+            "{ctx}.goal_policy: no script {file} in {} ({})",
+            searched.join(" or "),
+            known_policies(dirs)
+        ),
+    ))
+}
+
+fn known_policies(dirs: &[PathBuf]) -> String {
+    let mut v: Vec<String> = dirs
+        .iter()
+        .filter_map(|d| std::fs::read_dir(d).ok())
+        .flat_map(|d| {
             d.filter_map(|e| e.ok())
                 .filter_map(|e| {
                     let p = e.path();
-                    (p.extension()? == "rhai")
-                        .then(|| p.file_stem().unwrap().to_string_lossy().to_string())
+                    if p.extension()? != "rhai" {
+                        return None;
+                    }
+                    Some(p.file_stem()?.to_string_lossy().to_string())
                 })
-                .collect()
+                .collect::<Vec<_>>()
         })
-        .unwrap_or_default();
+        .collect();
     v.sort();
+    v.dedup();
     if v.is_empty() {
-        "no goal policies found".into()
+        "no goal policies found there".into()
     } else {
         format!("known goal policies: {}", v.join(", "))
     }
