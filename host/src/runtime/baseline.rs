@@ -102,7 +102,16 @@ impl ExperimentSpec {
             ctx: String::new(),
         };
         let episodes = f.string(&mut m, "episodes")?;
-        let seed = f.opt_int(&mut m, "seed")?.unwrap_or(0).max(0) as u64;
+        let seed = match f.opt_int(&mut m, "seed")? {
+            None => 0,
+            // A negative seed used to be taken as 0, silently running another seed.
+            Some(s) => u64::try_from(s).map_err(|_| {
+                err(
+                    path,
+                    format!("`seed` must be a non-negative integer, got {s}"),
+                )
+            })?,
+        };
         let name = f.opt_string(&mut m, "name")?.unwrap_or_else(|| {
             path.file_stem()
                 .map(|s| s.to_string_lossy().to_string())
@@ -130,12 +139,15 @@ impl ExperimentSpec {
                 .ok_or_else(|| err(path, format!("{ctx} must be a map")))?;
             baselines.push(baseline(path, policy_dirs, &ctx, bm)?);
         }
-        let mut names = std::collections::HashSet::new();
-        for b in &baselines {
-            if !names.insert(b.name.clone()) {
+        let mut names = std::collections::HashMap::new();
+        for (i, b) in baselines.iter().enumerate() {
+            if let Some(first) = names.insert(b.name.clone(), i) {
                 return Err(err(
                     path,
-                    format!("baseline name `{}` is used twice", b.name),
+                    format!(
+                        "baselines[{i}].name `{}` is used twice (also baselines[{first}].name)",
+                        b.name
+                    ),
                 ));
             }
         }
@@ -383,13 +395,23 @@ pub fn to_toml(m: &Map) -> Result<String, String> {
     for (k, v) in m {
         table.insert(
             k.to_string(),
-            to_toml_value(v).map_err(|e| format!("{k}: {e}"))?,
+            to_toml_value(v, 1).map_err(|e| format!("{k}: {e}"))?,
         );
     }
     toml::to_string(&toml::Value::Table(table)).map_err(|e| e.to_string())
 }
 
-fn to_toml_value(v: &Dynamic) -> Result<toml::Value, String> {
+/// Most levels of arrays and tables in one parameter value. A script can build a
+/// value nested thousands deep in a loop; converting (and later parsing) that
+/// recursively would overflow the stack, and no plugin parameter is that deep.
+pub const MAX_PARAM_DEPTH: usize = 32;
+
+fn to_toml_value(v: &Dynamic, depth: usize) -> Result<toml::Value, String> {
+    if depth > MAX_PARAM_DEPTH {
+        return Err(format!(
+            "the value nests arrays or maps deeper than {MAX_PARAM_DEPTH} levels"
+        ));
+    }
     if let Ok(i) = v.as_int() {
         return Ok(toml::Value::Integer(i));
     }
@@ -407,14 +429,14 @@ fn to_toml_value(v: &Dynamic) -> Result<toml::Value, String> {
     if let Some(a) = v.read_lock::<rhai::Array>() {
         return a
             .iter()
-            .map(to_toml_value)
+            .map(|x| to_toml_value(x, depth + 1))
             .collect::<Result<Vec<_>, _>>()
             .map(toml::Value::Array);
     }
     if let Some(m) = v.read_lock::<Map>() {
         let mut t = toml::map::Map::new();
         for (k, x) in m.iter() {
-            t.insert(k.to_string(), to_toml_value(x)?);
+            t.insert(k.to_string(), to_toml_value(x, depth + 1)?);
         }
         return Ok(toml::Value::Table(t));
     }
