@@ -23,6 +23,9 @@ use serde::{Deserialize, Serialize};
 /// The card format this crate reads.
 pub const FORMAT: u32 = 1;
 
+/// Most elements one tensor of a card may have (1 GiB of float32).
+pub const MAX_TENSOR_ELEMENTS: i64 = 1 << 28;
+
 /// What feeds the `context` input.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
@@ -160,6 +163,18 @@ impl ModelCard {
                     "`{what}.shape` is {s:?}; it must be [1, channels, height, width] with positive sizes"
                 ));
             }
+            // A dynamic dimension of the model accepts any size the card gives, and
+            // the plugin allocates its buffers from these: a size whose buffer could
+            // not be allocated (or whose element count overflows) is the card's error.
+            let elements = s[1..]
+                .iter()
+                .try_fold(1i64, |n, &d| n.checked_mul(d))
+                .filter(|&n| n <= MAX_TENSOR_ELEMENTS);
+            if elements.is_none() {
+                return Err(format!(
+                    "`{what}.shape` is {s:?}: more than {MAX_TENSOR_ELEMENTS} elements"
+                ));
+            }
             let d = [s[1] as usize, s[2] as usize, s[3] as usize];
             if let Some(c) = ch {
                 if d[0] != c {
@@ -191,8 +206,16 @@ impl ModelCard {
             Some(self.map.output_classes.len()),
         )
         .map_err(|e| format!("{e} (one per `map.output_classes`)"))?;
-        if ctx[1] != ctx[2] || out[1] != out[2] {
-            return Err("the context and logits maps must be square".into());
+        for (what, t, d) in [
+            ("inputs.context", &self.inputs.context, ctx),
+            ("outputs.logits", &self.outputs.logits, out),
+        ] {
+            if d[1] != d[2] {
+                return Err(format!(
+                    "`{what}.shape` is {:?}; the map must be square (height = width)",
+                    t.shape
+                ));
+            }
         }
         if let Some(p) = &self.map.prior {
             if p.len() != self.map.output_classes.len() {
@@ -229,7 +252,9 @@ impl ModelCard {
             &self.inputs.context.name,
         ];
         if names.iter().collect::<BTreeSet<_>>().len() != 3 {
-            return Err(format!("the inputs' names must differ: {names:?}"));
+            return Err(format!(
+                "`inputs.rgb.name`, `inputs.depth.name` and `inputs.context.name` must differ: {names:?}"
+            ));
         }
         Ok(Dims {
             height: rgb[1],
