@@ -6,9 +6,9 @@ use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
 use crate::scene::error::SceneError;
+use crate::scene::Traversability;
 use crate::scene::{validate, AffinityTable, ClassId, ClassTable, House, Solids};
 use crate::sim::detector::DetectorConfig;
-use crate::scene::Traversability;
 use crate::truth::GoalDistances;
 
 /// A `scenes/` folder: `classes.toml`, `affinity.toml`, `detector.toml`, and house
