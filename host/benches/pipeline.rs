@@ -24,6 +24,9 @@
 //! re-applying the last frame changes nothing, and the planner and the frontier
 //! policy recompute from the map each call.
 //!
+//! The `contract` group measures the runtime's per-step check of the map contract
+//! (structure + a rotating 1/128 chunk of the values) beside the full scan.
+//!
 //! Besides criterion's figures, `--bench` also prints a paired estimate of the
 //! boundary overhead: blocks of calls alternate static / dynamic, and the median
 //! of the per-block time ratios is reported (robust to load drifting between
@@ -39,6 +42,7 @@ use std::time::Instant;
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use navlab::plugins::Registry;
+use navlab::runtime::contract::{map_problems, sampled_value_problems, structure_problems};
 use navlab::runtime::episode::{self, Components, EpisodeInputs, Trace};
 use navlab::runtime::ffi_bridge::{episode_info, to_sim_action};
 use navlab::runtime::run::{episode_seed, prepare, Prepared, RunOptions};
@@ -559,6 +563,26 @@ fn bench(c: &mut Criterion) {
         });
     }
     group.finish();
+
+    // The runtime's per-step map contract (runtime::contract) on the fixture's
+    // 480×480 map with every semantic channel: the structure plus a rotating 1/128
+    // chunk of the values, against the full value scan of `plugins check`.
+    let mut group = c.benchmark_group("contract");
+    let map = f.s.mapper.map();
+    let mut step = 0u32;
+    group.bench_function("per_step", |b| {
+        b.iter(|| {
+            step = step.wrapping_add(1);
+            let mut p = structure_problems(black_box(&map), None);
+            p.extend(sampled_value_problems(black_box(&map), step));
+            black_box(p)
+        })
+    });
+    group.bench_function("full_scan", |b| {
+        b.iter(|| black_box(map_problems(black_box(&map), None)))
+    });
+    group.finish();
+
     if std::env::args().any(|a| a == "--bench") {
         eprintln!("paired overhead (median of per-block dynamic/static ratios):");
         for call in Call::ALL {

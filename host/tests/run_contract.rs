@@ -43,8 +43,7 @@ fn records() -> Vec<EpisodeRecord> {
         seed: None,
         plugin_dirs: vec![fixture_plugins()],
         camera: CameraConfig::default(),
-        // Long enough for the sampled value check to reach the NaN (at most one
-        // stride of steps).
+        // Long enough for the sampled value check to reach the NaN.
         agent: AgentConfig {
             max_steps: 80,
             ..AgentConfig::default()
@@ -77,8 +76,9 @@ fn nan_maps_and_bad_frontiers_are_contract_errors_during_a_run() {
                 assert_eq!(e.kind, ErrorKind::Contract, "{e}");
                 assert!(e.message.contains("semantic[1000] is NaN"), "{e}");
                 assert!(!r.success);
-                // Found by the rotating sample: at step 1000 mod 61 = 24.
-                assert_eq!(r.steps, 1000 % 61, "{r:?}");
+                // Found by the rotating chunk check: 32 × 32 cells × 26 classes in
+                // chunks of 208 values, index 1000 in chunk 4.
+                assert_eq!(r.steps, 4, "{r:?}");
             }
             "bad frontiers" => {
                 let e = r.error.as_ref().expect("bad proposals are an error");

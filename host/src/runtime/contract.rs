@@ -150,16 +150,25 @@ pub fn frontier_problems(
     out
 }
 
-/// Stride of [`sampled_value_problems`]: a prime, so that the sample does not
-/// line up with map rows or channels.
-pub const VALUE_SAMPLE_STRIDE: usize = 61;
+/// The number of steps over which [`sampled_value_problems`] looks at every value
+/// once: each step checks one contiguous 1/128 of each array.
+pub const VALUE_SAMPLE_PERIOD: usize = 128;
 
-/// The value contract of [`map_problems`] on every [`VALUE_SAMPLE_STRIDE`]-th value
-/// of each array, starting at `step % VALUE_SAMPLE_STRIDE`: the runtime's
-/// per-step check. Every value is looked at within `VALUE_SAMPLE_STRIDE` steps, at
-/// 1/61 of a full scan's cost (measured in the pipeline bench).
+/// The slice of an array of `len` values that step `step` checks: chunk
+/// `step % VALUE_SAMPLE_PERIOD` of `VALUE_SAMPLE_PERIOD` equal chunks.
+pub fn sampled_range(len: usize, step: u32) -> std::ops::Range<usize> {
+    let chunk = len.div_ceil(VALUE_SAMPLE_PERIOD);
+    let start = (step as usize % VALUE_SAMPLE_PERIOD) * chunk;
+    start.min(len)..(start + chunk).min(len)
+}
+
+/// The value contract of [`map_problems`] on one chunk of each array
+/// ([`sampled_range`]): the runtime's per-step check. Every value is looked at
+/// within [`VALUE_SAMPLE_PERIOD`] steps, and a mapper that writes a NaN keeps
+/// writing them, at 1/128 of a full scan's cost; contiguous chunks rather than a
+/// strided sample, so the scan streams through memory (see the pipeline bench's
+/// `contract` group).
 pub fn sampled_value_problems(v: &MapView<'_>, step: u32) -> Vec<String> {
-    let start = step as usize % VALUE_SAMPLE_STRIDE;
     let arrays: [(&str, &RSlice<'_, f32>, bool); 3] = [
         ("obstacle", &v.obstacle, true),
         ("explored", &v.explored, true),
@@ -168,13 +177,14 @@ pub fn sampled_value_problems(v: &MapView<'_>, step: u32) -> Vec<String> {
     let mut out = Vec::new();
     for (name, values, unit_range) in arrays {
         let values = values.as_slice();
-        let bad = (start..values.len())
-            .step_by(VALUE_SAMPLE_STRIDE)
-            .find(|&k| {
-                let x = values[k];
-                !x.is_finite() || (unit_range && !(0.0..=1.0).contains(&x))
-            });
-        if let Some(k) = bad {
+        let range = sampled_range(values.len(), step);
+        let start = range.start;
+        let bad = if unit_range {
+            values[range].iter().position(|x| !(0.0..=1.0).contains(x))
+        } else {
+            values[range].iter().position(|x| !x.is_finite())
+        };
+        if let Some(k) = bad.map(|k| k + start) {
             let expected = if unit_range {
                 "finite and in [0, 1]"
             } else {
@@ -207,16 +217,34 @@ mod tests {
     }
 
     #[test]
-    fn a_nan_anywhere_in_the_map_is_found_within_one_stride_of_steps() {
+    fn the_chunks_of_one_period_cover_every_value_once() {
+        for len in [0usize, 1, 100, 127, 128, 129, 1000, 230_400] {
+            let mut seen = vec![0u8; len];
+            for step in 0..VALUE_SAMPLE_PERIOD as u32 {
+                for k in sampled_range(len, step) {
+                    seen[k] += 1;
+                }
+            }
+            assert!(seen.iter().all(|&n| n == 1), "len {len}");
+            // The next period repeats the first.
+            assert_eq!(
+                sampled_range(len, VALUE_SAMPLE_PERIOD as u32 + 3),
+                sampled_range(len, 3)
+            );
+        }
+    }
+
+    #[test]
+    fn a_nan_anywhere_in_the_map_is_found_within_one_period_of_steps() {
         let (o, e) = (vec![0.0f32; 100], vec![1.0f32; 100]);
         let mut sem = vec![0.25f32; 200];
         sem[137] = f32::NAN;
         let v = view(&o, &e, &sem);
-        let found: Vec<u32> = (0..VALUE_SAMPLE_STRIDE as u32)
+        let found: Vec<u32> = (0..VALUE_SAMPLE_PERIOD as u32)
             .filter(|&s| !sampled_value_problems(&v, s).is_empty())
             .collect();
-        // Exactly the step whose sample holds index 137.
-        assert_eq!(found, [(137 % VALUE_SAMPLE_STRIDE) as u32]);
+        // Exactly the step whose chunk holds index 137 (chunks of 2 values).
+        assert_eq!(found, [68]);
         let msg = &sampled_value_problems(&v, found[0])[0];
         assert!(msg.contains("semantic[137] is NaN"), "{msg}");
         assert!(map_problems(&v, None)[0].contains("semantic[137]"));

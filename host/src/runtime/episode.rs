@@ -381,8 +381,8 @@ fn drive(
 
 /// The map contract (`runtime::contract`) every step: the structure in full, plus
 /// enough semantic channels for the class list, plus the values of a rotating
-/// sample of cells ([`sampled_value_problems`]): a scan of every value would cost
-/// as much as the mapper's update, and a mapper that writes NaN keeps doing so.
+/// chunk of each array ([`sampled_value_problems`]): a scan of every value would
+/// cost as much as the mapper's update, and a mapper that writes NaN keeps doing so.
 fn check_map(
     map: &api::MapView<'_>,
     shape: &mut Option<MapShape>,
