@@ -179,10 +179,20 @@ pub fn sampled_value_problems(v: &MapView<'_>, step: u32) -> Vec<String> {
         let values = values.as_slice();
         let range = sampled_range(values.len(), step);
         let start = range.start;
-        let bad = if unit_range {
-            values[range].iter().position(|x| !(0.0..=1.0).contains(x))
+        let chunk = &values[range];
+        let ok = |x: &f32| {
+            if unit_range {
+                (0.0..=1.0).contains(x)
+            } else {
+                x.is_finite()
+            }
+        };
+        // A branch-free pass first (it vectorises), the position only on failure.
+        let any_bad = chunk.iter().fold(false, |acc, x| acc | !ok(x));
+        let bad = if any_bad {
+            chunk.iter().position(|x| !ok(x))
         } else {
-            values[range].iter().position(|x| !x.is_finite())
+            None
         };
         if let Some(k) = bad.map(|k| k + start) {
             let expected = if unit_range {
