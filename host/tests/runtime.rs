@@ -514,9 +514,34 @@ mod run_command {
         run_with(&root().join("scenes"), &a, short(1, None)).unwrap();
     }
 
+    /// The real plugins, copied from `target/<profile>/deps` (where `cargo test`
+    /// builds them) into a folder of their own: the binary's own folder holds
+    /// them only after a `cargo build`, which a fresh clone's `cargo test` never ran.
+    fn plugin_folder() -> &'static Path {
+        static DIR: std::sync::OnceLock<PathBuf> = std::sync::OnceLock::new();
+        DIR.get_or_init(|| {
+            let exe = std::env::current_exe().unwrap();
+            let deps = exe.parent().unwrap();
+            let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join("runtime_plugins");
+            let _ = std::fs::remove_dir_all(&dir);
+            std::fs::create_dir_all(&dir).unwrap();
+            for name in ["semantic_mapper", "frontier", "fmm_planner", "random_walk"] {
+                let file = format!(
+                    "{}{name}{}",
+                    std::env::consts::DLL_PREFIX,
+                    std::env::consts::DLL_SUFFIX
+                );
+                std::fs::copy(deps.join(&file), dir.join(&file))
+                    .unwrap_or_else(|e| panic!("{file} in {}: {e}", deps.display()));
+            }
+            dir
+        })
+    }
+
     fn navlab() -> Command {
         let mut c = Command::new(env!("CARGO_BIN_EXE_navlab"));
-        c.current_dir(root()).env_remove("NAVLAB_PLUGIN_PATH");
+        c.current_dir(root())
+            .env("NAVLAB_PLUGIN_PATH", plugin_folder());
         c
     }
 
