@@ -13,8 +13,8 @@ use rand_distr::{Distribution, Normal};
 use serde::{Deserialize, Serialize};
 
 use super::pose::{wrap_angle, Pose};
+use crate::scene::traversability::{Traversability, AGENT_HEIGHT};
 use crate::scene::Solids;
-use crate::truth::{Traversability, AGENT_HEIGHT};
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
@@ -43,7 +43,7 @@ impl Default for AgentConfig {
         AgentConfig {
             forward_step: 0.25,
             turn_deg: 30.0,
-            radius: crate::truth::AGENT_RADIUS,
+            radius: crate::scene::traversability::AGENT_RADIUS,
             max_steps: 500,
             gps_noise_std: 0.0,
             compass_noise_std_deg: 0.0,

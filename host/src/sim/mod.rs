@@ -1,6 +1,6 @@
 //! The embedded simulator: agent pose, camera, the RGB-D renderer, the simulated
 //! detector and the agent's actions (a running episode, which also needs ground
-//! truth, is [`crate::world::episode`]).
+//! truth, is `world::episode`, one layer up).
 //!
 //! * [`pose`] — [`Pose`]: position on the floor plane and yaw (radians, CCW from +x;
 //!   the camera looks along it).
