@@ -33,9 +33,8 @@ pub fn parse_params<T: Params>(component: &str, text: &str) -> Result<T, PluginE
             let line = text
                 .lines()
                 .position(|l| {
-                    l.trim_start()
-                        .trim_start_matches('"')
-                        .starts_with(key.as_str())
+                    l.split_once('=')
+                        .is_some_and(|(k, _)| k.trim().trim_matches('"') == key.as_str())
                 })
                 .map(|i| format!(" (line {})", i + 1))
                 .unwrap_or_default();

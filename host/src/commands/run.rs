@@ -16,8 +16,8 @@ use navlab_plugin_api::Role;
 use crate::eval::lock::OutDirLock;
 use crate::eval::stats::DEFAULT_RESAMPLES;
 use crate::eval::{
-    read_records, render_table, write_summary_csv, write_summary_md, EpisodeRecord, RecordLog,
-    Report, RECORDS_FILE,
+    read_records, render_table, write_summary_csv, write_summary_md, RecordLog, Report,
+    RECORDS_FILE,
 };
 use crate::runtime::identity::{Difference, RunIdentity, IDENTITY_FILE};
 use crate::runtime::run::{available_cores, prepare, RunOptions};
@@ -166,8 +166,8 @@ pub fn run_with(root: &Path, a: &RunArgs, opts: RunOptions) -> Result<()> {
         .collect();
     records.sort_by_key(|r| r.key());
     let names: Vec<String> = prep.exp.baselines.iter().map(|b| b.name.clone()).collect();
-    let errored = errored_by_baseline(&records, &names);
     let report = Report::build(&records, &names, a.bootstrap, prep.seed);
+    let errored = report.errored();
     let mut table = render_table(&report);
     let errored_note = errored_note(&errored);
     table.push_str(&errored_note);
@@ -234,23 +234,6 @@ pub fn check_same_run(dir: &Path, now: &RunIdentity) -> Result<()> {
         }
     }
     Ok(())
-}
-
-/// (baseline, errored, episodes) for each baseline with at least one errored
-/// episode, in the experiment's order.
-pub fn errored_by_baseline(
-    records: &[EpisodeRecord],
-    baselines: &[String],
-) -> Vec<(String, usize, usize)> {
-    baselines
-        .iter()
-        .filter_map(|b| {
-            let mine = records.iter().filter(|r| &r.baseline == b);
-            let (n, errored) =
-                mine.fold((0, 0), |(n, e), r| (n + 1, e + r.error.is_some() as usize));
-            (errored > 0).then(|| (b.clone(), errored, n))
-        })
-        .collect()
 }
 
 /// The line under the table that names the baselines with errored episodes.

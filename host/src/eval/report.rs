@@ -55,6 +55,16 @@ impl Report {
         }
     }
 
+    /// (baseline, errored episodes, episodes) of every baseline with errored
+    /// episodes, in baseline order: the `all` rows' counts.
+    pub fn errored(&self) -> Vec<(String, usize, usize)> {
+        self.summaries
+            .iter()
+            .filter(|s| s.group == GroupSel::All && s.errored > 0)
+            .map(|s| (s.baseline.clone(), s.errored, s.n))
+            .collect()
+    }
+
     /// The baseline the differences are taken against.
     pub fn reference(&self) -> Option<&str> {
         self.baselines.first().map(String::as_str)

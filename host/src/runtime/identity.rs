@@ -196,14 +196,10 @@ impl RunIdentity {
             let (library, version, file) = match prep.registry.find(role, &c.name) {
                 Ok(entry) => {
                     let l = &prep.registry.libraries[entry.library];
-                    let file = match library_hashes.get(&l.path) {
-                        Some(h) => h.clone(),
-                        None => {
-                            let h = FileHash::of(&l.path)?;
-                            library_hashes.insert(l.path.clone(), h.clone());
-                            h
-                        }
-                    };
+                    if !library_hashes.contains_key(&l.path) {
+                        library_hashes.insert(l.path.clone(), FileHash::of(&l.path)?);
+                    }
+                    let file = library_hashes[&l.path].clone();
                     (
                         l.manifest.name.to_string(),
                         l.manifest.version.to_string(),
