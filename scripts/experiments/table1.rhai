@@ -1,7 +1,10 @@
 // Table 1 of "Small Object Navigation with Context Information" on the unseen test
 // houses: Random, Neural SLAM + FBE and the contextual mapper + FBE, the same
-// episodes (220 big-object and 220 small-object goals) for every baseline. Neural
-// SLAM + FBE comes first: it is the reference of the paired differences.
+// episodes (220 big-object and 220 small-object goals) for every baseline, with a
+// bound row that shows how much room a method has: Oracle detector + FBE (Neural
+// SLAM + FBE perceiving with the perfect detector, scenes/detectors/perfect.toml:
+// the ceiling for better perception). Neural SLAM + FBE comes first: it is the
+// reference of the paired differences.
 // Run: navlab run scripts/experiments/table1.rhai --out out/table1
 
 let fbe = #{ exploration: "frontier", planner: "fmm_planner" };
@@ -25,6 +28,12 @@ let fbe = #{ exploration: "frontier", planner: "fmm_planner" };
                 model: "plugins/contextual_mapper/model/contextual.toml",
                 predict_every: 4,
             } },
+        },
+        fbe + #{
+            name: "Oracle detector + FBE",
+            mapper: "semantic_mapper",
+            goal_policy: "detected_or_frontier",
+            detector: "perfect",
         },
         fbe + #{
             name: "Random",

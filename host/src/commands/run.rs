@@ -319,6 +319,11 @@ fn run_toml(prep: &crate::runtime::run::Prepared, a: &RunArgs) -> Result<String>
             Value::String(b.goal_policy.display().to_string()),
         );
         m.insert("decide_every".into(), Value::Integer(b.decide_every as i64));
+        // Which detector this baseline perceived with, and its rates in full.
+        if let Some((det, source)) = prep.detectors.get(bl.len()) {
+            m.insert("detector".into(), Value::String(source.clone()));
+            m.insert("detector_rates".into(), Value::try_from(&det.config)?);
+        }
         bl.push(Value::Table(m));
     }
     t.insert("baseline".into(), Value::Array(bl));

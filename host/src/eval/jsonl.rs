@@ -429,6 +429,15 @@ mod tests {
             collisions: 3,
             error: None,
             seed: 42,
+            outcome: if success {
+                crate::eval::Outcome::Success
+            } else {
+                crate::eval::Outcome::Timeout
+            },
+            stop_cause: None,
+            first_in_view: None,
+            first_detected: None,
+            first_mapped: None,
         }
     }
 

@@ -8,8 +8,11 @@
 //! * [`lock`] — [`lock::OutDirLock`], one process at a time in an output folder.
 //! * [`stats`] — per (baseline, group) means with percentile-bootstrap intervals and
 //!   paired differences against the first baseline.
+//! * [`failures`] — [`Failures`]: outcomes, wrong-stop causes and how far the goal
+//!   got through perception, per (baseline, group): the failure table.
 //! * [`report`] — [`Report`] and its terminal table, CSV and Markdown renderings.
 
+pub mod failures;
 pub mod jsonl;
 pub mod lock;
 pub mod measures;
@@ -17,8 +20,9 @@ pub mod record;
 pub mod report;
 pub mod stats;
 
+pub use failures::{Failures, Reach};
 pub use jsonl::{read_records, EvalError, RecordLog, Recovery, RECORDS_FILE};
 pub use measures::{Measure, PerMeasure, MEASURES};
-pub use record::{EpisodeError, EpisodeRecord, ErrorKind};
+pub use record::{EpisodeError, EpisodeRecord, ErrorKind, Outcome, StopCause};
 pub use report::{render_table, write_summary_csv, write_summary_md, Report};
 pub use stats::{BootstrapConfig, Estimate, GroupSel, Interval, PairedDiff, Summary};

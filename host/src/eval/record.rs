@@ -25,6 +25,85 @@ pub struct EpisodeRecord {
     pub error: Option<EpisodeError>,
     /// The episode's seed (detector, sensor noise, random components).
     pub seed: u64,
+    /// How the episode ended.
+    pub outcome: Outcome,
+    /// For a wrong stop: what lay at the stopping point.
+    pub stop_cause: Option<StopCause>,
+    /// The first step at which an instance of the goal class was in view (at least
+    /// the detector's `min_pixels`), was detected with its class, and was in the
+    /// mapper's goal channel (a value ≥ 0.5 on its footprint). Ground truth the
+    /// host never shows to plugins.
+    pub first_in_view: Option<u32>,
+    pub first_detected: Option<u32>,
+    pub first_mapped: Option<u32>,
+}
+
+/// How an episode ended.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Outcome {
+    Success,
+    /// The planner's STOP — on arrival at a goal the policy chose
+    /// (`go_to(cells, true)`), or a random walk's — not within the success distance.
+    WrongStop,
+    /// The step limit came first.
+    Timeout,
+    /// The policy called STOP itself (`stop()`: nothing left to explore).
+    GaveUp,
+    /// An error ended the episode (see `error`).
+    Errored,
+}
+
+impl Outcome {
+    pub const ALL: [Outcome; 5] = [
+        Outcome::Success,
+        Outcome::WrongStop,
+        Outcome::Timeout,
+        Outcome::GaveUp,
+        Outcome::Errored,
+    ];
+
+    pub fn name(self) -> &'static str {
+        match self {
+            Outcome::Success => "success",
+            Outcome::WrongStop => "wrong_stop",
+            Outcome::Timeout => "timeout",
+            Outcome::GaveUp => "gave_up",
+            Outcome::Errored => "errored",
+        }
+    }
+}
+
+/// What lay at the point of a wrong stop.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum StopCause {
+    /// A goal instance within 2 m (but not the 1 m of success).
+    NearGoal,
+    /// A false positive of the goal class nearby (the detector labelled nothing).
+    FalsePositive,
+    /// An instance of another class the detector labelled as the goal class.
+    ConfusedLabel,
+    /// No goal instance and no wrong label nearby (a mapping or policy error).
+    Nothing,
+}
+
+impl StopCause {
+    pub const ALL: [StopCause; 4] = [
+        StopCause::NearGoal,
+        StopCause::FalsePositive,
+        StopCause::ConfusedLabel,
+        StopCause::Nothing,
+    ];
+
+    pub fn name(self) -> &'static str {
+        match self {
+            StopCause::NearGoal => "near_goal",
+            StopCause::FalsePositive => "false_positive",
+            StopCause::ConfusedLabel => "confused_label",
+            StopCause::Nothing => "nothing",
+        }
+    }
 }
 
 /// Which part of the system ended an episode early.

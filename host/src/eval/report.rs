@@ -10,6 +10,7 @@ use std::fmt::Write as _;
 use std::fs;
 use std::path::Path;
 
+use super::failures;
 use super::measures::MEASURES;
 use super::stats::{self, BootstrapConfig, Estimate, GroupSel, PairedDiff, Summary};
 use super::{EpisodeRecord, EvalError};
@@ -127,6 +128,25 @@ fn diff_align() -> Vec<bool> {
     right
 }
 
+/// The failure table's rows, header first.
+fn failure_rows(report: &Report) -> Vec<Vec<String>> {
+    let mut header = cells(&["baseline", "group", "n"]);
+    header.extend(failures::column_labels());
+    let mut rows = vec![header];
+    for s in &report.summaries {
+        let mut row = vec![s.baseline.clone(), s.group.name().into(), s.n.to_string()];
+        row.extend(s.failures.cells());
+        rows.push(row);
+    }
+    rows
+}
+
+fn failure_align() -> Vec<bool> {
+    let mut right = vec![false, false];
+    right.extend((0..=failures::column_labels().len()).map(|_| true));
+    right
+}
+
 /// The notes of the measures that have one, one per line.
 fn measure_notes() -> String {
     MEASURES
@@ -143,20 +163,22 @@ pub fn render_table(report: &Report) -> String {
     out.push_str(&align(&summary_rows(report, "-"), &summary_align()));
     out.push_str(&measure_notes());
 
-    let Some(reference) = report.reference() else {
-        return out;
-    };
-    if report.diffs.is_empty() {
-        let _ = writeln!(out, "\n(one baseline: no paired differences)");
-        return out;
+    if let Some(reference) = report.reference() {
+        if report.diffs.is_empty() {
+            let _ = writeln!(out, "\n(one baseline: no paired differences)");
+        } else {
+            let _ = writeln!(
+                out,
+                "\nvs {reference}  (this − {reference}, paired by episode id; \
+                 * = interval excludes 0)"
+            );
+            let rows = diff_rows(report, |e| diff_cell(e, "-"));
+            out.push_str(&align(&rows, &diff_align()));
+        }
     }
-    let _ = writeln!(
-        out,
-        "\nvs {reference}  (this − {reference}, paired by episode id; \
-         * = interval excludes 0)"
-    );
-    let rows = diff_rows(report, |e| diff_cell(e, "-"));
-    out.push_str(&align(&rows, &diff_align()));
+    let _ = writeln!(out, "\nfailures");
+    out.push_str(&align(&failure_rows(report), &failure_align()));
+    out.push_str(failures::NOTES);
     out
 }
 
@@ -185,6 +207,7 @@ pub fn csv_columns() -> Vec<String> {
             .filter(|m| m.partial())
             .map(|m| format!("d_{}_pairs", m.key())),
     );
+    out.extend(failures::csv_columns());
     out
 }
 
@@ -216,6 +239,7 @@ pub fn summary_csv(report: &Report) -> String {
                 d.estimate(*m).map_or(0, |e| e.n).to_string()
             }));
         }
+        row.extend(s.failures.cells());
         out.push_str(&row.join(","));
         out.push('\n');
     }
@@ -253,6 +277,12 @@ pub fn summary_md(report: &Report, header: &str) -> String {
         );
         let rows = diff_rows(report, |e| diff_cell(e, "–").replace('*', "\\*"));
         out.push_str(&markdown_table(&rows, &diff_align()));
+    }
+    let _ = writeln!(out, "\n## Failures\n");
+    out.push_str(&markdown_table(&failure_rows(report), &failure_align()));
+    let _ = writeln!(out);
+    for line in failures::NOTES.lines() {
+        let _ = writeln!(out, "{}", line.trim_start());
     }
     out
 }
@@ -432,6 +462,18 @@ mod tests {
                     error: (baseline == "c" && i == 0)
                         .then(|| EpisodeError::new(crate::eval::ErrorKind::Script, "script error")),
                     seed: i,
+                    outcome: if success {
+                        crate::eval::Outcome::Success
+                    } else if i % 2 == 0 {
+                        crate::eval::Outcome::WrongStop
+                    } else {
+                        crate::eval::Outcome::Timeout
+                    },
+                    stop_cause: (!success && i % 2 == 0)
+                        .then_some(crate::eval::StopCause::ConfusedLabel),
+                    first_in_view: Some(3),
+                    first_detected: None,
+                    first_mapped: None,
                 });
             }
         }

@@ -50,6 +50,7 @@ use std::collections::HashMap;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
+use super::failures::Failures;
 use super::measures::{Measure, PerMeasure};
 use super::EpisodeRecord;
 use crate::scene::Group;
@@ -149,6 +150,8 @@ pub struct Summary {
     pub errored: usize,
     /// One per measure of [`MEASURES`](super::measures::MEASURES).
     pub estimates: PerMeasure<Option<Estimate>>,
+    /// How the episodes ended (the failure table).
+    pub failures: Failures,
 }
 
 impl Summary {
@@ -202,6 +205,7 @@ pub fn summarize(
                 n: in_group.len(),
                 errored: in_group.iter().filter(|r| r.error.is_some()).count(),
                 estimates,
+                failures: Failures::count(in_group.iter().copied()),
             });
         }
     }
@@ -359,6 +363,15 @@ mod tests {
             collisions: 0,
             error: None,
             seed: i as u64,
+            outcome: if success {
+                crate::eval::Outcome::Success
+            } else {
+                crate::eval::Outcome::Timeout
+            },
+            stop_cause: None,
+            first_in_view: None,
+            first_detected: None,
+            first_mapped: None,
         }
     }
 

@@ -12,10 +12,16 @@
 //!            goal_policy: "detected_or_frontier",      // scripts/goal_policies/<name>.rhai
 //!            decide_every: 25,                          // optional
 //!            params: #{ semantic_mapper: #{ class_votes: 5 } },   // optional, per component
-//!            goal_params: #{ threshold: 0.5 } },        // optional, seen as state.params
+//!            goal_params: #{ threshold: 0.5 },         // optional, seen as state.params
+//!            detector: "perfect" },                     // optional, see below
 //!     ],
 //! }
 //! ```
+//!
+//! `detector` chooses the simulated detector of the baseline: omitted, the scenes'
+//! `detector.toml`; a name, `scenes/detectors/<name>.toml` (`"perfect"` ships); a
+//! string ending in `.toml`, that file; a map, keys laid over `detector.toml`
+//! (`detector: #{ false_positives: #{ per_frame: 0.0 } }`).
 //!
 //! Scripts may compute the map (loops, functions) — ablations are usually a loop
 //! over variants. Unknown fields are errors that name the script and the field.
@@ -44,6 +50,19 @@ pub struct BaselineSpec {
     pub goal_policy: PathBuf,
     pub goal_params: Map,
     pub decide_every: u32,
+    pub detector: DetectorSpec,
+}
+
+/// Which simulated detector a baseline perceives with (resolved against the scenes
+/// folder by `runtime::run::prepare`).
+#[derive(Debug, Clone, PartialEq)]
+pub enum DetectorSpec {
+    /// The scenes' `detector.toml`.
+    Default,
+    /// `scenes/detectors/<name>.toml`, or a file when it ends in `.toml`.
+    File(String),
+    /// TOML keys laid over `detector.toml`.
+    Overrides(String),
 }
 
 #[derive(Debug, Clone)]
@@ -217,6 +236,21 @@ fn baseline(
             .try_cast::<Map>()
             .ok_or_else(|| err(path, format!("{ctx}.goal_params must be a map")))?,
     };
+    let detector = match m.remove("detector") {
+        None => DetectorSpec::Default,
+        Some(d) if d.is_string() => DetectorSpec::File(d.into_string().unwrap_or_default()),
+        Some(d) => match d.try_cast::<Map>() {
+            Some(dm) => DetectorSpec::Overrides(
+                to_toml(&dm).map_err(|e| err(path, format!("{ctx}.detector: {e}")))?,
+            ),
+            None => return Err(err(
+                path,
+                format!(
+                    "{ctx}.detector must be a name (\"perfect\"), a .toml file or a map of rates"
+                ),
+            )),
+        },
+    };
     f.no_more(&m)?;
     let mut component = |n: String| -> Result<ComponentSpec, ScriptError> {
         let toml = match params.remove(n.as_str()) {
@@ -256,6 +290,7 @@ fn baseline(
         goal_policy,
         goal_params,
         decide_every: decide_every as u32,
+        detector,
     })
 }
 

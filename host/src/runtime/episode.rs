@@ -18,14 +18,14 @@ use super::baseline::BaselineSpec;
 use super::contract::{frontier_problems, sampled_value_problems, structure_problems, MapShape};
 use super::ffi_bridge;
 use crate::episodes::EpisodeSpec;
-use crate::eval::{EpisodeError, EpisodeRecord, ErrorKind};
+use crate::eval::{EpisodeError, EpisodeRecord, ErrorKind, Outcome, StopCause};
 use crate::plugins::Registry;
 use crate::scene::{ClassId, ClassTable};
 use crate::script::{Decision, DecisionState, GoalPolicy, MapSnapshot, Memory};
 use crate::sim::agent::AgentConfig;
 use crate::sim::detector::Detector;
 use crate::sim::render::Renderer;
-use crate::world::episode::{EpisodeResult, SimEpisode};
+use crate::world::episode::{EpisodeResult, SimEpisode, NEAR_GOAL_DISTANCE};
 use crate::world::LoadedScene;
 
 /// A scene with its renderer, shared by every worker.
@@ -134,12 +134,19 @@ pub fn run(
         inp.goal,
         inp.seed,
     );
+    let mut stopped = None;
     let mut error = match comps {
         None => Some(EpisodeError::new(
             ErrorKind::Plugin,
             "components could not be built",
         )),
-        Some(c) => drive(inp, c, &mut sim, trace).err(),
+        Some(c) => match drive(inp, c, &mut sim, trace) {
+            Ok(s) => {
+                stopped = s;
+                None
+            }
+            Err(e) => Some(e),
+        },
     };
     // An episode the ground truth cannot score still gets a record: a failure,
     // with what the agent did, and the reason.
@@ -156,6 +163,8 @@ pub fn run(
             dts: None,
         }
     });
+    let (outcome, stop_cause) = classify(error.is_some(), stopped, &r, &sim);
+    let seen = sim.sightings();
     let rec = EpisodeRecord {
         baseline: inp.baseline.name.clone(),
         episode: inp.spec.id.clone(),
@@ -170,8 +179,54 @@ pub fn run(
         collisions: r.collisions,
         error: error.clone(),
         seed: inp.seed,
+        outcome,
+        stop_cause,
+        first_in_view: seen.in_view,
+        first_detected: seen.detected,
+        first_mapped: seen.mapped,
     };
     (rec, error.is_some())
+}
+
+/// How an episode ended and, for a wrong stop, what lay at the stopping point:
+/// a goal instance within [`NEAR_GOAL_DISTANCE`] (the class distance of Success),
+/// else the nearest wrong goal label around the agent
+/// ([`SimEpisode::wrong_label_here`]), else nothing.
+fn classify(
+    errored: bool,
+    stopped: Option<StopSource>,
+    r: &EpisodeResult,
+    sim: &SimEpisode<'_>,
+) -> (Outcome, Option<StopCause>) {
+    let outcome = match stopped {
+        _ if errored => Outcome::Errored,
+        _ if r.success => Outcome::Success,
+        Some(StopSource::Planner) => Outcome::WrongStop,
+        Some(StopSource::Policy) => Outcome::GaveUp,
+        None => Outcome::Timeout,
+    };
+    let cause = (outcome == Outcome::WrongStop).then(|| {
+        if r.final_distance.is_some_and(|d| d <= NEAR_GOAL_DISTANCE) {
+            StopCause::NearGoal
+        } else {
+            match sim.wrong_label_here() {
+                Some(l) if l.confused => StopCause::ConfusedLabel,
+                Some(_) => StopCause::FalsePositive,
+                None => StopCause::Nothing,
+            }
+        }
+    });
+    (outcome, cause)
+}
+
+/// Who called STOP.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum StopSource {
+    /// The planner said STOP: it reached a stop goal (`go_to(cells, true)`), or
+    /// stops on its own (a random walk).
+    Planner,
+    /// The policy decided `stop()`.
+    Policy,
 }
 
 struct Current {
@@ -186,7 +241,7 @@ fn drive(
     c: &mut Components,
     sim: &mut SimEpisode<'_>,
     mut trace: Option<&mut Trace>,
-) -> Result<(), EpisodeError> {
+) -> Result<Option<StopSource>, EpisodeError> {
     let info = ffi_bridge::episode_info(
         inp.classes,
         inp.goal,
@@ -204,6 +259,7 @@ fn drive(
     let memory = Memory::default();
     let mut shape: Option<MapShape> = None;
     let mut dets: Vec<api::Detection> = Vec::new();
+    let mut stopped = None;
     while !sim.is_done() {
         let obs = sim.observe();
         let step = obs.step;
@@ -229,6 +285,11 @@ fn drive(
         ok(c.mapper.update(&o), "mapper update")?;
         let map = ok(c.mapper.map(), "mapper map")?;
         check_map(&map, &mut shape, inp.class_names.len(), step)?;
+        if sim.sightings().mapped.is_none()
+            && goal_in_channel(&map, inp.goal, sim.sightings().goal_points())
+        {
+            sim.note_goal_mapped(step);
+        }
         let agent = api::AgentState {
             pose,
             step,
@@ -241,6 +302,7 @@ fn drive(
             Some(_) => None,
         };
         let mut action = None;
+        let mut source = StopSource::Policy;
         for _attempt in 0..3 {
             if let Some(why) = reason.take() {
                 let frontiers = ok(c.exploration.propose(&map, &agent), "exploration propose")?;
@@ -331,10 +393,12 @@ fn drive(
             match plan.status {
                 api::PlanStatus::Planning => {
                     action = Some(plan.action);
+                    source = StopSource::Planner;
                     break;
                 }
                 api::PlanStatus::Reached if cur.goal.stop_on_arrival => {
                     action = Some(api::Action::Stop);
+                    source = StopSource::Planner;
                     break;
                 }
                 api::PlanStatus::Reached => reason = Some("reached"),
@@ -353,6 +417,9 @@ fn drive(
             current = None;
         }
         last_action = action;
+        if action == api::Action::Stop {
+            stopped = Some(source);
+        }
         if let Some(t) = trace.as_deref_mut() {
             t.actions.push(action);
         }
@@ -376,7 +443,21 @@ fn drive(
                 .unwrap_or_default(),
         });
     }
-    Ok(())
+    Ok(stopped)
+}
+
+/// Whether the mapper's goal channel holds a value ≥ 0.5 at any of `points` (the
+/// goal instances' footprints in the episode frame).
+fn goal_in_channel(map: &api::MapView<'_>, goal: ClassId, points: &[[f32; 2]]) -> bool {
+    let n = map.width as usize * map.height as usize;
+    let g = goal.index();
+    let Some(channel) = map.semantic.get(g * n..(g + 1) * n) else {
+        return false;
+    };
+    points.iter().any(|p| {
+        map.cell(p[0], p[1])
+            .is_some_and(|c| channel[c[1] as usize * map.width as usize + c[0] as usize] >= 0.5)
+    })
 }
 
 /// The map contract (`runtime::contract`) every step: the structure in full, plus
@@ -444,5 +525,193 @@ fn decision_state(
         map: snap,
         params: inp.baseline.goal_params.clone(),
         memory: memory.clone(),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    //! Outcomes of hand-built episodes in `tests/fixtures/two_rooms.toml` plus a
+    //! nightstand with an earphone in the living room (confused as a mug at
+    //! `confusion.rate = 1`).
+    use super::*;
+    use crate::scene::House;
+    use crate::sim::camera::CameraConfig;
+    use crate::sim::detector::DetectorConfig;
+    use crate::world::{EpisodeStart, LoadedScene, SceneLibrary};
+    use std::path::Path;
+
+    const EXTRA: &str = r#"
+[[object]]
+id = "nightstand_0"
+class = "nightstand"
+size = [0.45, 0.4, 0.55]
+position = [7.6, 0.4, 0.0]
+
+[[object]]
+id = "earphone_0"
+class = "earphone"
+size = [0.06, 0.06, 0.03]
+position = [7.6, 0.4, 0.55]
+on = "nightstand_0"
+"#;
+
+    struct World {
+        lib: SceneLibrary,
+        scene: LoadedScene,
+        renderer: Renderer,
+    }
+
+    fn world() -> World {
+        let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
+        let lib = SceneLibrary::open(&root.join("scenes")).unwrap();
+        let path = root.join("tests/fixtures/two_rooms.toml");
+        let text = std::fs::read_to_string(&path).unwrap() + EXTRA;
+        let house = House::parse(&path, &text, &lib.classes).unwrap();
+        let scene = LoadedScene::from_house(&path, house, &lib.classes).unwrap();
+        let renderer = Renderer::new(&scene.solids, &lib.classes, CameraConfig::default()).unwrap();
+        World {
+            lib,
+            scene,
+            renderer,
+        }
+    }
+
+    /// Starts at `at` facing `yaw_deg` with `goal`, observes `frames` frames while
+    /// turning on the spot back and forth, then ends the episode as `stopped` says
+    /// (or at the step limit).
+    fn outcome(
+        w: &World,
+        det: DetectorConfig,
+        goal: &str,
+        at: [f64; 2],
+        yaw_deg: f64,
+        stopped: Option<StopSource>,
+    ) -> (Outcome, Option<StopCause>, Option<u32>, Option<u32>) {
+        let detector = Detector::new(det, &w.lib.classes).unwrap();
+        let goal = w.lib.classes.id(goal).unwrap();
+        let cfg = AgentConfig {
+            max_steps: 6,
+            ..AgentConfig::default()
+        };
+        let start = EpisodeStart {
+            position: at,
+            yaw_deg,
+            geodesic: 1.0,
+        };
+        let mut sim = SimEpisode::new(&w.scene, &w.renderer, &detector, cfg, start, goal, 5);
+        let turns = [
+            crate::sim::agent::Action::TurnLeft,
+            crate::sim::agent::Action::TurnRight,
+        ];
+        for k in 0..5 {
+            sim.observe();
+            if k == 4 && stopped.is_some() {
+                sim.act(crate::sim::agent::Action::Stop);
+            } else {
+                sim.act(turns[k % 2]);
+            }
+        }
+        while !sim.is_done() {
+            sim.observe();
+            sim.act(turns[0]);
+        }
+        let r = sim.result().unwrap();
+        let (o, c) = classify(false, stopped, &r, &sim);
+        (o, c, sim.sightings().in_view, sim.sightings().detected)
+    }
+
+    fn clean(w: &World) -> DetectorConfig {
+        let mut d = w.lib.detector.clone();
+        d.confusion.rate = 0.0;
+        d.false_positives.per_frame = 0.0;
+        d
+    }
+
+    #[test]
+    fn a_planner_stop_near_the_goal_is_a_near_goal_wrong_stop() {
+        let w = world();
+        // 1.7 m from the mug's footprint across the table edge: not within 1 m.
+        let (o, c, in_view, _) = outcome(
+            &w,
+            clean(&w),
+            "mug",
+            [2.3, 2.8],
+            -90.0,
+            Some(StopSource::Planner),
+        );
+        assert_eq!((o, c), (Outcome::WrongStop, Some(StopCause::NearGoal)));
+        assert_eq!(in_view, Some(0), "the mug is in front of the agent");
+    }
+
+    #[test]
+    fn a_stop_facing_false_positives_is_a_false_positive_stop() {
+        let w = world();
+        let mut d = clean(&w);
+        d.false_positives.per_frame = 30.0;
+        // In the living room, facing the east wall 2 m away; the mug is behind the
+        // wall, several metres round through the doorway.
+        let (o, c, in_view, detected) =
+            outcome(&w, d, "mug", [6.0, 1.5], 0.0, Some(StopSource::Planner));
+        assert_eq!((o, c), (Outcome::WrongStop, Some(StopCause::FalsePositive)));
+        assert_eq!((in_view, detected), (None, None));
+    }
+
+    #[test]
+    fn a_stop_at_an_earphone_labelled_mug_is_a_confused_label_stop() {
+        let w = world();
+        let mut d = clean(&w);
+        d.confusion.rate = 1.0;
+        // A step detector: the small earphone is detected (and confused) for sure.
+        d.area_50 = 0.0;
+        d.p_max = 1.0;
+        d.min_pixels = 1.0;
+        let (o, c, in_view, detected) =
+            outcome(&w, d, "mug", [6.2, 1.0], -20.0, Some(StopSource::Planner));
+        assert_eq!((o, c), (Outcome::WrongStop, Some(StopCause::ConfusedLabel)));
+        assert_eq!(
+            (in_view, detected),
+            (None, None),
+            "the earphone is not a mug"
+        );
+        // The same place with a clean detector: nothing there.
+        let (o, c, ..) = outcome(
+            &w,
+            clean(&w),
+            "mug",
+            [6.2, 1.0],
+            -20.0,
+            Some(StopSource::Planner),
+        );
+        assert_eq!((o, c), (Outcome::WrongStop, Some(StopCause::Nothing)));
+    }
+
+    #[test]
+    fn the_policy_s_stop_is_giving_up_and_no_stop_is_a_timeout() {
+        let w = world();
+        let (o, c, ..) = outcome(
+            &w,
+            clean(&w),
+            "mug",
+            [6.2, 1.0],
+            0.0,
+            Some(StopSource::Policy),
+        );
+        assert_eq!((o, c), (Outcome::GaveUp, None));
+        let (o, c, ..) = outcome(&w, clean(&w), "mug", [6.2, 1.0], 0.0, None);
+        assert_eq!((o, c), (Outcome::Timeout, None));
+        // A stop within the success distance is a success whoever called it.
+        let (o, c, _, detected) = outcome(
+            &w,
+            clean(&w),
+            "mug",
+            [2.3, 1.8],
+            -90.0,
+            Some(StopSource::Planner),
+        );
+        assert_eq!((o, c), (Outcome::Success, None));
+        assert!(
+            detected.is_some(),
+            "a mug 0.7 m ahead is detected within five frames"
+        );
     }
 }

@@ -99,6 +99,9 @@ pub struct BaselineIdentity {
     /// `goal_params` as TOML.
     pub goal_params: String,
     pub decide_every: u32,
+    /// The rates of the baseline's detector, as TOML (`detector.toml` or the
+    /// baseline's own choice).
+    pub detector: String,
 }
 
 /// Everything besides the code that decides a run's records.
@@ -226,7 +229,7 @@ impl RunIdentity {
             })
         };
         let mut baselines = Vec::new();
-        for b in &prep.exp.baselines {
+        for (b, (det, _)) in prep.exp.baselines.iter().zip(&prep.detectors) {
             baselines.push(BaselineIdentity {
                 name: b.name.clone(),
                 mapper: component(Role::Mapper, &b.mapper)?,
@@ -238,6 +241,8 @@ impl RunIdentity {
                 goal_params: to_toml(&b.goal_params)
                     .unwrap_or_else(|_| format!("{:?}", b.goal_params)),
                 decide_every: b.decide_every,
+                detector: toml::to_string(&det.config)
+                    .map_err(|e| IdentityError::Encode(e.to_string()))?,
             });
         }
         Ok(RunIdentity {
@@ -447,6 +452,11 @@ fn baselines_diff(out: &mut Vec<Difference>, a: &[BaselineIdentity], b: &[Baseli
             x.decide_every.to_string(),
             y.decide_every.to_string(),
         );
+        push(
+            "detector rates",
+            x.detector.trim_end().replace('\n', "; "),
+            y.detector.trim_end().replace('\n', "; "),
+        );
     }
 }
 
@@ -532,6 +542,7 @@ mod tests {
                 goal_policy: file("scripts/goal_policies/g.rhai", "fn decide(state) {}"),
                 goal_params: String::new(),
                 decide_every: 25,
+                detector: "p_max = 0.97\n".into(),
             }],
         }
     }

@@ -16,7 +16,7 @@ use std::time::Instant;
 use anyhow::{bail, Context, Result};
 use rayon::prelude::*;
 
-use super::baseline::ExperimentSpec;
+use super::baseline::{DetectorSpec, ExperimentSpec};
 use super::episode::{self, Components, EpisodeInputs, SceneContext};
 use crate::episodes::{EpisodeSet, EpisodeSpec};
 use crate::eval::EpisodeRecord;
@@ -25,7 +25,7 @@ use crate::scene::{ClassId, Group};
 use crate::script::GoalPolicy;
 use crate::sim::agent::AgentConfig;
 use crate::sim::camera::CameraConfig;
-use crate::sim::detector::Detector;
+use crate::sim::detector::{Detector, DetectorConfig};
 use crate::sim::render::Renderer;
 use crate::world::SceneLibrary;
 
@@ -116,7 +116,8 @@ pub struct Prepared {
     /// episodes'), for the run's identity.
     pub episode_set_path: PathBuf,
     pub episode_set_scenes: BTreeSet<String>,
-    pub detector: Detector,
+    /// Per baseline, in experiment order: its detector and where it came from.
+    pub detectors: Vec<(Detector, String)>,
     pub class_names: Arc<Vec<String>>,
     pub seed: u64,
     pub opts: RunOptions,
@@ -191,6 +192,13 @@ pub fn prepare(scenes_root: &Path, experiment: &Path, opts: RunOptions) -> Resul
             problems.push(e);
         }
     }
+    let mut detectors = Vec::new();
+    for (i, b) in exp.baselines.iter().enumerate() {
+        match resolve_detector(&lib, &b.detector, &format!("baselines[{i}].detector")) {
+            Ok(d) => detectors.push(d),
+            Err(e) => problems.push(format!("baseline `{}`: {e}", b.name)),
+        }
+    }
     let mut policies = Vec::new();
     for b in &exp.baselines {
         match GoalPolicy::load(&b.goal_policy) {
@@ -226,7 +234,6 @@ pub fn prepare(scenes_root: &Path, experiment: &Path, opts: RunOptions) -> Resul
             contexts.insert(e.scene.clone(), SceneContext { scene, renderer });
         }
     }
-    let detector = Detector::new(lib.detector.clone(), &lib.classes).map_err(anyhow::Error::msg)?;
     let class_names = Arc::new(lib.classes.classes.iter().map(|c| c.name.clone()).collect());
     let seed = opts.seed.unwrap_or(exp.seed);
     Ok(Prepared {
@@ -238,11 +245,58 @@ pub fn prepare(scenes_root: &Path, experiment: &Path, opts: RunOptions) -> Resul
         contexts,
         episode_set_path: set_path,
         episode_set_scenes: set.episodes.iter().map(|e| e.scene.clone()).collect(),
-        detector,
+        detectors,
         class_names,
         seed,
         opts,
     })
+}
+
+/// A baseline's detector and its source (for `run.toml`): the scenes'
+/// `detector.toml`, a named file of `scenes/detectors/`, a file, or overrides.
+pub fn resolve_detector(
+    lib: &SceneLibrary,
+    spec: &DetectorSpec,
+    what: &str,
+) -> Result<(Detector, String), String> {
+    let (config, source) = match spec {
+        DetectorSpec::Default => (lib.detector.clone(), "detector.toml".to_string()),
+        DetectorSpec::File(name) => {
+            let path = if name.ends_with(".toml") {
+                PathBuf::from(name)
+            } else {
+                let dir = lib.root.join("detectors");
+                let path = dir.join(format!("{name}.toml"));
+                if !path.is_file() {
+                    let mut known: Vec<String> = std::fs::read_dir(&dir)
+                        .into_iter()
+                        .flatten()
+                        .flatten()
+                        .filter_map(|e| {
+                            let p = e.path();
+                            (p.extension()? == "toml")
+                                .then(|| p.file_stem().map(|s| s.to_string_lossy().to_string()))?
+                        })
+                        .collect();
+                    known.sort();
+                    return Err(format!(
+                        "{what} = \"{name}\": no detector {}; the shipped ones: {} (or a path ending in .toml, or a map of rates)",
+                        path.display(),
+                        if known.is_empty() { "none".to_string() } else { known.join(", ") }
+                    ));
+                }
+                path
+            };
+            let config = DetectorConfig::load(&path).map_err(|e| format!("{what}: {e}"))?;
+            (config, path.display().to_string())
+        }
+        DetectorSpec::Overrides(toml) => (
+            lib.detector.with_overrides(toml, what)?,
+            format!("detector.toml with {}", toml.trim().replace('\n', "; ")),
+        ),
+    };
+    let detector = Detector::new(config, &lib.classes).map_err(|e| format!("{what}: {e}"))?;
+    Ok((detector, source))
 }
 
 impl Prepared {
@@ -273,7 +327,7 @@ impl Prepared {
             ctx: &self.contexts[&e.scene],
             classes: &self.lib.classes,
             class_names: &self.class_names,
-            detector: &self.detector,
+            detector: &self.detectors[baseline].0,
             agent: &self.opts.agent,
             spec: e,
             goal: self.goal_class(e),
@@ -473,5 +527,90 @@ mod tests {
                 .contains("--episodes 0: a run needs at least 1 episode"),
             "{e}"
         );
+    }
+}
+
+#[cfg(test)]
+mod detector_tests {
+    use super::*;
+
+    fn lib() -> SceneLibrary {
+        SceneLibrary::open(&Path::new(env!("CARGO_MANIFEST_DIR")).join("../scenes")).unwrap()
+    }
+
+    fn spec(text: &str) -> Result<DetectorSpec, String> {
+        let exp = format!(
+            r#"#{{ episodes: "train", baselines: [#{{ name: "a", mapper: "m", exploration: "e", planner: "p", goal_policy: "detected_or_frontier", {text} }}] }}"#
+        );
+        let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../scripts");
+        ExperimentSpec::parse(&root.join("experiments/x.rhai"), &exp, &root)
+            .map(|e| e.baselines[0].detector.clone())
+            .map_err(|e| e.to_string())
+    }
+
+    #[test]
+    fn a_baseline_chooses_its_detector_by_name_file_or_overrides() {
+        let lib = lib();
+        let what = "baselines[0].detector";
+        let (d, source) = resolve_detector(&lib, &spec("").unwrap(), what).unwrap();
+        assert_eq!(
+            (d.config.clone(), source.as_str()),
+            (lib.detector.clone(), "detector.toml")
+        );
+        let (d, source) =
+            resolve_detector(&lib, &spec(r#"detector: "perfect""#).unwrap(), what).unwrap();
+        assert!(source.ends_with("detectors/perfect.toml"), "{source}");
+        assert_eq!(
+            (
+                d.config.p_max,
+                d.config.area_50,
+                d.config.false_positives.per_frame
+            ),
+            (1.0, 0.0, 0.0)
+        );
+        let s = spec("detector: #{ false_positives: #{ per_frame: 0 }, p_max: 0.9 }").unwrap();
+        let (d, source) = resolve_detector(&lib, &s, what).unwrap();
+        assert_eq!(
+            (d.config.p_max, d.config.false_positives.per_frame),
+            (0.9, 0.0)
+        );
+        assert_eq!(d.config.confusion, lib.detector.confusion);
+        assert!(source.starts_with("detector.toml with "), "{source}");
+    }
+
+    #[test]
+    fn bad_detector_choices_name_the_field() {
+        let lib = lib();
+        let what = "baselines[0].detector";
+        let err =
+            resolve_detector(&lib, &spec(r#"detector: "perfekt""#).unwrap(), what).unwrap_err();
+        assert!(
+            err.starts_with("baselines[0].detector = \"perfekt\": no detector")
+                && err.contains("perfect"),
+            "{err}"
+        );
+        let err = resolve_detector(
+            &lib,
+            &spec("detector: #{ confusion: #{ rate: 2.0 } }").unwrap(),
+            what,
+        )
+        .unwrap_err();
+        assert!(
+            err.contains("baselines[0].detector")
+                && err.contains("confusion.rate")
+                && err.contains("[0, 1]"),
+            "{err}"
+        );
+        let err =
+            resolve_detector(&lib, &spec("detector: #{ recall: 1.0 }").unwrap(), what).unwrap_err();
+        assert!(
+            err.starts_with("baselines[0].detector.recall: unknown key `recall`"),
+            "{err}"
+        );
+        let err = resolve_detector(&lib, &spec(r#"detector: "/nowhere/d.toml""#).unwrap(), what)
+            .unwrap_err();
+        assert!(err.contains("/nowhere/d.toml"), "{err}");
+        let err = spec("detector: 3").unwrap_err();
+        assert!(err.contains("baselines[0].detector must be"), "{err}");
     }
 }

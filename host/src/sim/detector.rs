@@ -59,12 +59,50 @@ pub struct ConfidenceConfig {
 }
 
 impl DetectorConfig {
-    /// p(detect) for an instance with `area` visible pixels at the reference resolution.
+    /// p(detect) for an instance with `area` visible pixels at the reference
+    /// resolution. `area_50 = 0` makes it a step: `p_max` from `min_pixels` on (the
+    /// `perfect` detector, `scenes/detectors/perfect.toml`).
     pub fn detect_probability(&self, area: f64) -> f64 {
         if area < self.min_pixels || area <= 0.0 {
             return 0.0;
         }
+        if self.area_50 == 0.0 {
+            return self.p_max;
+        }
         self.p_max / (1.0 + (self.area_50 / area).powf(self.slope))
+    }
+
+    /// Whether an instance with `pixels` visible pixels in a `width × height` frame
+    /// is in view: at least `min_pixels` at the reference resolution (and at least
+    /// one pixel).
+    pub fn in_view(&self, pixels: u32, width: usize, height: usize) -> bool {
+        pixels > 0 && pixels as f64 * self.reference_scale(width, height) >= self.min_pixels
+    }
+
+    /// Reference pixels per frame pixel.
+    pub fn reference_scale(&self, width: usize, height: usize) -> f64 {
+        (self.reference_width as f64 * self.reference_height as f64)
+            / (width * height).max(1) as f64
+    }
+
+    /// This configuration with `overrides` (a TOML table of some of its keys, e.g.
+    /// `[false_positives]\nper_frame = 0.0`) laid over it, checked like a file.
+    /// `what` names the overrides in errors (e.g. ``baselines[1].detector``). A key
+    /// the configuration does not have is an error that lists the keys it has;
+    /// `confusion.classes` is replaced as a whole.
+    pub fn with_overrides(&self, overrides: &str, what: &str) -> Result<DetectorConfig, String> {
+        let over: toml::Table = toml::from_str(overrides)
+            .map_err(|e| format!("{what}: {}", e.to_string().trim_end()))?;
+        let mut base = toml::Value::try_from(self).map_err(|e| e.to_string())?;
+        let toml::Value::Table(t) = &mut base else {
+            unreachable!("a struct serialises to a table")
+        };
+        overlay(t, over, what)?;
+        let cfg: DetectorConfig = base
+            .try_into()
+            .map_err(|e: toml::de::Error| format!("{what}: {}", e.message()))?;
+        cfg.check().map_err(|e| format!("{what}: {e}"))?;
+        Ok(cfg)
     }
 
     pub fn load(path: &Path) -> Result<Self, SceneError> {
@@ -103,7 +141,12 @@ impl DetectorConfig {
                 Err(format!("`{name}` must be a positive number, got {v}"))
             }
         };
-        positive("area_50", self.area_50)?;
+        if !(self.area_50.is_finite() && self.area_50 >= 0.0) {
+            return Err(format!(
+                "`area_50` must be >= 0 (0: detected with p_max from min_pixels on), got {}",
+                self.area_50
+            ));
+        }
         positive("slope", self.slope)?;
         if self.reference_width == 0 || self.reference_height == 0 {
             return Err("`reference_width` and `reference_height` must be positive".into());
@@ -136,6 +179,49 @@ impl DetectorConfig {
     }
 }
 
+/// Lays `over` onto `base` key by key; every key of `over` must exist in `base`.
+fn overlay(base: &mut toml::Table, over: toml::Table, what: &str) -> Result<(), String> {
+    for (k, v) in over {
+        let path = format!("{what}.{k}");
+        let Some(slot) = base.get_mut(&k) else {
+            let known: Vec<&str> = base.keys().map(String::as_str).collect();
+            return Err(format!(
+                "{path}: unknown key `{k}`; expected one of: {}",
+                known.join(", ")
+            ));
+        };
+        match (slot, v) {
+            // `confusion.classes` maps class names: replaced whole, not merged.
+            (toml::Value::Table(b), toml::Value::Table(o)) if k != "classes" => {
+                overlay(b, o, &path)?
+            }
+            // Scripts write `1` for `1.0`.
+            (slot @ toml::Value::Float(_), toml::Value::Integer(i)) => {
+                *slot = toml::Value::Float(i as f64)
+            }
+            (slot, v) if slot.same_type(&v) => *slot = v,
+            (slot, v) => {
+                return Err(format!(
+                    "{path}: expected {} {}, got {} {}",
+                    article(slot.type_str()),
+                    slot.type_str(),
+                    article(v.type_str()),
+                    v.type_str()
+                ))
+            }
+        }
+    }
+    Ok(())
+}
+
+fn article(word: &str) -> &'static str {
+    if word.starts_with(['a', 'e', 'i', 'o', 'u']) {
+        "an"
+    } else {
+        "a"
+    }
+}
+
 /// One detection in a frame.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct Detection {
@@ -164,6 +250,9 @@ pub struct Detections {
     /// Per-pixel class label (class index + 1, 0 = nothing), row-major.
     pub labels: Vec<u16>,
     pub detections: Vec<Detection>,
+    /// Every instance in the frame, detected or not: (instance id, visible pixels),
+    /// in instance order. Ground truth for the evaluation; never shown to plugins.
+    pub visible: Vec<(u32, u32)>,
 }
 
 impl Detector {
@@ -209,8 +298,8 @@ impl Detector {
         out.labels.clear();
         out.labels.resize(width * height, 0);
         out.detections.clear();
-        let scale = (cfg.reference_width as f64 * cfg.reference_height as f64)
-            / (width * height).max(1) as f64;
+        out.visible.clear();
+        let scale = cfg.reference_scale(width, height);
 
         // Visible pixels and bounding box per instance, in instance order (so the
         // random draws happen in a fixed order).
@@ -235,6 +324,8 @@ impl Detector {
         }
         let noise = Normal::new(0.0, cfg.confidence.noise_std.max(1e-12)).expect("std checked");
         let mut assigned: BTreeMap<u32, ClassId> = BTreeMap::new();
+        out.visible
+            .extend(stats.iter().map(|(&id, &(pixels, _))| (id, pixels)));
         for (&id, &(pixels, bbox)) in &stats {
             let p = cfg.detect_probability(pixels as f64 * scale);
             // Always draw the same number of values per instance so that one
@@ -472,5 +563,121 @@ mod tests {
             err.contains("unknown class `cup`") && err.contains("mug"),
             "{err}"
         );
+    }
+
+    /// The shipped perfect detector on a real frame: exactly the instances with at
+    /// least `min_pixels` reference pixels are detected, each with its true class
+    /// and confidence 1, their label pixels are the instance image's classes, and
+    /// nothing else is labelled.
+    #[test]
+    fn perfect_detector_labels_exactly_the_visible_instances() {
+        use crate::sim::camera::CameraConfig;
+        use crate::sim::pose::Pose;
+        use crate::sim::render::Renderer;
+        use crate::world::SceneLibrary;
+        let lib = SceneLibrary::open(&root().join("scenes")).unwrap();
+        let cfg = DetectorConfig::load(&root().join("scenes/detectors/perfect.toml")).unwrap();
+        let det = Detector::new(cfg.clone(), &lib.classes).unwrap();
+        let scene = lib.load("train_00").unwrap();
+        let renderer = Renderer::new(&scene.solids, &lib.classes, CameraConfig::default()).unwrap();
+        let mut frame = renderer.new_frame();
+        let mut out = Detections::default();
+        let (mut checked, mut tiny) = (0, 0);
+        for (k, &free) in scene.trav.free.iter().enumerate().step_by(499).take(120) {
+            if !free {
+                continue;
+            }
+            let (i, j) = scene.trav.geom.cell_of_index(k);
+            let [x, y] = scene.trav.geom.center(i, j);
+            renderer.render(
+                &Pose {
+                    x,
+                    y,
+                    yaw: k as f64 * 0.7,
+                },
+                &mut frame,
+            );
+            det.detect(
+                frame.width,
+                frame.height,
+                &frame.instance,
+                &scene.object_classes,
+                k as u64,
+                &mut out,
+            );
+            let scale = cfg.reference_scale(frame.width, frame.height);
+            let mut pixels = std::collections::BTreeMap::new();
+            for &id in frame.instance.iter().filter(|&&id| id > 0) {
+                *pixels.entry(id).or_insert(0u32) += 1;
+            }
+            let expected: Vec<u32> = pixels
+                .iter()
+                .filter(|(_, &n)| n as f64 * scale >= cfg.min_pixels)
+                .map(|(&id, _)| id)
+                .collect();
+            tiny += pixels.len() - expected.len();
+            let got: Vec<u32> = out.detections.iter().map(|d| d.instance).collect();
+            assert_eq!(got, expected, "detected instances at cell {k}");
+            assert_eq!(
+                out.visible,
+                pixels.iter().map(|(&a, &b)| (a, b)).collect::<Vec<_>>()
+            );
+            for d in &out.detections {
+                assert_eq!(d.class, scene.object_classes[d.instance as usize - 1]);
+                assert_eq!(d.confidence, 1.0);
+            }
+            for (px, (&id, &label)) in frame.instance.iter().zip(&out.labels).enumerate() {
+                let want = if expected.contains(&id) {
+                    scene.object_classes[id as usize - 1].label()
+                } else {
+                    0
+                };
+                assert_eq!(label, want, "label of pixel {px} at cell {k}");
+            }
+            checked += expected.len();
+        }
+        assert!(
+            checked > 60,
+            "too few instances in view to test ({checked})"
+        );
+        assert!(
+            tiny > 0,
+            "no instance below min_pixels was in view: the threshold went untested"
+        );
+    }
+
+    #[test]
+    fn overrides_lay_keys_over_the_rates_and_name_unknown_ones() {
+        let text = std::fs::read_to_string(root().join("scenes/detector.toml")).unwrap();
+        let base = DetectorConfig::parse(Path::new("d.toml"), &text).unwrap();
+        let cfg = base
+            .with_overrides(
+                "[false_positives]\nper_frame = 0.0\n[confusion]\nrate = 0.1",
+                "b.detector",
+            )
+            .unwrap();
+        assert_eq!(cfg.false_positives.per_frame, 0.0);
+        assert_eq!(cfg.false_positives.side_px, base.false_positives.side_px);
+        assert_eq!(cfg.confusion.rate, 0.1);
+        assert_eq!(cfg.confusion.classes, base.confusion.classes);
+        let err = base
+            .with_overrides("[false_positives]\nper_frme = 0.0", "b.detector")
+            .unwrap_err();
+        assert!(
+            err.starts_with("b.detector.false_positives.per_frme: unknown key `per_frme`"),
+            "{err}"
+        );
+        assert!(err.contains("per_frame"), "{err}");
+        let err = base
+            .with_overrides("p_max = 1.5", "b.detector")
+            .unwrap_err();
+        assert!(
+            err.contains("b.detector") && err.contains("p_max") && err.contains("[0, 1]"),
+            "{err}"
+        );
+        let err = base
+            .with_overrides("slope = \"steep\"", "b.detector")
+            .unwrap_err();
+        assert_eq!(err, "b.detector.slope: expected a float, got a string");
     }
 }

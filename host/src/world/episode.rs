@@ -8,6 +8,7 @@
 use serde::{Deserialize, Serialize};
 
 use super::library::LoadedScene;
+use super::sightings::Sightings;
 use crate::scene::ClassId;
 use crate::sim::agent::{self, Action, AgentConfig, GpsCompass};
 use crate::sim::detector::{step_seed, Detections, Detector};
@@ -39,6 +40,16 @@ pub struct EpisodeResult {
     pub dts: Option<f64>,
 }
 
+/// A wrong stop this close to a goal instance (the class distance Success uses,
+/// metres) was a stop near the goal, not at a wrong label.
+pub const NEAR_GOAL_DISTANCE: f64 = 2.0;
+
+/// How far from the agent a wrong goal label can have drawn it to stop there,
+/// metres: a stop goal is reached within the planner's approach radius (1 m) plus
+/// its stop distance (0.8 m) of the labelled cells, and a label's point is its
+/// object's centre or one pixel's depth.
+pub const WRONG_LABEL_RADIUS: f64 = 2.5;
+
 /// Where an episode starts. Built from an episode set's spec
 /// (`EpisodeSpec::start`); the simulator does not know episode sets.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -69,6 +80,7 @@ pub struct SimEpisode<'s> {
     trajectory: Vec<Pose>,
     frame: Frame,
     detections: Detections,
+    sightings: Sightings,
 }
 
 impl<'s> SimEpisode<'s> {
@@ -106,6 +118,7 @@ impl<'s> SimEpisode<'s> {
             trajectory: vec![start],
             frame: renderer.new_frame(),
             detections: Detections::default(),
+            sightings: Sightings::new(&scene.house, &scene.object_classes, goal, start),
         }
     }
 
@@ -131,6 +144,23 @@ impl<'s> SimEpisode<'s> {
         &self.trajectory
     }
 
+    /// The goal's sightings so far (ground truth for the evaluation).
+    pub fn sightings(&self) -> &Sightings {
+        &self.sightings
+    }
+
+    /// See [`Sightings::note_mapped`].
+    pub fn note_goal_mapped(&mut self, step: u32) {
+        self.sightings.note_mapped(step);
+    }
+
+    /// The wrong goal label nearest to the agent within [`WRONG_LABEL_RADIUS`]: what
+    /// may have drawn a stop that did not succeed.
+    pub fn wrong_label_here(&self) -> Option<&super::sightings::WrongLabel> {
+        self.sightings
+            .wrong_label_near([self.pose.x, self.pose.y], WRONG_LABEL_RADIUS)
+    }
+
     pub fn is_done(&self) -> bool {
         self.called_stop || self.step >= self.cfg.max_steps
     }
@@ -146,6 +176,17 @@ impl<'s> SimEpisode<'s> {
             &self.scene.object_classes,
             s,
             &mut self.detections,
+        );
+        self.sightings.observe(
+            self.step,
+            &self.frame,
+            &self.detections,
+            self.detector,
+            self.renderer.camera(),
+            self.pose,
+            &self.scene.house,
+            &self.scene.object_classes,
+            self.goal,
         );
         let reading = agent::noisy(
             agent::gps_compass(&self.start, &self.pose),
