@@ -148,6 +148,7 @@ fn grid_house(classes: &ClassTable) -> House {
         name: "bench_grid".into(),
         split: Split::Other,
         seed: None,
+        settings: None,
         wall_height: 2.5,
         wall_thickness: 0.1,
         rooms,

@@ -70,17 +70,30 @@ pub struct GenerateArgs {
     /// House names are PREFIX_00, PREFIX_01, …
     #[arg(long, default_value = "house")]
     pub prefix: String,
+    /// The generator settings file. Default: the newest of the scenes folder,
+    /// `generator/v2.toml` (`generator/v1.toml` made the checked-in houses).
+    #[arg(long, value_name = "FILE")]
+    pub settings: Option<PathBuf>,
 }
+
+/// The settings file `navlab scenes generate` uses without `--settings`, relative
+/// to the scenes folder.
+pub const DEFAULT_SETTINGS: &str = "generator/v2.toml";
 
 pub fn generate(root: &Path, a: &GenerateArgs) -> Result<()> {
     let lib = SceneLibrary::open(root)?;
-    let rooms = RoomsConfig::load(&root.join("rooms.toml"), &lib.classes)?;
+    let settings = a
+        .settings
+        .clone()
+        .unwrap_or_else(|| root.join(DEFAULT_SETTINGS));
+    let rooms = RoomsConfig::load(&settings, &lib.classes)?;
     let split = match a.split.as_str() {
         "train" => Split::Train,
         "test" => Split::Test,
         "other" => Split::Other,
         s => anyhow::bail!("--split must be train, test or other, got `{s}`"),
     };
+    let started = std::time::Instant::now();
     let houses = generate::generate_houses(
         a.seed,
         a.count,
@@ -90,8 +103,10 @@ pub fn generate(root: &Path, a: &GenerateArgs) -> Result<()> {
         &lib.affinity,
         &rooms,
     )?;
+    let elapsed = started.elapsed();
     std::fs::create_dir_all(&a.out)
         .with_context(|| format!("cannot create {}", a.out.display()))?;
+    let n = houses.len();
     for house in houses {
         let path = a.out.join(format!("{}.toml", house.name));
         // Load what was written, as any user of the file would: the check that the
@@ -101,15 +116,21 @@ pub fn generate(root: &Path, a: &GenerateArgs) -> Result<()> {
         let scene = LoadedScene::load(&path, &lib.classes)?;
         let s = HouseStats::of(&scene.house, &lib.classes, &scene.trav);
         println!(
-            "wrote {} (seed {}): {} rooms, {:.1} m² free, {} big / {} small / {} context objects",
+            "wrote {} (seed {}): {} rooms, {:.1} m², {:.1} m² free, {} big / {} small / {} context objects",
             path.display(),
             scene.house.seed.unwrap_or(a.seed),
             s.rooms,
+            s.total_area,
             s.free_area,
             s.big,
             s.small,
             s.context
         );
     }
+    println!(
+        "{n} houses from {} in {:.1} s",
+        settings.display(),
+        elapsed.as_secs_f64()
+    );
     Ok(())
 }

@@ -75,6 +75,10 @@ pub struct House {
     /// The generator seed this house came from, if generated.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub seed: Option<u64>,
+    /// The generator settings it was generated with (`v2` for
+    /// `scenes/generator/v2.toml`); absent in houses of `v1`, which predate it.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub settings: Option<String>,
     #[serde(default = "default_wall_height")]
     pub wall_height: f64,
     #[serde(default = "default_wall_thickness")]

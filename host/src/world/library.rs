@@ -46,7 +46,14 @@ impl SceneLibrary {
         })?;
         let mut dirs: Vec<PathBuf> = entries
             .filter_map(|e| e.ok().map(|e| e.path()))
-            .filter(|p| p.is_dir() && p.file_name().is_some_and(|n| n != "episodes"))
+            .filter(|p| {
+                // `episodes/` holds episode sets, `generator/` the generator's
+                // settings files; every other folder holds houses.
+                p.is_dir()
+                    && p
+                        .file_name()
+                        .is_some_and(|n| n != "episodes" && n != "generator")
+            })
             .collect();
         dirs.sort();
         for dir in dirs {

@@ -1,6 +1,7 @@
-//! The generator's data, `scenes/rooms.toml`: house-wide parameters and, per room
-//! type, its zone, count, area and furniture list ([`RoomsConfig`]), checked against
-//! the class list when loaded so that the stages after it can rely on it.
+//! The generator's settings, a file of `scenes/generator/` (`v1.toml`, `v2.toml`, …):
+//! house-wide parameters and, per room type, its zone, count, area, furniture list
+//! and clutter classes ([`RoomsConfig`]), checked against the class list when loaded
+//! so that the stages after it can rely on it.
 
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
@@ -108,6 +109,11 @@ pub struct RoomSpec {
     pub open_to: Vec<RoomKind>,
     #[serde(default)]
     pub furniture: Vec<FurnitureSpec>,
+    /// Classes clutter pieces of this room type are drawn from (uniformly), each
+    /// placed against a wall; how many per room is `house.clutter`. Context classes
+    /// that are not receptacles.
+    #[serde(default)]
+    pub clutter: Vec<String>,
 }
 
 #[derive(Debug, Clone, Deserialize)]
@@ -122,6 +128,14 @@ pub struct HouseParams {
     pub extra_doors: [usize; 2],
     pub door_clearance: f64,
     pub small_per_class: [usize; 2],
+    /// Fraction of the house's receptacle instances (of the classes the affinity
+    /// table lists) that hold no small object; 0 (the default) draws nothing.
+    #[serde(default)]
+    pub empty_receptacles: f64,
+    /// [min, max] clutter pieces per room (from the room type's `clutter` list);
+    /// [0, 0] (the default) draws nothing.
+    #[serde(default)]
+    pub clutter: [usize; 2],
     pub stack_prob: f64,
     #[serde(default = "default_wall_height")]
     pub wall_height: f64,
@@ -132,22 +146,41 @@ pub struct HouseParams {
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
 struct RoomsFile {
+    #[serde(default)]
+    name: Option<String>,
     house: HouseParams,
     room: BTreeMap<String, RoomSpec>,
 }
 
-/// `scenes/rooms.toml`, checked against the class list.
+/// A generator settings file, checked against the class list.
 #[derive(Debug, Clone)]
 pub struct RoomsConfig {
+    /// The settings' name (`name = "v2"`, the file's stem), recorded in every house
+    /// generated from them; `None` for `v1`, whose houses predate the record.
+    pub name: Option<String>,
     pub house: HouseParams,
     /// Room types absent from the file get no rooms.
     pub rooms: BTreeMap<RoomKind, RoomSpec>,
 }
 
 impl RoomsConfig {
+    /// Reads and checks a settings file; its `name`, if any, must be the file's stem
+    /// (so that a house's `settings = "v2"` says which file made it).
     pub fn load(path: &Path, classes: &ClassTable) -> Result<Self, SceneError> {
         let text = read(path)?;
-        Self::parse(path, &text, classes)
+        let cfg = Self::parse(path, &text, classes)?;
+        let stem = path.file_stem().unwrap_or_default().to_string_lossy();
+        if let Some(name) = &cfg.name {
+            if *name != stem {
+                return Err(SceneError::invalid(
+                    PathBuf::from(path),
+                    format!(
+                        "`name = \"{name}\"` must be the file's stem (`{stem}`): houses record it to say which settings file made them"
+                    ),
+                ));
+            }
+        }
+        Ok(cfg)
     }
 
     pub fn parse(path: &Path, text: &str, classes: &ClassTable) -> Result<Self, SceneError> {
@@ -166,6 +199,7 @@ impl RoomsConfig {
             rooms.insert(kind, spec);
         }
         let cfg = RoomsConfig {
+            name: file.name,
             house: file.house,
             rooms,
         };
@@ -178,6 +212,14 @@ impl RoomsConfig {
     /// `room.bedroom.furniture` entry 2, …).
     fn check(&self, classes: &ClassTable) -> Result<(), String> {
         check_house(&self.house)?;
+        if let Some(name) = &self.name {
+            let plain = |c: char| c.is_ascii_alphanumeric() || c == '_' || c == '-' || c == '.';
+            if name.is_empty() || !name.chars().all(plain) {
+                return Err(format!(
+                    "`name` must be a plain name (letters, digits, `_`, `-`, `.`), got {name:?}"
+                ));
+            }
+        }
         let (mut lo, mut hi, mut halls) = (0, 0, 0);
         for (kind, spec) in &self.rooms {
             check_room(*kind, spec, classes)?;
@@ -191,6 +233,12 @@ impl RoomsConfig {
             return Err(
                 "the house needs a room type with zone = \"hall\" and count[0] >= 1".into(),
             );
+        }
+        if self.house.clutter[1] > 0 && self.rooms.values().all(|s| s.clutter.is_empty()) {
+            return Err(format!(
+                "`house.clutter` = {:?} asks for clutter, but no room type lists `clutter` classes",
+                self.house.clutter
+            ));
         }
         let h = &self.house;
         if lo > h.rooms[1] || hi < h.rooms[0] {
@@ -236,6 +284,7 @@ fn check_house(h: &HouseParams) -> Result<(), String> {
         ("rooms", h.rooms),
         ("extra_doors", h.extra_doors),
         ("small_per_class", h.small_per_class),
+        ("clutter", h.clutter),
     ] {
         if r[0] > r[1] {
             return Err(format!(
@@ -250,6 +299,12 @@ fn check_house(h: &HouseParams) -> Result<(), String> {
         return Err(format!(
             "`house.door_clearance` must be >= 0, got {}",
             h.door_clearance
+        ));
+    }
+    if !(0.0..1.0).contains(&h.empty_receptacles) {
+        return Err(format!(
+            "`house.empty_receptacles` must be a fraction in [0, 1), got {}",
+            h.empty_receptacles
         ));
     }
     if !(0.0..=1.0).contains(&h.stack_prob) {
@@ -305,6 +360,21 @@ fn check_room(kind: RoomKind, spec: &RoomSpec, classes: &ClassTable) -> Result<(
     }
     for (n, f) in spec.furniture.iter().enumerate() {
         check_furniture(room, &spec.furniture[..n], n, f, classes)?;
+    }
+    for name in &spec.clutter {
+        let at = format!("`room.{room}.clutter` class `{name}`");
+        let Some(cid) = classes.id(name) else {
+            return Err(format!(
+                "{at}: unknown class; known classes: {}",
+                classes.known_names()
+            ));
+        };
+        let def = classes.get(cid);
+        if def.group != Group::Context || def.receptacle {
+            return Err(format!(
+                "{at}: clutter must be a context class that is not a receptacle (goal classes would change what is to be found, receptacles where small objects stand)"
+            ));
+        }
     }
     Ok(())
 }

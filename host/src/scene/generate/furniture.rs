@@ -117,7 +117,44 @@ impl Gen<'_> {
                 ));
             }
         }
+        self.add_clutter(rng, room, zones, &mut pieces);
         Ok(pieces)
+    }
+
+    /// `house.clutter` pieces after the room's list, each of a class drawn from the
+    /// room type's `clutter` list and placed against a wall; a piece that does not
+    /// fit is left out (clutter fills what room is left). Draws nothing when the
+    /// setting is [0, 0] or the list is empty, so houses of settings without clutter
+    /// come out as before it existed.
+    fn add_clutter(
+        &self,
+        rng: &mut ChaCha8Rng,
+        room: &PlanRoom,
+        zones: &DoorZones,
+        pieces: &mut Vec<Piece>,
+    ) {
+        let [lo, hi] = self.cfg.house.clutter;
+        let list = &self.cfg.spec(room.kind).clutter;
+        if hi == 0 || list.is_empty() {
+            return;
+        }
+        let n = rng.random_range(lo..=hi);
+        for _ in 0..n {
+            let class = &list[rng.random_range(0..list.len())];
+            let cid = self.classes.id(class).expect("checked at load");
+            let spec = FurnitureSpec {
+                class: class.clone(),
+                count: [1, 1],
+                prob: 1.0,
+                place: Place::Wall,
+                of: None,
+                facing: None,
+                gap: None,
+                margin: 0.0,
+                jitter: 0.0,
+            };
+            self.place_piece(rng, room, &spec, cid, pieces, zones);
+        }
     }
 
     /// Up to [`TRIES`] candidates for one instance of `spec`; the first that fits is
@@ -244,6 +281,7 @@ impl Gen<'_> {
             name: room.id.clone(),
             split: Split::Other,
             seed: None,
+            settings: None,
             wall_height: self.cfg.house.wall_height,
             wall_thickness: self.t,
             rooms: vec![Room {

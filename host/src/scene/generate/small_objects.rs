@@ -1,5 +1,6 @@
-//! Stage 5, *small objects*: several per small class, each on a receptacle drawn by
-//! affinity weight, on its top face, not overlapping what else is there and within
+//! Stage 5, *small objects*: first the receptacles that stay empty
+//! (`house.empty_receptacles`), then several per small class, each on one of the
+//! other receptacles drawn by affinity weight, on its top face, not overlapping what else is there and within
 //! reach of a free cell.
 
 use std::collections::HashMap;
@@ -54,6 +55,14 @@ impl Receptacles {
     }
 }
 
+/// The receptacles `house.empty_receptacles` keeps empty: a flag per object, how
+/// many are set, and how many receptacles they were drawn from.
+struct Empty {
+    of: Vec<bool>,
+    count: usize,
+    total: usize,
+}
+
 impl Gen<'_> {
     /// Places `small_per_class` instances of every small class, scarcest first, and
     /// names them on from `counters`.
@@ -81,19 +90,44 @@ impl Gen<'_> {
             placed,
         };
         let furniture = house.objects.len();
+        let empty = self.draw_empty(rng, house);
         let [lo, hi] = self.cfg.house.small_per_class;
-        for small in self.scarcest_first(house) {
+        let frac = self.cfg.house.empty_receptacles;
+        let emptied = |n: usize| {
+            if empty.count == 0 {
+                String::new()
+            } else {
+                format!(
+                    "; `house.empty_receptacles` = {frac} left {} of the house's {} receptacles empty, {n} of them this class's",
+                    empty.count, empty.total
+                )
+            }
+        };
+        for small in self.scarcest_first(house, &empty.of) {
             let def = self.classes.get(small);
-            let recs = self.receptacles(house, furniture, small);
+            let recs = self.receptacles(house, furniture, small, &empty.of);
             if recs.list.is_empty() {
-                return Err(format!("no receptacle for `{}` in the house", def.name));
+                let gone = self.receptacles(house, furniture, small, &[]).list.len();
+                return Err(format!(
+                    "no receptacle for `{}` in the house{}",
+                    def.name,
+                    emptied(gone)
+                ));
             }
             let n = rng.random_range(lo..=hi);
-            for _ in 0..n {
+            for placed in 0..n {
                 let found = (0..SMALL_TRIES)
                     .find_map(|_| self.propose_small(rng, house, small, &recs, &surfaces));
                 let Some((obj, s)) = found else {
-                    return Err(format!("no receptacle had room for another `{}`", def.name));
+                    let gone = self.receptacles(house, furniture, small, &[]).list.len()
+                        - recs.list.len();
+                    return Err(format!(
+                        "no receptacle had room for another `{}` ({placed} of the {n} drawn from `house.small_per_class` = {:?} placed on its {} receptacles{})",
+                        def.name,
+                        self.cfg.house.small_per_class,
+                        recs.list.len(),
+                        emptied(gone)
+                    ));
                 };
                 let k = counters.entry(def.name.clone()).or_default();
                 let obj = Object {
@@ -111,12 +145,15 @@ impl Gen<'_> {
     /// The small classes, scarcest first: the class whose receptacles offer the
     /// least top area (fry pans: stoves and counters) chooses before the others fill
     /// those tops.
-    fn scarcest_first(&self, house: &House) -> Vec<ClassId> {
+    fn scarcest_first(&self, house: &House, empty: &[bool]) -> Vec<ClassId> {
         let top_area = |small: ClassId| -> f64 {
             let recs = self.affinity.receptacles(small);
             house
                 .objects
                 .iter()
+                .enumerate()
+                .filter(|&(i, _)| !empty.get(i).copied().unwrap_or(false))
+                .map(|(_, o)| o)
                 .filter(|o| recs.iter().any(|&(r, _)| self.classes.name(r) == o.class))
                 .map(|o| o.size[0] * o.size[1])
                 .sum()
@@ -130,11 +167,58 @@ impl Gen<'_> {
         order.into_iter().map(|(_, c)| c).collect()
     }
 
-    /// Every receptacle instance among the first `furniture` objects for `small`.
-    fn receptacles(&self, house: &House, furniture: usize, small: ClassId) -> Receptacles {
+    /// `house.empty_receptacles` of the house's receptacles, drawn uniformly without
+    /// replacement: the instances among the furniture of a class some small class
+    /// stands on (by the affinity table), `floor(fraction × their number)` of them.
+    /// Draws nothing when the fraction is 0, so houses of settings without empty
+    /// receptacles come out as before the setting existed.
+    fn draw_empty(&self, rng: &mut ChaCha8Rng, house: &House) -> Empty {
+        let mut of = vec![false; house.objects.len()];
+        let frac = self.cfg.house.empty_receptacles;
+        if frac <= 0.0 {
+            return Empty {
+                of,
+                count: 0,
+                total: 0,
+            };
+        }
+        let hosts: Vec<ClassId> = self
+            .classes
+            .in_group(Group::Small)
+            .flat_map(|s| self.affinity.receptacles(s).iter().map(|&(r, _)| r))
+            .collect();
+        let mut candidates: Vec<usize> = (0..house.objects.len())
+            .filter(|&i| {
+                self.classes
+                    .id(&house.objects[i].class)
+                    .is_some_and(|c| hosts.contains(&c))
+            })
+            .collect();
+        let total = candidates.len();
+        // Below 1, so at least one receptacle always stays.
+        let count = (frac * total as f64).floor() as usize;
+        // A partial Fisher–Yates shuffle: the first `count` are the empty ones.
+        for k in 0..count {
+            let j = rng.random_range(k..total);
+            candidates.swap(k, j);
+            of[candidates[k]] = true;
+        }
+        Empty { of, count, total }
+    }
+
+    /// Every receptacle instance among the first `furniture` objects for `small`,
+    /// except those `empty` marks.
+    fn receptacles(
+        &self,
+        house: &House,
+        furniture: usize,
+        small: ClassId,
+        empty: &[bool],
+    ) -> Receptacles {
         let weights: HashMap<ClassId, f64> =
             self.affinity.receptacles(small).iter().copied().collect();
         let list: Vec<(usize, f64)> = (0..furniture)
+            .filter(|&i| !empty.get(i).copied().unwrap_or(false))
             .filter_map(|i| {
                 let c = self.classes.id(&house.objects[i].class)?;
                 weights.get(&c).map(|&w| (i, w))

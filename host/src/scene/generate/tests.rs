@@ -23,11 +23,20 @@ fn scenes() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("../scenes")
 }
 
+/// The v1 settings, which made the checked-in houses.
+const V1: &str = "generator/v1.toml";
+/// The newest settings, with the difficulty settings.
+const V2: &str = "generator/v2.toml";
+
 fn data() -> Data {
+    data_with(V1)
+}
+
+fn data_with(settings: &str) -> Data {
     let dir = scenes();
     let classes = ClassTable::load(&dir.join("classes.toml")).unwrap();
     let affinity = AffinityTable::load(&dir.join("affinity.toml"), &classes).unwrap();
-    let rooms = RoomsConfig::load(&dir.join("rooms.toml"), &classes).unwrap();
+    let rooms = RoomsConfig::load(&dir.join(settings), &classes).unwrap();
     Data {
         classes,
         affinity,
@@ -69,10 +78,11 @@ fn check_generated(h: &House, d: &Data) {
             d.classes.name(big)
         );
     }
+    let [lo, hi] = d.rooms.house.small_per_class;
     for small in d.classes.in_group(Group::Small) {
         let c = stats.count(d.classes.name(small));
         assert!(
-            (3..=6).contains(&c),
+            (lo..=hi).contains(&c),
             "{}: {c} {}",
             h.name,
             d.classes.name(small)
@@ -193,14 +203,14 @@ fn a_config_that_cannot_work_is_an_error() {
 
 fn config_error(text: &str) -> String {
     let d = data();
-    RoomsConfig::parse(Path::new("rooms.toml"), text, &d.classes)
+    RoomsConfig::parse(Path::new("v1.toml"), text, &d.classes)
         .unwrap_err()
         .to_string()
 }
 
 #[test]
 fn config_errors_name_the_field() {
-    let good = std::fs::read_to_string(scenes().join("rooms.toml")).unwrap();
+    let good = std::fs::read_to_string(scenes().join(V1)).unwrap();
     let e = config_error(&good.replace(r#"class = "couch""#, r#"class = "sofa""#));
     assert!(
         e.contains("room.living_room.furniture")
@@ -221,7 +231,7 @@ fn config_errors_name_the_field() {
     assert!(e.contains("house.stack_prob"), "{e}");
     let e = config_error(&good.replace("door_clearance = 0.6", "door_clearence = 0.6"));
     assert!(
-        e.starts_with("rooms.toml:") && e.contains("door_clearence"),
+        e.starts_with("v1.toml:") && e.contains("door_clearence"),
         "{e}"
     );
     let e = config_error(&good.replace(
@@ -229,6 +239,136 @@ fn config_errors_name_the_field() {
         r#"{ class = "mug", place = "wall" },"#,
     ));
     assert!(e.contains("small goal classes"), "{e}");
+}
+
+/// The difficulty settings' ranges, names and cross-references are checked at load,
+/// each message naming the field.
+#[test]
+fn difficulty_settings_errors_name_the_field() {
+    let good = std::fs::read_to_string(scenes().join(V2)).unwrap();
+    let e = config_error(&good.replace("empty_receptacles = 0.3", "empty_receptacles = 1.0"));
+    assert!(e.contains("house.empty_receptacles") && e.contains("[0, 1)"), "{e}");
+    let e = config_error(&good.replace("empty_receptacles = 0.3", "empty_receptacles = -0.1"));
+    assert!(e.contains("house.empty_receptacles"), "{e}");
+    let e = config_error(&good.replace("empty_receptacles = 0.3", "empty_receptacle = 0.3"));
+    assert!(e.contains("empty_receptacle"), "{e}");
+    let e = config_error(&good.replace("clutter = [0, 2]", "clutter = [3, 1]"));
+    assert!(e.contains("house.clutter") && e.contains("min <= max"), "{e}");
+    let e = config_error(&good.replace("small_per_class = [1, 2]", "small_per_class = [2, 1]"));
+    assert!(e.contains("house.small_per_class"), "{e}");
+    // Clutter classes: context classes that hold nothing.
+    for (class, what) in [
+        ("desk", "not a receptacle"),
+        ("chair", "not a receptacle"),
+        ("armchair", "unknown class"),
+    ] {
+        let bad = good.replacen(
+            r#"clutter = ["wardrobe"]"#,
+            &format!(r#"clutter = ["{class}"]"#),
+            1,
+        );
+        let e = config_error(&bad);
+        assert!(
+            e.contains("room.dining_room.clutter") && e.contains(class) && e.contains(what),
+            "{e}"
+        );
+    }
+    let no_lists: String = good
+        .lines()
+        .filter(|l| !l.starts_with("clutter = [\""))
+        .collect::<Vec<_>>()
+        .join("\n");
+    let e = config_error(&no_lists);
+    assert!(e.contains("house.clutter") && e.contains("no room type"), "{e}");
+    let e = config_error(&good.replace(r#"name = "v2""#, r#"name = "v 2""#));
+    assert!(e.contains("`name`"), "{e}");
+    // `name` must be the file's stem: a copy keeps saying which file made a house.
+    let dir = std::env::temp_dir().join(format!("navlab-gen-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let copy = dir.join("v2b.toml");
+    std::fs::write(&copy, &good).unwrap();
+    let d = data();
+    let e = RoomsConfig::load(&copy, &d.classes).unwrap_err().to_string();
+    assert!(e.contains(r#"name = "v2""#) && e.contains("`v2b`"), "{e}");
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+/// Settings no house can meet are refused before any attempt, naming the field.
+#[test]
+fn small_objects_that_cannot_fit_are_an_error_naming_the_setting() {
+    let d = data_with(V2);
+    let mut rooms = d.rooms.clone();
+    rooms.house.small_per_class = [5000, 5000];
+    let e = generate_house("x", Split::Other, 1, &d.classes, &d.affinity, &rooms).unwrap_err();
+    let msg = e.to_string();
+    assert!(
+        matches!(e, GenerateError::Config(_)) && msg.contains("house.small_per_class"),
+        "{msg}"
+    );
+}
+
+/// When one house's receptacles cannot take its small objects, the attempt's error
+/// names the settings and the numbers (and is the last error of an exhausted seed).
+#[test]
+fn a_house_short_of_receptacles_names_the_settings() {
+    let d = data();
+    let mut house = generate(&d, 5);
+    house
+        .objects
+        .retain(|o| d.classes.group(d.classes.id(&o.class).unwrap()) != Group::Small);
+    let mut rooms = d.rooms.clone();
+    rooms.house.small_per_class = [60, 60];
+    rooms.house.empty_receptacles = 0.9;
+    let gen = Gen {
+        classes: &d.classes,
+        affinity: &d.affinity,
+        cfg: &rooms,
+        t: rooms.house.wall_thickness,
+    };
+    let mut rng = ChaCha8Rng::seed_from_u64(1);
+    let e = gen
+        .place_small(&mut rng, &mut house, &mut HashMap::new())
+        .unwrap_err();
+    assert!(e.contains("`house.empty_receptacles` = 0.9 left"), "{e}");
+    assert!(
+        e.starts_with("no receptacle for") || e.contains("house.small_per_class` = [60, 60]"),
+        "{e}"
+    );
+}
+
+/// v2 houses: valid, within their settings, recording the settings' name, with at
+/// least the empty receptacles the setting asks for, and reproducible from the seed.
+#[test]
+fn v2_houses_meet_their_settings() {
+    let d = data_with(V2);
+    assert_eq!(d.rooms.name.as_deref(), Some("v2"));
+    let h = generate(&d, 101);
+    check_generated(&h, &d);
+    assert_eq!(h.settings.as_deref(), Some("v2"));
+    let text = house_file_text(&h);
+    assert!(text.contains("scenes/generator/v2.toml") && text.contains("settings = \"v2\""));
+    assert_eq!(text, house_file_text(&generate(&d, 101)));
+    let hosts: BTreeSet<&str> = d
+        .classes
+        .in_group(Group::Small)
+        .flat_map(|s| d.affinity.receptacles(s).iter().map(|&(r, _)| d.classes.name(r)))
+        .collect();
+    let receptacles: Vec<&str> = h
+        .objects
+        .iter()
+        .filter(|o| hosts.contains(o.class.as_str()))
+        .map(|o| o.id.as_str())
+        .collect();
+    let bare = receptacles
+        .iter()
+        .filter(|&&id| !h.objects.iter().any(|o| o.on.as_deref() == Some(id)))
+        .count();
+    let want = (d.rooms.house.empty_receptacles * receptacles.len() as f64).floor() as usize;
+    assert!(
+        bare >= want,
+        "{bare} of {} receptacles bare, want >= {want}",
+        receptacles.len()
+    );
 }
 
 /// Every checked-in house loads, passes `validate` and the generator's own bounds,
