@@ -9,7 +9,7 @@
 //! * [`traversability`] — the 5 cm grid of cells where the agent's disc fits
 //!   ([`Traversability`]); `truth` builds goal distances on it.
 //! * [`error`] — [`SceneError`], every way a scene file can be wrong.
-//! * [`generate`] — the procedural house generator and its data, `scenes/rooms.toml`.
+//! * [`generate`] — the procedural house generator and its settings, `scenes/generator/v*.toml`.
 //! * [`stats`] — per-house summaries (rooms, objects by group and class, areas).
 //! * [`limits`] — how large a house may be (extent, counts), checked when it is
 //!   parsed, before any grid is allocated.

@@ -50,8 +50,7 @@ impl SceneLibrary {
                 // `episodes/` holds episode sets, `generator/` the generator's
                 // settings files; every other folder holds houses.
                 p.is_dir()
-                    && p
-                        .file_name()
+                    && p.file_name()
                         .is_some_and(|n| n != "episodes" && n != "generator")
             })
             .collect();

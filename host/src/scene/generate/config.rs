@@ -32,7 +32,7 @@ pub enum Zone {
     Hall,
 }
 
-/// Placement hint of a furniture entry (see `scenes/rooms.toml`).
+/// Placement hint of a furniture entry (see `scenes/generator/v1.toml`).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum Place {

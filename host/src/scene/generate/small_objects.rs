@@ -119,8 +119,8 @@ impl Gen<'_> {
                 let found = (0..SMALL_TRIES)
                     .find_map(|_| self.propose_small(rng, house, small, &recs, &surfaces));
                 let Some((obj, s)) = found else {
-                    let gone = self.receptacles(house, furniture, small, &[]).list.len()
-                        - recs.list.len();
+                    let gone =
+                        self.receptacles(house, furniture, small, &[]).list.len() - recs.list.len();
                     return Err(format!(
                         "no receptacle had room for another `{}` ({placed} of the {n} drawn from `house.small_per_class` = {:?} placed on its {} receptacles{})",
                         def.name,

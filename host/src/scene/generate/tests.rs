@@ -247,13 +247,19 @@ fn config_errors_name_the_field() {
 fn difficulty_settings_errors_name_the_field() {
     let good = std::fs::read_to_string(scenes().join(V2)).unwrap();
     let e = config_error(&good.replace("empty_receptacles = 0.3", "empty_receptacles = 1.0"));
-    assert!(e.contains("house.empty_receptacles") && e.contains("[0, 1)"), "{e}");
+    assert!(
+        e.contains("house.empty_receptacles") && e.contains("[0, 1)"),
+        "{e}"
+    );
     let e = config_error(&good.replace("empty_receptacles = 0.3", "empty_receptacles = -0.1"));
     assert!(e.contains("house.empty_receptacles"), "{e}");
     let e = config_error(&good.replace("empty_receptacles = 0.3", "empty_receptacle = 0.3"));
     assert!(e.contains("empty_receptacle"), "{e}");
     let e = config_error(&good.replace("clutter = [0, 2]", "clutter = [3, 1]"));
-    assert!(e.contains("house.clutter") && e.contains("min <= max"), "{e}");
+    assert!(
+        e.contains("house.clutter") && e.contains("min <= max"),
+        "{e}"
+    );
     let e = config_error(&good.replace("small_per_class = [1, 2]", "small_per_class = [2, 1]"));
     assert!(e.contains("house.small_per_class"), "{e}");
     // Clutter classes: context classes that hold nothing.
@@ -279,7 +285,10 @@ fn difficulty_settings_errors_name_the_field() {
         .collect::<Vec<_>>()
         .join("\n");
     let e = config_error(&no_lists);
-    assert!(e.contains("house.clutter") && e.contains("no room type"), "{e}");
+    assert!(
+        e.contains("house.clutter") && e.contains("no room type"),
+        "{e}"
+    );
     let e = config_error(&good.replace(r#"name = "v2""#, r#"name = "v 2""#));
     assert!(e.contains("`name`"), "{e}");
     // `name` must be the file's stem: a copy keeps saying which file made a house.
@@ -288,7 +297,9 @@ fn difficulty_settings_errors_name_the_field() {
     let copy = dir.join("v2b.toml");
     std::fs::write(&copy, &good).unwrap();
     let d = data();
-    let e = RoomsConfig::load(&copy, &d.classes).unwrap_err().to_string();
+    let e = RoomsConfig::load(&copy, &d.classes)
+        .unwrap_err()
+        .to_string();
     assert!(e.contains(r#"name = "v2""#) && e.contains("`v2b`"), "{e}");
     std::fs::remove_dir_all(&dir).ok();
 }
@@ -351,7 +362,12 @@ fn v2_houses_meet_their_settings() {
     let hosts: BTreeSet<&str> = d
         .classes
         .in_group(Group::Small)
-        .flat_map(|s| d.affinity.receptacles(s).iter().map(|&(r, _)| d.classes.name(r)))
+        .flat_map(|s| {
+            d.affinity
+                .receptacles(s)
+                .iter()
+                .map(|&(r, _)| d.classes.name(r))
+        })
         .collect();
     let receptacles: Vec<&str> = h
         .objects
