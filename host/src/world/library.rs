@@ -34,6 +34,9 @@ pub struct LoadedScene {
     pub object_classes: Vec<ClassId>,
 }
 
+/// The folders of a scenes folder that hold no houses.
+pub const NOT_HOUSES: [&str; 3] = ["episodes", "generator", "detectors"];
+
 impl SceneLibrary {
     pub fn open(root: &Path) -> Result<Self, SceneError> {
         let classes = ClassTable::load(&root.join("classes.toml"))?;
@@ -48,10 +51,11 @@ impl SceneLibrary {
             .filter_map(|e| e.ok().map(|e| e.path()))
             .filter(|p| {
                 // `episodes/` holds episode sets, `generator/` the generator's
-                // settings files; every other folder holds houses.
+                // settings files, `detectors/` detector rates; every other folder
+                // holds houses.
                 p.is_dir()
                     && p.file_name()
-                        .is_some_and(|n| n != "episodes" && n != "generator")
+                        .is_some_and(|n| !NOT_HOUSES.iter().any(|x| n == *x))
             })
             .collect();
         dirs.sort();
