@@ -1,6 +1,8 @@
 //! Geometry shared by navlab's host and plugins, written once: grids, depth
 //! projection into top-down maps, frontier extraction, fast marching.
 //!
+//! * [`approach`] — line of sight on a top-down map, and the cells from which a
+//!   planner approaches goal cells standing on furniture.
 //! * [`grid`] — [`GridGeom`], a grid over the floor plane (host ground truth).
 //! * [`fmm`] — fast-marching geodesic distance fields ([`Fmm`]).
 //! * [`projection`] — depth → point cloud → height-binned obstacle / explored maps
@@ -11,6 +13,7 @@
 //! * [`egocentric`] — the learned mapper's egocentric frames and context crop.
 //! * [`morph`] — disc dilation, bounding boxes and windows on grids.
 
+pub mod approach;
 pub mod egocentric;
 pub mod fmm;
 pub mod frontier;
