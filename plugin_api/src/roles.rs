@@ -59,9 +59,11 @@ pub trait ExplorationPolicy: Component {
 /// Turns a goal into the next action.
 ///
 /// Contract: `plan` is called every step with the current map and goal. It returns
-/// `Reached` once the agent is within reach of a goal cell — with `Action::Stop`
-/// when the goal asks to stop on arrival — and `Unreachable` when no goal cell can
-/// be reached on the current map (the host then asks for another goal).
+/// `Reached` once the agent is within reach of a goal cell — for a goal with an
+/// `approach_radius`, at a cell within that radius with a line of sight to a goal
+/// cell (see [`Goal`]) — with `Action::Stop` when the goal asks to stop on arrival,
+/// and `Unreachable` when no goal cell can be reached (or approached) on the current
+/// map (the host then asks for another goal).
 pub trait Planner: Component {
     fn reset(&mut self, episode: &EpisodeInfo) -> Result<(), PluginError>;
     fn plan(

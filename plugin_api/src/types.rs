@@ -167,13 +167,30 @@ pub struct Frontier {
 }
 
 /// What the planner is asked to reach.
+///
+/// `approach_radius` says what arrival means, the same for stop and non-stop goals:
+///
+/// * `0` — reach the goal cells themselves (a frontier or exploration target).
+/// * `> 0` — approach them: arrive at a non-obstacle cell within `approach_radius`
+///   metres (centre to centre) of a goal cell that has a **line of sight** to that
+///   goal cell on the map. Goal objects stand on furniture, which the map shows as
+///   obstacle, and which is lower than the camera; walls look the same on a 2-D map.
+///   So the straight segment from the approach cell to the goal cell may cross only
+///   non-obstacle cells, then at most one contiguous run of obstacle cells ending at
+///   the goal cell (the furniture under the object): obstacle, free, obstacle (a
+///   wall in between) blocks. Unknown cells count as free (as in SemExp).
+///   `nav_common::approach` implements the rule for planners.
 #[repr(C)]
 #[derive(StableAbi, Debug, Clone, PartialEq)]
 pub struct Goal {
-    /// Goal cells (map coordinates); reaching any one of them is arrival.
+    /// Goal cells (map coordinates); reaching (or approaching) any one of them is
+    /// arrival.
     pub cells: RVec<[u32; 2]>,
     /// Call STOP on arrival (a target goal) rather than reporting it (a frontier).
     pub stop_on_arrival: bool,
+    /// Metres within which the goal cells are approached with a line of sight; 0 =
+    /// reach the cells themselves (see the type's doc).
+    pub approach_radius: f32,
 }
 
 /// The planner's answer.

@@ -4,18 +4,21 @@
 //!
 //! * Passable cells: not within `obstacle_dilation` cells of an obstacle (unknown
 //!   counts as free, as in SemExp), plus the cells around the agent (it is standing
-//!   there), plus the goal region: for a stop goal, every cell within `goal_radius`
-//!   of a goal cell (goal objects stand on or inside furniture that is obstacle);
-//!   for an explore goal, the goal cells themselves.
+//!   there), plus the goal region. For an approach goal (`Goal::approach_radius` >
+//!   0, stop or not), every non-obstacle cell within the radius of a goal cell with
+//!   a line of sight to it (`nav_common::approach`: goal objects stand on furniture
+//!   that is obstacle; a wall in between blocks), seeded with its straight-line
+//!   distance to the goal cell; otherwise the goal cells themselves.
 //! * The distance field is solved only in the window spanning the explored area,
 //!   the agent and the goal, plus a margin: nothing outside can shorten a path.
-//! * Arrival: the field at the agent is within `stop_distance` (stop goals) or
-//!   `arrive_distance` (explore goals). A stop goal then returns STOP.
+//! * Arrival: the field at the agent is within `stop_distance` (approach goals and
+//!   stop goals) or `arrive_distance` (other goals: frontiers). A stop goal then
+//!   returns STOP, any other `Reached` with no move.
 //! * Action: of the forward steps along the headings the agent can turn to, the one
 //!   whose end has the least distance and whose swept disc touches no obstacle;
-//!   forward if that is straight ahead, else a turn toward it. With no such step, a
-//!   stop goal within `goal_radius` counts as reached (as close as the body allows),
-//!   and a full turn without one reports the goal unreachable.
+//!   forward if that is straight ahead, else a turn toward it. With no such step, an
+//!   approach goal within its `approach_radius` counts as reached (as close as the
+//!   body allows), and a full turn without one reports the goal unreachable.
 //! * A blocked forward step marks the cells just ahead as obstacles in the planner's
 //!   own collision layer for the rest of the episode.
 
@@ -32,9 +35,7 @@ use serde::{Deserialize, Serialize};
 pub struct PlannerParams {
     /// Obstacle dilation, cells.
     pub obstacle_dilation: u32,
-    /// Radius around stop-goal cells that counts as goal region, metres.
-    pub goal_radius: f64,
-    /// Stop goals are reached within this geodesic distance, metres.
+    /// Approach and stop goals are reached within this geodesic distance, metres.
     pub stop_distance: f64,
     /// Explore goals are reached within this geodesic distance, metres.
     pub arrive_distance: f64,
@@ -49,7 +50,6 @@ impl Default for PlannerParams {
     fn default() -> Self {
         PlannerParams {
             obstacle_dilation: 3,
-            goal_radius: 1.0,
             stop_distance: 0.8,
             arrive_distance: 0.4,
             window_margin: 20,
@@ -66,19 +66,14 @@ impl Params for PlannerParams {
             "obstacle dilation in cells (SemExp: disk(3))",
         ),
         (
-            "goal_radius",
-            "float",
-            "metres around stop-goal cells that count as the goal region",
-        ),
-        (
             "stop_distance",
             "float",
-            "stop goals are reached within this geodesic distance, metres",
+            "approach and stop goals are reached within this geodesic distance, metres",
         ),
         (
             "arrive_distance",
             "float",
-            "explore goals are reached within this geodesic distance, metres",
+            "other goals (frontiers, approach_radius 0) are reached within this geodesic distance, metres",
         ),
         (
             "window_margin",
@@ -99,7 +94,6 @@ impl Params for PlannerParams {
                 Err(format!("{n} must be a number >= 0, got {v}"))
             }
         };
-        nonneg("goal_radius", self.goal_radius)?;
         nonneg("stop_distance", self.stop_distance)?;
         nonneg("arrive_distance", self.arrive_distance)?;
         if self.obstacle_dilation > 20 {
@@ -123,6 +117,8 @@ pub struct FmmPlanner {
     blocked: Vec<bool>,
     passable: Vec<bool>,
     seeds: Vec<(usize, f32)>,
+    /// Window-local approach distances (cells) of the current goal.
+    approach: Vec<f32>,
     agent_radius: f32,
     forward_step: f32,
     /// Consecutive calls with no clear step closer to the goal.
@@ -137,13 +133,15 @@ pub struct FmmPlanner {
 /// value depends only on cells of smaller value, so the field stays exact below a
 /// new bound `b ≤ bound` if no cell whose passability changed since touches the
 /// region below `b`: a newly blocked cell must have had a value above `b`, and a
-/// newly passable one must have no neighbour below `b`. Same goal and window are
-/// required too. Most steps of a long drive pass that test, and skip the march.
+/// newly passable one must have no neighbour below `b`. Same goal, seeds and window
+/// are required too (an approach goal's seeds follow lines of sight, which an
+/// obstacle far from the seed can cut). Most steps of a long drive pass that test, and skip the march.
 #[derive(Debug, Default)]
 struct FieldCache {
     win: [usize; 4],
     goal: Vec<[u32; 2]>,
     stop: bool,
+    seeds: Vec<(usize, f32)>,
     passable: Vec<bool>,
     field: Vec<f32>,
     bound: f32,
@@ -155,6 +153,7 @@ impl FieldCache {
         &self,
         win: [usize; 4],
         goal: &Goal,
+        seeds: &[(usize, f32)],
         passable: &[bool],
         agent: usize,
         margin: f32,
@@ -163,6 +162,7 @@ impl FieldCache {
             || self.win != win
             || self.stop != goal.stop_on_arrival
             || self.goal.as_slice() != goal.cells.as_slice()
+            || self.seeds.as_slice() != seeds
             || self.passable.len() != passable.len()
         {
             return false;
@@ -197,6 +197,7 @@ impl FieldCache {
         &mut self,
         win: [usize; 4],
         goal: &Goal,
+        seeds: &[(usize, f32)],
         passable: &[bool],
         field: &[f32],
         bound: f32,
@@ -205,6 +206,8 @@ impl FieldCache {
         self.goal.clear();
         self.goal.extend_from_slice(goal.cells.as_slice());
         self.stop = goal.stop_on_arrival;
+        self.seeds.clear();
+        self.seeds.extend_from_slice(seeds);
         self.passable.clear();
         self.passable.extend_from_slice(passable);
         self.field.clear();
@@ -230,6 +233,7 @@ impl Component for FmmPlanner {
             blocked: Vec::new(),
             passable: Vec::new(),
             seeds: Vec::new(),
+            approach: Vec::new(),
             agent_radius: 0.18,
             forward_step: 0.25,
             stuck: 0,
@@ -350,23 +354,9 @@ impl Planner for FmmPlanner {
             }
         }
         self.seeds.clear();
-        if goal.stop_on_arrival {
-            // Goal objects stand on or in furniture that is obstacle. Every cell within
-            // goal_radius of a goal cell that is not itself an obstacle is a seed
-            // carrying its straight-line distance to the goal cell (reaching over the
-            // table), and passable even inside the dilation band.
-            let gr = (self.params.goal_radius as f32 / res).round() as i64;
-            for &g in &goals {
-                for k in disc_cells(g, gr, win) {
-                    if !self.raw[k] {
-                        self.passable[k] = true;
-                        let (li, lj) = ((k % ww + i0) as f32, (k / ww + j0) as f32);
-                        let e =
-                            ((li - g[0] as f32).powi(2) + (lj - g[1] as f32).powi(2)).sqrt() * res;
-                        self.seeds.push((k, e));
-                    }
-                }
-            }
+        let approach = approach_goal(goal);
+        if approach {
+            self.approach_seeds(&goals, goal.approach_radius / res, win, map);
         } else {
             for &g in &goals {
                 let k = local(g[0] as usize, g[1] as usize);
@@ -376,13 +366,23 @@ impl Planner for FmmPlanner {
         }
         let a = local(ac[0] as usize, ac[1] as usize);
         let margin = self.forward_step + 2.0 * res;
-        if !(self.params.reuse_field && self.cache.reusable(win, goal, &self.passable, a, margin)) {
+        if !(self.params.reuse_field
+            && self
+                .cache
+                .reusable(win, goal, &self.seeds, &self.passable, a, margin))
+        {
             let field = self
                 .fmm
                 .solve_near(&self.passable, ww, wh, res, &self.seeds, a, margin)
                 .map_err(|e| PluginError::failed(e.to_string()))?;
-            self.cache
-                .store(win, goal, &self.passable, field, field[a] + margin);
+            self.cache.store(
+                win,
+                goal,
+                &self.seeds,
+                &self.passable,
+                field,
+                field[a] + margin,
+            );
         }
         let field = &self.cache.field;
         let d_agent = field[a];
@@ -392,7 +392,7 @@ impl Planner for FmmPlanner {
                 status: PlanStatus::Unreachable,
             });
         }
-        let reach = if goal.stop_on_arrival {
+        let reach = if approach || goal.stop_on_arrival {
             self.params.stop_distance
         } else {
             self.params.arrive_distance
@@ -449,8 +449,9 @@ impl Planner for FmmPlanner {
         }
         if best.is_none() {
             self.stuck += 1;
-            // As close as the body allows: a stop goal within its radius is reached.
-            if goal.stop_on_arrival && d_agent <= self.params.goal_radius as f32 {
+            // As close as the body allows: an approach goal within its radius is
+            // reached.
+            if approach && d_agent <= goal.approach_radius {
                 return Ok(Plan {
                     action: Action::Stop,
                     status: PlanStatus::Reached,
@@ -482,7 +483,36 @@ impl Planner for FmmPlanner {
     }
 }
 
+/// Whether a goal is approached (within its radius, with a line of sight) rather
+/// than reached cell by cell.
+fn approach_goal(goal: &Goal) -> bool {
+    goal.approach_radius.is_finite() && goal.approach_radius > 0.0
+}
+
 impl FmmPlanner {
+    /// Seeds of an approach goal: goal objects stand on or in furniture that is
+    /// obstacle. Every cell of the window within `radius` cells of a goal cell, not
+    /// itself an obstacle (nor a collision mark) and with a line of sight to it on
+    /// the map, is a seed carrying its straight-line distance to the goal cell
+    /// (reaching over the table), and passable even inside the dilation band.
+    fn approach_seeds(&mut self, goals: &[[u32; 2]], radius: f32, win: [usize; 4], map: &MapView<'_>) {
+        let (w, res) = (map.width as usize, map.resolution);
+        let obstacle = map.obstacle.as_slice();
+        nav_common::approach::approach_distances(
+            goals,
+            radius,
+            win,
+            |i, j| obstacle[j as usize * w + i as usize] >= 0.5,
+            &mut self.approach,
+        );
+        for (k, &d) in self.approach.iter().enumerate() {
+            if d.is_finite() && !self.raw[k] {
+                self.passable[k] = true;
+                self.seeds.push((k, d * res));
+            }
+        }
+    }
+
     fn mark_collision(&mut self, map: &MapView<'_>, agent: &AgentState) {
         let (s, c) = agent.pose.yaw.sin_cos();
         let ahead = self.agent_radius + map.resolution;
@@ -646,6 +676,7 @@ mod tests {
         let goal = Goal {
             cells: vec![[80, 50]].into(),
             stop_on_arrival: true,
+            approach_radius: 1.0,
         };
         let plan = p.plan(&view(&o, &e), &agent(1.0, 2.5, 0.0), &goal).unwrap();
         assert_eq!(
@@ -679,6 +710,7 @@ mod tests {
         let goal = Goal {
             cells: vec![[80, 20]].into(),
             stop_on_arrival: false,
+            approach_radius: 0.0,
         };
         // 0.3 m in front of the wall, facing it: forward would touch it.
         let plan = p.plan(&view(&o, &e), &agent(2.2, 1.0, 0.0), &goal).unwrap();
@@ -693,6 +725,107 @@ mod tests {
         assert_eq!(plan.status, PlanStatus::Unreachable);
     }
 
+    /// Follows the planner from `start` for at most `steps` steps, moving the agent
+    /// as the simulator would (the planner only moves where its body is clear).
+    /// Every (action, status) and the pose at the end.
+    fn drive(
+        p: &mut FmmPlanner,
+        v: &MapView<'_>,
+        start: AgentState,
+        goal: &Goal,
+        steps: usize,
+    ) -> (Vec<(Action, PlanStatus)>, Pose2) {
+        let mut a = start;
+        let mut out = Vec::new();
+        for _ in 0..steps {
+            let plan = p.plan(v, &a, goal).unwrap();
+            out.push((plan.action, plan.status));
+            if plan.status != PlanStatus::Planning {
+                break;
+            }
+            let t = 30f32.to_radians();
+            match plan.action {
+                Action::MoveForward => {
+                    a.pose.x += a.pose.yaw.cos() * 0.25;
+                    a.pose.y += a.pose.yaw.sin() * 0.25;
+                }
+                Action::TurnLeft => a.pose.yaw += t,
+                Action::TurnRight => a.pose.yaw -= t,
+                Action::Stop => break,
+            }
+            a.last_action = plan.action;
+        }
+        (out, a.pose)
+    }
+
+    fn centre(c: [u32; 2]) -> [f32; 2] {
+        [(c[0] as f32 + 0.5) * 0.05, (c[1] as f32 + 0.5) * 0.05]
+    }
+
+    #[test]
+    fn a_goal_on_a_table_is_approached_whether_or_not_it_stops() {
+        // A 0.5 m table at x 3.0–3.5 m, y 2.25–2.75 m; the goal cells on it.
+        let table = |i: usize, j: usize| (60..70).contains(&i) && (45..55).contains(&j);
+        let (o, e) = map(&table);
+        let v = view(&o, &e);
+        let cells: Vec<[u32; 2]> = vec![[64, 49], [65, 50]];
+        let mut runs = Vec::new();
+        for stop in [true, false] {
+            let goal = Goal {
+                cells: cells.clone().into(),
+                stop_on_arrival: stop,
+                approach_radius: 1.0,
+            };
+            let mut p = planner();
+            let (trace, end) = drive(&mut p, &v, agent(0.5, 2.5, 0.0), &goal, 100);
+            // Planning until next to the table, then reached (and STOP).
+            let (last, before) = trace.split_last().unwrap();
+            assert_eq!(*last, (Action::Stop, PlanStatus::Reached), "stop {stop}");
+            assert!(before.len() >= 4, "{trace:?}");
+            assert!(before.iter().all(|&(_, s)| s == PlanStatus::Planning));
+            let g = centre([65, 50]);
+            let d = ((end.x - g[0]).powi(2) + (end.y - g[1]).powi(2)).sqrt();
+            assert!(d <= 1.0 + 0.8, "ended {d} m from the goal at {end:?}");
+            assert!(end.x < 3.0, "on the near side of the table: {end:?}");
+            runs.push(trace);
+        }
+        // The same drive for a stop and a non-stop goal.
+        assert_eq!(runs[0], runs[1]);
+        // An explore goal (approach_radius 0) is the cells themselves, as before:
+        // on the table, out of reach.
+        let goal = Goal {
+            cells: cells.into(),
+            stop_on_arrival: false,
+            approach_radius: 0.0,
+        };
+        let plan = planner().plan(&v, &agent(0.5, 2.5, 0.0), &goal).unwrap();
+        assert_eq!(plan.status, PlanStatus::Unreachable);
+    }
+
+    #[test]
+    fn a_goal_behind_a_wall_is_approached_from_where_it_is_seen() {
+        // A wall at x = 2.5 m from y = 0 to 4 m, open above; a table just behind it
+        // at x 2.6–2.9 m with the goal cell on it, 0.6 m from the agent through the
+        // wall but far around it.
+        let (o, e) = map(&|i, j| i == 50 && j < 80 || (52..58).contains(&i) && (18..24).contains(&j));
+        let v = view(&o, &e);
+        for stop in [true, false] {
+            let goal = Goal {
+                cells: vec![[55, 20]].into(),
+                stop_on_arrival: stop,
+                approach_radius: 1.0,
+            };
+            let mut p = planner();
+            // At the wall's back, within the radius: not arrived.
+            let (trace, end) = drive(&mut p, &v, agent(2.2, 1.0, 0.0), &goal, 300);
+            assert_eq!(trace[0].1, PlanStatus::Planning);
+            assert_eq!(trace.last().unwrap().1, PlanStatus::Reached, "{trace:?}");
+            // It drove around the wall to the goal's side.
+            assert!(end.x > 2.55, "stop {stop}: ended at {end:?}");
+            assert!(trace.len() > 30, "{}", trace.len());
+        }
+    }
+
     #[test]
     fn parameters_are_checked() {
         let e =
@@ -703,5 +836,10 @@ mod tests {
             navlab_plugin_api::parse_params::<PlannerParams>("fmm_planner", "stop_distanse = 1.0")
                 .unwrap_err();
         assert!(e.message.contains("stop_distanse"), "{e}");
+        // The approach radius comes from the goal now, not from the planner.
+        let e =
+            navlab_plugin_api::parse_params::<PlannerParams>("fmm_planner", "goal_radius = 1.0")
+                .unwrap_err();
+        assert!(e.message.contains("goal_radius"), "{e}");
     }
 }
