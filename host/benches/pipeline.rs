@@ -344,11 +344,13 @@ fn fixture(
         far_frontier: api::Goal {
             cells: vec![far.target].into(),
             stop_on_arrival: false,
+            approach_radius: 0.0,
         },
         far_distance: far.distance,
         object_goal: api::Goal {
             cells: cells.into(),
             stop_on_arrival: true,
+            approach_radius: navlab::script::goal_policy::DEFAULT_APPROACH_RADIUS,
         },
         object_class: class_names[class as usize].clone(),
         object_away: away(class),

@@ -384,6 +384,18 @@ fn typical_mistakes_name_the_field() {
         (base(", decide_every: 0"), "baselines[0].decide_every must be in 1..=500"),
         (base(", decide_every: 2.5"), "`baselines[0].decide_every` must be an integer"),
         (base(", colour: 1"), "unknown field `baselines[0].colour`"),
+        (
+            base(", approach_radius: 0.0"),
+            "baselines[0].approach_radius must be a number of metres in (0, 3], got 0",
+        ),
+        (
+            base(", approach_radius: 3.5"),
+            "baselines[0].approach_radius must be a number of metres in (0, 3], got 3.5",
+        ),
+        (
+            base(", approach_radius: \"far\""),
+            "`baselines[0].approach_radius` must be a number",
+        ),
         (base(", params: #{ detector: #{} }"), "baselines[0].params.detector"),
         (base(", params: #{ frontier: #{ f: || 1 } }"), "baselines[0].params.frontier: f:"),
         (

@@ -88,7 +88,10 @@ pub fn episode(root: &Path, a: &EpisodeArgs, plugin_dirs: &[PathBuf]) -> Result<
     let mut log = String::new();
     for (step, d, cells) in &trace.goals {
         let what = match d {
-            Decision::GoTo { stop, .. } => format!("go_to {} cells (stop: {stop})", cells.len()),
+            Decision::GoTo { stop, radius, .. } => match radius {
+                Some(r) => format!("go_to {} cells (stop: {stop}, radius: {r} m)", cells.len()),
+                None => format!("go_to {} cells (stop: {stop})", cells.len()),
+            },
             Decision::Explore { frontier } => {
                 format!("explore frontier {frontier} at cell {:?}", cells.first())
             }

@@ -319,6 +319,10 @@ fn run_toml(prep: &crate::runtime::run::Prepared, a: &RunArgs) -> Result<String>
             Value::String(b.goal_policy.display().to_string()),
         );
         m.insert("decide_every".into(), Value::Integer(b.decide_every as i64));
+        m.insert(
+            "approach_radius".into(),
+            Value::Float(b.approach_radius as f64),
+        );
         bl.push(Value::Table(m));
     }
     t.insert("baseline".into(), Value::Array(bl));

@@ -119,6 +119,7 @@ pub(super) fn check_planner(
             .map(|k| [c[0] + k % 3 - 1, c[1] + k / 3 - 1])
             .collect(),
         stop_on_arrival: true,
+        approach_radius: crate::script::goal_policy::DEFAULT_APPROACH_RADIUS,
     };
     let mut ep = world.episode(opts.seed);
     let (mut collided, mut last) = (false, None);

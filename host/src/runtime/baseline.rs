@@ -11,6 +11,7 @@
 //!            mapper: "semantic_mapper", exploration: "frontier", planner: "fmm_planner",
 //!            goal_policy: "detected_or_frontier",      // scripts/goal_policies/<name>.rhai
 //!            decide_every: 25,                          // optional
+//!            approach_radius: 1.0,                      // optional, metres (go_to)
 //!            params: #{ semantic_mapper: #{ class_votes: 5 } },   // optional, per component
 //!            goal_params: #{ threshold: 0.5 } },        // optional, seen as state.params
 //!     ],
@@ -25,6 +26,7 @@ use std::path::{Path, PathBuf};
 use rhai::{Dynamic, Map};
 
 use crate::script::error::function_spans;
+pub use crate::script::goal_policy::{check_approach_radius, DEFAULT_APPROACH_RADIUS};
 use crate::script::sandbox::{self, Limits};
 use crate::script::ScriptError;
 
@@ -44,6 +46,9 @@ pub struct BaselineSpec {
     pub goal_policy: PathBuf,
     pub goal_params: Map,
     pub decide_every: u32,
+    /// Metres within which `go_to` goals are approached with a line of sight
+    /// (`api::Goal::approach_radius`), unless the script's `go_to` names its own.
+    pub approach_radius: f32,
 }
 
 #[derive(Debug, Clone)]
@@ -202,6 +207,11 @@ fn baseline(
             format!("{ctx}.decide_every must be in 1..=500, got {decide_every}"),
         ));
     }
+    let approach_radius = match f.opt_number(&mut m, "approach_radius")? {
+        None => DEFAULT_APPROACH_RADIUS,
+        Some(r) => check_approach_radius(r)
+            .map_err(|e| err(path, format!("{ctx}.approach_radius {e}")))?,
+    };
     let mut params = match m.remove("params") {
         None => Map::new(),
         Some(p) => p.try_cast::<Map>().ok_or_else(|| {
@@ -256,6 +266,7 @@ fn baseline(
         goal_policy,
         goal_params,
         decide_every: decide_every as u32,
+        approach_radius,
     })
 }
 
@@ -381,6 +392,23 @@ impl Fields<'_> {
             }),
         }
     }
+    /// A float, or an integer taken as one.
+    fn opt_number(&self, m: &mut Map, k: &str) -> Result<Option<f64>, ScriptError> {
+        match m.remove(k) {
+            None => Ok(None),
+            Some(v) => {
+                if let Ok(i) = v.as_int() {
+                    return Ok(Some(i as f64));
+                }
+                v.as_float().map(Some).map_err(|t| {
+                    err(
+                        self.path,
+                        format!("`{}{k}` must be a number, got {t}", self.ctx),
+                    )
+                })
+            }
+        }
+    }
     fn no_more(&self, m: &Map) -> Result<(), ScriptError> {
         match m.keys().next() {
             None => Ok(()),
@@ -441,4 +469,47 @@ fn to_toml_value(v: &Dynamic, depth: usize) -> Result<toml::Value, String> {
         return Ok(toml::Value::Table(t));
     }
     Err(format!("a {} cannot be a parameter value", v.type_name()))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn parse(extra: &str) -> Result<ExperimentSpec, ScriptError> {
+        let scripts = Path::new(env!("CARGO_MANIFEST_DIR")).join("../scripts");
+        let text = format!(
+            "#{{ episodes: \"test\", baselines: [#{{ name: \"a\", mapper: \"semantic_mapper\", exploration: \"frontier\", planner: \"fmm_planner\", goal_policy: \"detected_or_frontier\"{extra} }}] }}"
+        );
+        ExperimentSpec::parse(Path::new("x.rhai"), &text, &scripts)
+    }
+
+    #[test]
+    fn approach_radius_defaults_and_is_checked() {
+        assert_eq!(
+            parse("").unwrap().baselines[0].approach_radius,
+            DEFAULT_APPROACH_RADIUS
+        );
+        assert_eq!(
+            parse(", approach_radius: 1.5").unwrap().baselines[0].approach_radius,
+            1.5
+        );
+        assert_eq!(
+            parse(", approach_radius: 2").unwrap().baselines[0].approach_radius,
+            2.0
+        );
+        for bad in ["0", "-0.5", "3.01"] {
+            let e = parse(&format!(", approach_radius: {bad}"))
+                .unwrap_err()
+                .to_string();
+            assert!(
+                e.contains("baselines[0].approach_radius must be a number of metres in (0, 3]"),
+                "{e}"
+            );
+        }
+        let e = parse(", approach_radius: true").unwrap_err().to_string();
+        assert!(
+            e.contains("`baselines[0].approach_radius` must be a number"),
+            "{e}"
+        );
+    }
 }

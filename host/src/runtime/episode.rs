@@ -275,10 +275,16 @@ fn drive(
                 let next = match &d {
                     Decision::Stop => None,
                     Decision::LookAround => None,
-                    Decision::GoTo { cells, stop } => Some(Current {
+                    Decision::GoTo {
+                        cells,
+                        stop,
+                        radius,
+                    } => Some(Current {
                         goal: api::Goal {
                             cells: cells.iter().copied().collect(),
                             stop_on_arrival: *stop,
+                            // Approached within view, the same whether it stops.
+                            approach_radius: radius.unwrap_or(inp.baseline.approach_radius),
                         },
                         frontier: None,
                         chosen_at: step,
@@ -299,6 +305,8 @@ fn drive(
                             goal: api::Goal {
                                 cells: vec![f.target].into(),
                                 stop_on_arrival: false,
+                                // A frontier cell is reached itself.
+                                approach_radius: 0.0,
                             },
                             frontier: Some(f),
                             chosen_at: step,

@@ -89,7 +89,7 @@ pub struct ComponentIdentity {
 }
 
 /// One baseline with everything that decides its behaviour.
-#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct BaselineIdentity {
     pub name: String,
     pub mapper: ComponentIdentity,
@@ -99,6 +99,10 @@ pub struct BaselineIdentity {
     /// `goal_params` as TOML.
     pub goal_params: String,
     pub decide_every: u32,
+    /// `go_to`'s approach radius, metres; 0 in identities written before it
+    /// existed.
+    #[serde(default)]
+    pub approach_radius: f32,
 }
 
 /// Everything besides the code that decides a run's records.
@@ -238,6 +242,7 @@ impl RunIdentity {
                 goal_params: to_toml(&b.goal_params)
                     .unwrap_or_else(|_| format!("{:?}", b.goal_params)),
                 decide_every: b.decide_every,
+                approach_radius: b.approach_radius,
             });
         }
         Ok(RunIdentity {
@@ -447,6 +452,11 @@ fn baselines_diff(out: &mut Vec<Difference>, a: &[BaselineIdentity], b: &[Baseli
             x.decide_every.to_string(),
             y.decide_every.to_string(),
         );
+        push(
+            "approach_radius",
+            x.approach_radius.to_string(),
+            y.approach_radius.to_string(),
+        );
     }
 }
 
@@ -532,6 +542,7 @@ mod tests {
                 goal_policy: file("scripts/goal_policies/g.rhai", "fn decide(state) {}"),
                 goal_params: String::new(),
                 decide_every: 25,
+                approach_radius: 1.0,
             }],
         }
     }

@@ -4,8 +4,14 @@
 //! (default 25) and whenever the current goal is reached or found unreachable. It
 //! returns one of
 //!
-//! * `go_to(cells, stop)` — drive to any of `cells` (an array of `[i, j]` map cells,
-//!   or of regions from `state.regions_of`), calling STOP on arrival if `stop`;
+//! * `go_to(cells, stop)` — approach any of `cells` (an array of `[i, j]` map cells,
+//!   or of regions from `state.regions_of`): arrive within the baseline's
+//!   `approach_radius` (default 1 m) of a goal cell with a line of sight to it on
+//!   the map (over the furniture the object stands on, not through a wall), calling
+//!   STOP on arrival if `stop`, else deciding again. The same for stop and non-stop
+//!   goals, so a non-stop `go_to` onto a receptacle drives next to it.
+//!   `go_to(cells, stop, radius)` names the radius (metres, in (0, 3]) for this
+//!   goal; `go_to(cells)` is `go_to(cells, true)`;
 //! * `explore(frontier)` — drive to one of `state.frontiers`;
 //! * `stop()` — end the episode here;
 //! * `look_around()` — turn in place for this step and decide again on the next (for
@@ -36,7 +42,12 @@ use super::sandbox::{self, Limits};
 /// What `decide` returned.
 #[derive(Debug, Clone, PartialEq)]
 pub enum Decision {
-    GoTo { cells: Vec<[u32; 2]>, stop: bool },
+    /// `radius`: the script's approach radius, metres; `None` = the baseline's.
+    GoTo {
+        cells: Vec<[u32; 2]>,
+        stop: bool,
+        radius: Option<f32>,
+    },
     Explore { frontier: usize },
     Stop,
     LookAround,
@@ -440,6 +451,40 @@ fn parse_cell(d: &Dynamic) -> Option<[u32; 2]> {
     None
 }
 
+/// Default approach radius of `go_to` goals, metres (the planner's former
+/// `goal_radius`).
+pub const DEFAULT_APPROACH_RADIUS: f32 = 1.0;
+
+/// Largest approach radius, metres: beyond it an object is hardly "in view".
+pub const MAX_APPROACH_RADIUS: f32 = 3.0;
+
+/// Checks an approach radius: a number of metres in (0, [`MAX_APPROACH_RADIUS`]].
+pub fn check_approach_radius(r: f64) -> Result<f32, String> {
+    if r.is_finite() && r > 0.0 && r <= MAX_APPROACH_RADIUS as f64 {
+        Ok(r as f32)
+    } else {
+        Err(format!(
+            "must be a number of metres in (0, {MAX_APPROACH_RADIUS}], got {r}"
+        ))
+    }
+}
+
+fn go_to_radius(
+    cells: Array,
+    stop: bool,
+    radius: f64,
+) -> Result<Decision, Box<rhai::EvalAltResult>> {
+    let r = check_approach_radius(radius).map_err(|e| format!("go_to: the radius {e}"))?;
+    match go_to(cells, stop)? {
+        Decision::GoTo { cells, stop, .. } => Ok(Decision::GoTo {
+            cells,
+            stop,
+            radius: Some(r),
+        }),
+        d => Ok(d),
+    }
+}
+
 fn go_to(cells: Array, stop: bool) -> Result<Decision, Box<rhai::EvalAltResult>> {
     let mut out = Vec::new();
     for d in &cells {
@@ -471,7 +516,11 @@ fn go_to(cells: Array, stop: bool) -> Result<Decision, Box<rhai::EvalAltResult>>
     if out.is_empty() {
         return Err("go_to: no cells given".into());
     }
-    Ok(Decision::GoTo { cells: out, stop })
+    Ok(Decision::GoTo {
+        cells: out,
+        stop,
+        radius: None,
+    })
 }
 
 fn explore(f: Map) -> Result<Decision, Box<rhai::EvalAltResult>> {
@@ -514,6 +563,10 @@ pub fn register(engine: &mut Engine) {
         .register_fn("recall", |s: &mut State, k: &str| s.0.memory.recall(k))
         .register_fn("go_to", go_to)
         .register_fn("go_to", |cells: Array| go_to(cells, true))
+        .register_fn("go_to", go_to_radius)
+        .register_fn("go_to", |cells: Array, stop: bool, radius: i64| {
+            go_to_radius(cells, stop, radius as f64)
+        })
         .register_fn("explore", explore)
         .register_fn("stop", || Decision::Stop)
         .register_fn("look_around", || Decision::LookAround);
@@ -669,7 +722,8 @@ mod tests {
             d,
             Decision::GoTo {
                 cells: vec![[5, 5], [6, 5]],
-                stop: true
+                stop: true,
+                radius: None
             }
         );
         let d = run("fn decide(s) { explore(s.frontiers[1]) }").unwrap();
@@ -681,9 +735,28 @@ mod tests {
             d,
             Decision::GoTo {
                 cells: vec![[1, 1], [5, 5], [6, 5]],
-                stop: false
+                stop: false,
+                radius: None
             }
         );
+        // The approach radius for one goal, checked.
+        let d = run("fn decide(s) { go_to([[1, 2]], false, 1.5) }").unwrap();
+        assert_eq!(
+            d,
+            Decision::GoTo {
+                cells: vec![[1, 2]],
+                stop: false,
+                radius: Some(1.5)
+            }
+        );
+        let d = run("fn decide(s) { go_to([[1, 2]], true, 2) }").unwrap();
+        assert!(matches!(d, Decision::GoTo { radius: Some(r), .. } if r == 2.0));
+        for bad in ["0.0", "-1.0", "3.5"] {
+            let e = run(&format!("fn decide(s) {{ go_to([[1, 2]], false, {bad}) }}"))
+                .unwrap_err()
+                .to_string();
+            assert!(e.contains("go_to: the radius must be"), "{e}");
+        }
     }
 
     #[test]

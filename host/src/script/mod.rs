@@ -3,7 +3,8 @@
 //! * [`sandbox`] — the one way an [`rhai::Engine`] is made here: no modules or
 //!   files, `eval` off, bounded operations, call depth and data sizes.
 //! * [`goal_policy`] — `scripts/goal_policies/*.rhai`: `decide(state)` every k steps
-//!   returns `go_to(cells, stop)`, `explore(frontier)` or `stop()`.
+//!   returns `go_to(cells, stop[, radius])` (approach the cells within view),
+//!   `explore(frontier)`, `look_around()` or `stop()`.
 //! * [`error`] — [`ScriptError`]: script, line and column of any failure.
 
 pub mod error;
