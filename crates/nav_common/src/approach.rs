@@ -182,10 +182,7 @@ mod tests {
     fn diagonal_walls_touching_at_corners_block() {
         let g = grid(&[
             "#....", //
-            ".#...",
-            "..#..",
-            "...#.",
-            "....#",
+            ".#...", "..#..", "...#.", "....#",
         ]);
         // Across the diagonal wall at (2, 2), with free cells on both sides.
         assert!(!line_of_sight([0, 4], [4, 0], &g));
@@ -197,16 +194,14 @@ mod tests {
         // Through the corner point between two wall cells that touch only there.
         let g = grid(&[
             ".#.", //
-            "#..",
-            "...",
+            "#..", "...",
         ]);
         assert!(!line_of_sight([0, 0], [2, 2], &g));
         assert!(!line_of_sight([2, 2], [0, 0], &g));
         // Grazing a single obstacle's corner counts as crossing it.
         let g = grid(&[
             ".#.", //
-            "...",
-            "...",
+            "...", "...",
         ]);
         assert!(!line_of_sight([0, 0], [2, 2], &g));
         assert!(line_of_sight([0, 1], [2, 2], &g));

@@ -209,8 +209,9 @@ fn baseline(
     }
     let approach_radius = match f.opt_number(&mut m, "approach_radius")? {
         None => DEFAULT_APPROACH_RADIUS,
-        Some(r) => check_approach_radius(r)
-            .map_err(|e| err(path, format!("{ctx}.approach_radius {e}")))?,
+        Some(r) => {
+            check_approach_radius(r).map_err(|e| err(path, format!("{ctx}.approach_radius {e}")))?
+        }
     };
     let mut params = match m.remove("params") {
         None => Map::new(),

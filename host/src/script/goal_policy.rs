@@ -48,7 +48,9 @@ pub enum Decision {
         stop: bool,
         radius: Option<f32>,
     },
-    Explore { frontier: usize },
+    Explore {
+        frontier: usize,
+    },
     Stop,
     LookAround,
 }

@@ -495,7 +495,13 @@ impl FmmPlanner {
     /// itself an obstacle (nor a collision mark) and with a line of sight to it on
     /// the map, is a seed carrying its straight-line distance to the goal cell
     /// (reaching over the table), and passable even inside the dilation band.
-    fn approach_seeds(&mut self, goals: &[[u32; 2]], radius: f32, win: [usize; 4], map: &MapView<'_>) {
+    fn approach_seeds(
+        &mut self,
+        goals: &[[u32; 2]],
+        radius: f32,
+        win: [usize; 4],
+        map: &MapView<'_>,
+    ) {
         let (w, res) = (map.width as usize, map.resolution);
         let obstacle = map.obstacle.as_slice();
         nav_common::approach::approach_distances(
@@ -807,7 +813,8 @@ mod tests {
         // A wall at x = 2.5 m from y = 0 to 4 m, open above; a table just behind it
         // at x 2.6–2.9 m with the goal cell on it, 0.6 m from the agent through the
         // wall but far around it.
-        let (o, e) = map(&|i, j| i == 50 && j < 80 || (52..58).contains(&i) && (18..24).contains(&j));
+        let (o, e) =
+            map(&|i, j| i == 50 && j < 80 || (52..58).contains(&i) && (18..24).contains(&j));
         let v = view(&o, &e);
         for stop in [true, false] {
             let goal = Goal {
