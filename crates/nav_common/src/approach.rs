@@ -91,7 +91,7 @@ pub fn approach_distances(
     let wh = j1.saturating_sub(j0);
     out.clear();
     out.resize(ww * wh, f32::INFINITY);
-    if !(radius >= 0.0) {
+    if radius.is_nan() || radius < 0.0 {
         return;
     }
     // A hair of slack so that a radius of exactly k cells (1.0 m / 0.05 m) keeps
