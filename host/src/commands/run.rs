@@ -324,6 +324,10 @@ fn run_toml(prep: &crate::runtime::run::Prepared, a: &RunArgs) -> Result<String>
             m.insert("detector".into(), Value::String(source.clone()));
             m.insert("detector_rates".into(), Value::try_from(&det.config)?);
         }
+        m.insert(
+            "approach_radius".into(),
+            Value::Float(b.approach_radius as f64),
+        );
         bl.push(Value::Table(m));
     }
     t.insert("baseline".into(), Value::Array(bl));

@@ -89,7 +89,7 @@ pub struct ComponentIdentity {
 }
 
 /// One baseline with everything that decides its behaviour.
-#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct BaselineIdentity {
     pub name: String,
     pub mapper: ComponentIdentity,
@@ -100,8 +100,13 @@ pub struct BaselineIdentity {
     pub goal_params: String,
     pub decide_every: u32,
     /// The rates of the baseline's detector, as TOML (`detector.toml` or the
-    /// baseline's own choice).
+    /// baseline's own choice); empty in identities written before it existed.
+    #[serde(default)]
     pub detector: String,
+    /// `go_to`'s approach radius, metres; 0 in identities written before it
+    /// existed.
+    #[serde(default)]
+    pub approach_radius: f32,
 }
 
 /// Everything besides the code that decides a run's records.
@@ -243,6 +248,7 @@ impl RunIdentity {
                 decide_every: b.decide_every,
                 detector: toml::to_string(&det.config)
                     .map_err(|e| IdentityError::Encode(e.to_string()))?,
+                approach_radius: b.approach_radius,
             });
         }
         Ok(RunIdentity {
@@ -457,6 +463,11 @@ fn baselines_diff(out: &mut Vec<Difference>, a: &[BaselineIdentity], b: &[Baseli
             x.detector.trim_end().replace('\n', "; "),
             y.detector.trim_end().replace('\n', "; "),
         );
+        push(
+            "approach_radius",
+            x.approach_radius.to_string(),
+            y.approach_radius.to_string(),
+        );
     }
 }
 
@@ -543,6 +554,7 @@ mod tests {
                 goal_params: String::new(),
                 decide_every: 25,
                 detector: "p_max = 0.97\n".into(),
+                approach_radius: 1.0,
             }],
         }
     }
