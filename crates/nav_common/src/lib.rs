@@ -8,9 +8,12 @@
 //! * [`frontier`] — frontier regions (Yamauchi 1997).
 //! * [`semantic`] — per-class voting of labelled points into semantic channels, and
 //!   [`semantic::DetectorMap`], the detector-based semantic map of the mappers.
+//! * [`belief`] — log-odds fusion into a global belief map ([`belief::BeliefMap`]),
+//!   shared by the learned and the commonsense mappers.
 //! * [`egocentric`] — the learned mapper's egocentric frames and context crop.
 //! * [`morph`] — disc dilation, bounding boxes and windows on grids.
 
+pub mod belief;
 pub mod egocentric;
 pub mod fmm;
 pub mod frontier;
