@@ -8,6 +8,7 @@ pub mod episodes;
 pub mod eval;
 pub mod imaging;
 pub mod plugins;
+pub mod prior;
 pub mod runtime;
 pub mod scene;
 pub mod script;

@@ -39,6 +39,11 @@ enum Command {
     Render(commands::render::RenderArgs),
     /// Training samples for the contextual mapper (train houses only).
     Dataset(commands::dataset::DatasetArgs),
+    /// The commonsense object-on-receptacle prior of the commonsense_mapper.
+    Prior {
+        #[command(subcommand)]
+        command: PriorCommand,
+    },
     /// Run every baseline of an experiment on the same episodes and compare them.
     Run(commands::run::RunArgs),
     /// Run one episode of one baseline and draw its maps and trajectory.
@@ -65,6 +70,13 @@ enum PluginsCommand {
         #[arg(long, default_value_t = navlab::conformance::DEFAULT_CHECK_STEPS)]
         steps: u32,
     },
+}
+
+#[derive(Subcommand)]
+enum PriorCommand {
+    /// Count, over the houses of a split (never test), how often each receptacle
+    /// class holds each small goal class, and write the prior file.
+    Fit(commands::prior::FitArgs),
 }
 
 #[derive(Subcommand)]
@@ -124,6 +136,9 @@ fn main() -> ExitCode {
                     };
                     commands::plugins::check_command(&root()?, &path, &opts)
                 }
+            },
+            Command::Prior { command } => match command {
+                PriorCommand::Fit(args) => commands::prior::fit_command(&root()?, &args),
             },
             Command::Dataset(args) => commands::dataset::dataset(&root()?, &args),
             Command::Run(args) => commands::run::run(&root()?, &args, &cli.plugin_dirs),

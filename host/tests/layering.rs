@@ -62,7 +62,7 @@ fn violations(folder: &str, allowed: &[&str]) -> Vec<String> {
 
 #[test]
 fn the_host_folders_depend_downwards_only() {
-    let rules: [(&str, &[&str]); 7] = [
+    let rules: [(&str, &[&str]); 8] = [
         ("scene", &[]),
         ("sim", &["scene"]),
         ("truth", &["scene"]),
@@ -70,6 +70,7 @@ fn the_host_folders_depend_downwards_only() {
         ("eval", &["scene"]),
         ("script", &[]),
         ("plugins", &[]),
+        ("prior", &["scene", "world"]),
     ];
     let all: Vec<String> = rules
         .iter()

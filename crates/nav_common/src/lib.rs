@@ -11,6 +11,9 @@
 //! * [`belief`] — log-odds fusion into a global belief map ([`belief::BeliefMap`]),
 //!   shared by the learned and the commonsense mappers.
 //! * [`egocentric`] — the learned mapper's egocentric frames and context crop.
+//! * [`prior`] — the commonsense object-on-receptacle prior file
+//!   ([`prior::CommonsensePrior`]): `navlab prior fit` writes it, the
+//!   `commonsense_mapper` reads it.
 //! * [`morph`] — disc dilation, bounding boxes and windows on grids.
 
 pub mod belief;
@@ -19,6 +22,7 @@ pub mod fmm;
 pub mod frontier;
 pub mod grid;
 pub mod morph;
+pub mod prior;
 pub mod projection;
 pub mod semantic;
 

@@ -5,6 +5,7 @@ pub mod dataset;
 pub mod episode;
 pub mod episodes;
 pub mod plugins;
+pub mod prior;
 pub mod render;
 pub mod run;
 pub mod scenes;
