@@ -107,9 +107,7 @@ impl CommonsensePrior {
         for (i, q) in self.pairs.iter().enumerate() {
             for (what, name) in [("goal", &q.goal), ("receptacle", &q.receptacle)] {
                 if !self.classes.contains(name) {
-                    return Err(format!(
-                        "`pair[{i}].{what}` = `{name}` is not in `classes`"
-                    ));
+                    return Err(format!("`pair[{i}].{what}` = `{name}` is not in `classes`"));
                 }
             }
             if q.holding > q.receptacles {

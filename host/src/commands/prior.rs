@@ -46,7 +46,8 @@ mod tests {
 
     #[test]
     fn split_test_is_refused_before_anything_is_read() {
-        let out = std::env::temp_dir().join(format!("navlab-prior-cmd-{}.toml", std::process::id()));
+        let out =
+            std::env::temp_dir().join(format!("navlab-prior-cmd-{}.toml", std::process::id()));
         let args = FitArgs {
             split: "test".into(),
             out: out.clone(),
@@ -56,7 +57,10 @@ mod tests {
             .unwrap_err()
             .to_string();
         assert!(e.contains("--split test"), "{e}");
-        assert!(e.contains("the test houses are never used for fitting"), "{e}");
+        assert!(
+            e.contains("the test houses are never used for fitting"),
+            "{e}"
+        );
         assert!(!out.exists());
         let e = fit_command(
             Path::new("/nonexistent"),

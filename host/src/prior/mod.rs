@@ -31,7 +31,11 @@ pub struct Counts {
 /// [`House::load`], so every `on` names an object of its house).
 pub fn count(houses: &[House], classes: &ClassTable) -> Counts {
     let is_receptacle = |class: &str| classes.id(class).is_some_and(|c| classes.get(c).receptacle);
-    let is_small = |class: &str| classes.id(class).is_some_and(|c| classes.group(c) == Group::Small);
+    let is_small = |class: &str| {
+        classes
+            .id(class)
+            .is_some_and(|c| classes.group(c) == Group::Small)
+    };
     let mut receptacles = BTreeMap::new();
     let mut holding = BTreeMap::new();
     for h in houses {
@@ -50,7 +54,9 @@ pub fn count(houses: &[House], classes: &ClassTable) -> Counts {
                 continue;
             };
             if is_receptacle(&r.class) {
-                *holding.entry((goal.to_string(), r.class.clone())).or_insert(0) += 1;
+                *holding
+                    .entry((goal.to_string(), r.class.clone()))
+                    .or_insert(0) += 1;
             }
         }
     }
@@ -291,7 +297,10 @@ on = "table_1"
         let dir = fixture_scenes("refused");
         let lib = SceneLibrary::open(&dir).unwrap();
         let e = fit(&lib, Split::Test).unwrap_err().to_string();
-        assert!(e.contains("--split test") && e.contains("never used for fitting"), "{e}");
+        assert!(
+            e.contains("--split test") && e.contains("never used for fitting"),
+            "{e}"
+        );
     }
 
     /// The shipped `scenes/prior.toml` is what `navlab prior fit --split train`

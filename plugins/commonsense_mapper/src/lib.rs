@@ -225,9 +225,9 @@ impl CommonsenseMapper {
 impl Mapper for CommonsenseMapper {
     fn reset(&mut self, ep: &EpisodeInfo) -> Result<(), PluginError> {
         let classes: Vec<&str> = ep.classes.iter().map(|c| c.as_str()).collect();
-        self.prior.check_classes(&classes).map_err(|e| {
-            PluginError::failed(format!("prior file {}: {e}", self.path.display()))
-        })?;
+        self.prior
+            .check_classes(&classes)
+            .map_err(|e| PluginError::failed(format!("prior file {}: {e}", self.path.display())))?;
         let index = |name: &str| classes.iter().position(|c| *c == name);
         // Belief channels: the prior's goal classes, in class order.
         let mut goal_class: Vec<usize> = self

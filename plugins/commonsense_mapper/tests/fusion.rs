@@ -165,7 +165,10 @@ fn beliefs_on_detected_receptacles_worked_by_hand() {
         let mug = channel(&m, 2);
         for (k, &v) in mug.iter().enumerate() {
             let expect = if t[k] == 1.0 { want } else { p0 };
-            assert!((v as f64 - expect).abs() < 1e-5, "cell {k}: {v} vs {expect}");
+            assert!(
+                (v as f64 - expect).abs() < 1e-5,
+                "cell {k}: {v} vs {expect}"
+            );
         }
         // The big goal (chair) has no belief: the detector's 0.
         assert!(channel(&m, 0).iter().all(|&v| v == 0.0));
@@ -188,7 +191,12 @@ fn beliefs_on_detected_receptacles_worked_by_hand() {
         let s = channel(&m, 3);
         for &k in &cells {
             if s[k] == 1.0 {
-                assert!((both[k] as f64 - sigma(l)).abs() < 1e-5, "{} vs {}", both[k], sigma(l));
+                assert!(
+                    (both[k] as f64 - sigma(l)).abs() < 1e-5,
+                    "{} vs {}",
+                    both[k],
+                    sigma(l)
+                );
             }
         }
         assert!(cells.iter().any(|&k| s[k] == 1.0));
@@ -233,7 +241,10 @@ fn bad_prior_files_are_refused_naming_the_field() {
         Err(e) => e.to_string(),
         Ok(_) => panic!("accepted p = 1.5"),
     };
-    assert!(e.contains("pair[1].p") && e.contains(&p.display().to_string()), "{e}");
+    assert!(
+        e.contains("pair[1].p") && e.contains(&p.display().to_string()),
+        "{e}"
+    );
     let missing = dir.join("none.toml");
     let e = match CommonsenseMapper::new(params(&missing, 0.01)) {
         Err(e) => e.to_string(),
