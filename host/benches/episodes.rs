@@ -46,7 +46,17 @@ fn main() {
         ("baselines.rhai", "Neural SLAM + FBE"),
         ("table1.rhai", "Contextual + FBE"),
     ];
+    // Optional filter: `episodes-<hash> --bench <substring>` runs only the cases
+    // whose "script / baseline" contains one of the given substrings.
+    let filters: Vec<String> = std::env::args()
+        .skip(1)
+        .filter(|a| !a.starts_with("--"))
+        .collect();
     for (script, baseline) in cases {
+        let id = format!("{script} / {baseline}");
+        if !filters.is_empty() && !filters.iter().any(|f| id.contains(f.as_str())) {
+            continue;
+        }
         let mut agent = AgentConfig::default();
         if !full {
             agent.max_steps = 20;
