@@ -32,7 +32,10 @@ pub trait Component: Sized + Send + 'static {
 /// exactly once per step with that step's observation, before exploration and
 /// planning see the map. `map` returns views into the mapper's own buffers; their
 /// shape (`width`, `height`, `channels`, `resolution`, `origin`) must stay fixed
-/// within an episode, and all values must be finite.
+/// within an episode, and all values must be finite. `bounds` is the written
+/// window: outside it obstacle and explored are 0 and each semantic channel is its
+/// constant background; it lies within the map and only grows within an episode
+/// (see [`MapView`]).
 pub trait Mapper: Component {
     fn reset(&mut self, episode: &EpisodeInfo) -> Result<(), PluginError>;
     fn update(&mut self, obs: &Observation<'_>) -> Result<(), PluginError>;

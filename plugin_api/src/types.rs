@@ -87,9 +87,28 @@ pub struct Observation<'a> {
     pub step: u32,
 }
 
+/// How far from the episode start any reachable point of a house can be, metres:
+/// the host refuses houses whose bounding-box diagonal exceeds 40 m
+/// (`scene::limits::MAX_HOUSE_DIAGONAL`), so every point of an accepted house lies
+/// within 40 m of any start, whatever the start heading (the episode frame is the
+/// start pose's frame). A mapper whose map reaches this far from the start in every
+/// direction (plus a margin for the sensor range) never loses a goal instance off
+/// its edge.
+pub const HOUSE_REACH_M: f32 = 40.0;
+
 /// A mapper's maps, borrowed from the mapper. `obstacle` and `explored` are
 /// `height × width` in [0, 1]; `semantic` is `channels × height × width`: detector
 /// counts or probabilities, by mapper (see its manifest).
+///
+/// `bounds` = `[i0, j0, i1, j1]`, half-open (`i0 ≤ i < i1`, `j0 ≤ j < j1`, with
+/// `i1 ≤ width`, `j1 ≤ height`): the window the mapper has written. **Outside it,
+/// `obstacle` and `explored` are 0 and every semantic channel holds one constant,
+/// its background** (0 for detector channels; a learned mapper's prior belief for
+/// a belief channel): the value [`MapView::background`] reads. An empty window
+/// (`i0 == i1` or `j0 == j1`, e.g. `[0; 4]` before the first update) means the
+/// whole map is background. Within an episode the window only grows (each step's
+/// contains the previous step's). Readers scan the window instead of the whole map;
+/// the host checks the rule on a sample every step.
 #[repr(C)]
 #[derive(StableAbi, Debug, Clone, Copy)]
 pub struct MapView<'a> {
@@ -103,9 +122,46 @@ pub struct MapView<'a> {
     pub obstacle: RSlice<'a, f32>,
     pub explored: RSlice<'a, f32>,
     pub semantic: RSlice<'a, f32>,
+    /// `[i0, j0, i1, j1)`: outside it, the map is background (see the type's doc).
+    pub bounds: [u32; 4],
 }
 
 impl<'a> MapView<'a> {
+    /// Whether `bounds` holds no cell.
+    pub fn bounds_empty(&self) -> bool {
+        let [i0, j0, i1, j1] = self.bounds;
+        i0 >= i1 || j0 >= j1
+    }
+    /// Whether cell (i, j) lies inside `bounds`.
+    #[inline]
+    pub fn in_bounds(&self, i: u32, j: u32) -> bool {
+        let [i0, j0, i1, j1] = self.bounds;
+        i >= i0 && i < i1 && j >= j0 && j < j1
+    }
+    /// A cell outside `bounds` (the first of (0, 0), (width − 1, height − 1) that is),
+    /// or `None` when the window covers the whole map.
+    pub fn outside_cell(&self) -> Option<[u32; 2]> {
+        if self.width == 0 || self.height == 0 {
+            return None;
+        }
+        let last = [self.width - 1, self.height - 1];
+        // A rectangle that holds both corners holds the whole map.
+        [[0, 0], last]
+            .into_iter()
+            .find(|c| !self.in_bounds(c[0], c[1]))
+    }
+    /// The value of semantic channel `c` outside `bounds` (read at
+    /// [`MapView::outside_cell`]), or `None` when the window covers the whole map.
+    pub fn background(&self, c: u32) -> Option<f32> {
+        let o = self.outside_cell()?;
+        self.channel(c).get(self.index(o[0], o[1])).copied()
+    }
+    /// `bounds` as column and row ranges, clipped to the map.
+    pub fn bounds_ranges(&self) -> (std::ops::Range<u32>, std::ops::Range<u32>) {
+        let [i0, j0, i1, j1] = self.bounds;
+        let (i1, j1) = (i1.min(self.width), j1.min(self.height));
+        (i0.min(i1)..i1, j0.min(j1)..j1)
+    }
     pub fn index(&self, i: u32, j: u32) -> usize {
         j as usize * self.width as usize + i as usize
     }

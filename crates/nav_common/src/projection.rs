@@ -89,6 +89,99 @@ impl MapGeom {
     }
 }
 
+/// A half-open window of cells `[i0, i1) × [j0, j1)` of a map (empty when
+/// `i0 >= i1` or `j0 >= j1`): what a map has written, as `MapView::bounds`
+/// reports it.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct CellWindow {
+    pub i0: u32,
+    pub j0: u32,
+    pub i1: u32,
+    pub j1: u32,
+}
+
+impl Default for CellWindow {
+    fn default() -> Self {
+        Self::EMPTY
+    }
+}
+
+impl CellWindow {
+    /// No cell (`[0, 0, 0, 0]`).
+    pub const EMPTY: CellWindow = CellWindow {
+        i0: 0,
+        j0: 0,
+        i1: 0,
+        j1: 0,
+    };
+
+    pub fn is_empty(&self) -> bool {
+        self.i0 >= self.i1 || self.j0 >= self.j1
+    }
+
+    /// Grows the window to hold cell (i, j).
+    #[inline]
+    pub fn include(&mut self, i: u32, j: u32) {
+        if self.is_empty() {
+            *self = CellWindow {
+                i0: i,
+                j0: j,
+                i1: i + 1,
+                j1: j + 1,
+            };
+        } else {
+            self.i0 = self.i0.min(i);
+            self.j0 = self.j0.min(j);
+            self.i1 = self.i1.max(i + 1);
+            self.j1 = self.j1.max(j + 1);
+        }
+    }
+
+    /// Grows the window to hold cell index `k` of a map `width` cells wide.
+    #[inline]
+    pub fn include_index(&mut self, k: usize, width: usize) {
+        self.include((k % width) as u32, (k / width) as u32);
+    }
+
+    /// Grows the window to hold `other`.
+    pub fn union(&mut self, other: &CellWindow) {
+        if other.is_empty() {
+            return;
+        }
+        self.include(other.i0, other.j0);
+        self.include(other.i1 - 1, other.j1 - 1);
+    }
+
+    /// `[i0, j0, i1, j1]`, as `MapView::bounds`.
+    pub fn bounds(&self) -> [u32; 4] {
+        if self.is_empty() {
+            [0; 4]
+        } else {
+            [self.i0, self.j0, self.i1, self.j1]
+        }
+    }
+
+    /// The column range and the row range.
+    pub fn ranges(&self) -> (std::ops::Range<usize>, std::ops::Range<usize>) {
+        if self.is_empty() {
+            return (0..0, 0..0);
+        }
+        (
+            self.i0 as usize..self.i1 as usize,
+            self.j0 as usize..self.j1 as usize,
+        )
+    }
+
+    /// Sets the window's cells of a `width`-wide grid `grid` to `value`: how a
+    /// map is cleared without touching (or paging in) the rest of it.
+    pub fn fill(&self, grid: &mut [f32], width: usize, value: f32) {
+        let (cols, rows) = self.ranges();
+        for j in rows {
+            grid[j * width + cols.start..j * width + cols.end].fill(value);
+        }
+    }
+}
+
 /// Precomputed per-pixel ray slopes for one camera.
 #[derive(Debug, Clone)]
 pub struct Projector {
@@ -100,13 +193,31 @@ pub struct Projector {
 }
 
 /// Where the points of one frame fell: the cells of this frame's points and their
-/// votes, reused across frames without clearing whole maps.
+/// votes, reused across frames without clearing whole maps. The vote counts cover
+/// only the frame's window (the cells the camera can reach from the pose,
+/// [`Projector::frame_window`]), not the whole map: a few hundred kB whatever the
+/// map size.
 #[derive(Debug, Clone, Default)]
 pub struct FrameVotes {
+    /// Indexed by [`FrameVotes::local`].
     pub obstacle: Vec<u16>,
     pub explored: Vec<u16>,
-    /// Cells touched this frame (each once).
-    pub touched: Vec<u32>,
+    /// Map cells touched this frame (each once), with their local index.
+    pub touched: Vec<(u32, u32)>,
+    /// This frame's window; the local index of cell (i, j) is
+    /// `(j − j0) · (i1 − i0) + (i − i0)`.
+    pub window: CellWindow,
+    /// The touched cells' window.
+    pub written: CellWindow,
+}
+
+impl FrameVotes {
+    /// The local index of map cell (i, j), inside `window`.
+    #[inline]
+    pub fn local(&self, i: u32, j: u32) -> usize {
+        let w = &self.window;
+        (j - w.j0) as usize * (w.i1 - w.i0) as usize + (i - w.i0) as usize
+    }
 }
 
 impl Projector {
@@ -154,32 +265,68 @@ impl Projector {
         }
     }
 
-    /// Votes of one frame into `votes` (sized to the map on first use).
+    /// The farthest any point of a frame can land from the camera, horizontally,
+    /// metres: a point at z-depth d in column u is `d·√(1 + lateral[u]²)` away.
+    pub fn reach(&self) -> f32 {
+        let lat = self.lateral.iter().fold(0f32, |m, l| m.max(l.abs()));
+        self.cfg.max_depth * (1.0 + lat * lat).sqrt()
+    }
+
+    /// The cells of `geom` that a frame taken at `pose` can touch (points, rays),
+    /// clipped to the map, with a cell of slack on each side.
+    pub fn frame_window(&self, pose: [f32; 3], geom: &MapGeom) -> CellWindow {
+        let r = self.reach() + geom.res;
+        let cells = |lo: f32, hi: f32, origin: f32, n: usize| -> (u32, u32) {
+            let a = ((lo - origin) / geom.res).floor().max(0.0);
+            let b = ((hi - origin) / geom.res).floor() + 1.0;
+            let b = b.clamp(0.0, n as f32);
+            (a.min(b) as u32, b as u32)
+        };
+        let (i0, i1) = cells(pose[0] - r, pose[0] + r, geom.origin[0], geom.width);
+        let (j0, j1) = cells(pose[1] - r, pose[1] + r, geom.origin[1], geom.height);
+        CellWindow { i0, j0, i1, j1 }
+    }
+
+    /// Votes of one frame into `votes` (its buffers sized to the frame window).
     pub fn vote(&self, depth: &[f32], pose: [f32; 3], geom: &MapGeom, votes: &mut FrameVotes) {
-        if votes.obstacle.len() != geom.len() {
-            votes.obstacle = vec![0; geom.len()];
-            votes.explored = vec![0; geom.len()];
-            votes.touched.clear();
-        }
-        for &k in &votes.touched {
-            votes.obstacle[k as usize] = 0;
-            votes.explored[k as usize] = 0;
+        for &(_, l) in &votes.touched {
+            votes.obstacle[l as usize] = 0;
+            votes.explored[l as usize] = 0;
         }
         votes.touched.clear();
+        votes.window = self.frame_window(pose, geom);
+        votes.written = CellWindow::EMPTY;
+        let (cols, rows) = votes.window.ranges();
+        let need = cols.len() * rows.len();
+        if votes.obstacle.len() < need {
+            votes.obstacle = vec![0; need];
+            votes.explored = vec![0; need];
+        }
         let (lo, hi) = (self.cfg.obstacle_min_h, self.cfg.obstacle_max_h);
+        let win = votes.window;
+        let ww = (win.i1 - win.i0) as usize;
         let FrameVotes {
             obstacle,
             explored,
             touched,
+            written,
+            ..
         } = votes;
         self.for_each_point(depth, pose, |_, _, x, y, h| {
             if let Some(k) = geom.index_of(x, y) {
-                if explored[k] == 0 {
-                    touched.push(k as u32);
+                let (i, j) = ((k % geom.width) as u32, (k / geom.width) as u32);
+                if i < win.i0 || i >= win.i1 || j < win.j0 || j >= win.j1 {
+                    debug_assert!(false, "point outside the frame window");
+                    return;
                 }
-                explored[k] = explored[k].saturating_add(1);
+                let l = (j - win.j0) as usize * ww + (i - win.i0) as usize;
+                if explored[l] == 0 {
+                    touched.push((k as u32, l as u32));
+                    written.include(i, j);
+                }
+                explored[l] = explored[l].saturating_add(1);
                 if h >= lo && h <= hi {
-                    obstacle[k] = obstacle[k].saturating_add(1);
+                    obstacle[l] = obstacle[l].saturating_add(1);
                 }
             }
         });
@@ -196,6 +343,8 @@ pub struct GeometricMap {
     /// 1.0 where anything was seen, else 0.0.
     pub explored: Vec<f32>,
     pub votes: FrameVotes,
+    /// The cells written since the last reset (outside it, both maps are 0).
+    pub written: CellWindow,
 }
 
 impl GeometricMap {
@@ -206,13 +355,21 @@ impl GeometricMap {
             obstacle: vec![0.0; geom.len()],
             explored: vec![0.0; geom.len()],
             votes: FrameVotes::default(),
+            written: CellWindow::EMPTY,
         }
     }
 
+    /// Back to an empty map: clears only the written window.
     pub fn reset(&mut self) {
-        self.obstacle.fill(0.0);
-        self.explored.fill(0.0);
-        self.votes = FrameVotes::default();
+        let w = self.geom.width;
+        self.written.fill(&mut self.obstacle, w, 0.0);
+        self.written.fill(&mut self.explored, w, 0.0);
+        self.written = CellWindow::EMPTY;
+        for &(_, l) in &self.votes.touched {
+            self.votes.obstacle[l as usize] = 0;
+            self.votes.explored[l as usize] = 0;
+        }
+        self.votes.touched.clear();
     }
 
     /// Integrates one depth frame taken at `pose` (episode frame). Also marks the
@@ -221,20 +378,24 @@ impl GeometricMap {
         self.projector
             .vote(depth, pose, &self.geom, &mut self.votes);
         let cfg = &self.projector.cfg;
-        for &k in &self.votes.touched {
-            let k = k as usize;
-            if self.votes.explored[k] >= cfg.explored_votes {
+        for &(k, l) in &self.votes.touched {
+            let (k, l) = (k as usize, l as usize);
+            if self.votes.explored[l] >= cfg.explored_votes {
                 self.explored[k] = 1.0;
             }
-            if self.votes.obstacle[k] >= cfg.obstacle_votes {
+            if self.votes.obstacle[l] >= cfg.obstacle_votes {
                 self.obstacle[k] = 1.0;
             }
         }
+        // Touched cells may stay 0 (too few votes): a superset is still sound.
+        self.written.union(&self.votes.written);
         if cfg.ray_fill {
             self.fill_rays(depth, pose);
         }
         let r = (agent_radius / self.geom.res).ceil() as i64;
         if let Some(c) = self.geom.cell_of(pose[0], pose[1]) {
+            // The agent's cell is always inside the written window.
+            self.written.include(c[0], c[1]);
             for dj in -r..=r {
                 for di in -r..=r {
                     if di * di + dj * dj > r * r {
@@ -249,6 +410,7 @@ impl GeometricMap {
                         let k = j as usize * self.geom.width + i as usize;
                         self.explored[k] = 1.0;
                         self.obstacle[k] = 0.0;
+                        self.written.include(i as u32, j as u32);
                     }
                 }
             }
@@ -290,13 +452,21 @@ impl GeometricMap {
             let lat = p.lateral[u];
             let len = reach * (1.0 + lat * lat).sqrt();
             let steps = (len / (self.geom.res * 0.5)).ceil() as usize;
+            // The samples inside the (convex) map are consecutive along the
+            // straight ray, so the first and the last bound them all.
+            let mut ends: Option<(usize, usize)> = None;
             for k in 1..=steps {
                 let d = reach * k as f32 / steps as f32;
                 let x = pose[0] + c * d + s * lat * d;
                 let y = pose[1] + s * d - c * lat * d;
                 if let Some(idx) = self.geom.index_of(x, y) {
                     self.explored[idx] = 1.0;
+                    ends = Some((ends.map_or(idx, |e| e.0), idx));
                 }
+            }
+            if let Some((a, b)) = ends {
+                self.written.include_index(a, self.geom.width);
+                self.written.include_index(b, self.geom.width);
             }
         }
     }
@@ -315,6 +485,7 @@ impl GeometricMap {
             if let Some(idx) = self.geom.index_of(x, y) {
                 self.obstacle[idx] = 1.0;
                 self.explored[idx] = 1.0;
+                self.written.include_index(idx, self.geom.width);
             }
         }
     }

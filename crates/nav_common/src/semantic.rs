@@ -6,14 +6,19 @@
 //! fall into it; the channels keep the maximum over frames. The semantic map is
 //! `channels × geom.len()`, channel-major.
 
-use crate::projection::{GeometricMap, MapGeom, ProjectionConfig, Projector};
+use crate::projection::{CellWindow, GeometricMap, MapGeom, ProjectionConfig, Projector};
 
 /// One frame's labelled-point counts, reused across frames (reset through the
-/// cells touched, not by clearing the whole buffer).
+/// cells touched, not by clearing the whole buffer). The counts cover the frame's
+/// window only ([`Projector::frame_window`]): `channels ×` a few ten thousand
+/// cells, whatever the map size.
 #[derive(Debug, Clone, Default)]
 pub struct SemanticVotes {
     votes: Vec<u16>,
-    touched: Vec<u32>,
+    /// (semantic-map index `channel × cells + cell`, vote index).
+    touched: Vec<(u32, u32)>,
+    /// The cells set to 1 since the last [`SemanticVotes::clear_written`].
+    written: CellWindow,
 }
 
 /// What one frame's voting needs besides the frame.
@@ -35,8 +40,18 @@ impl SemanticVotes {
     pub fn marked(&self, class_votes: u16) -> impl Iterator<Item = usize> + '_ {
         self.touched
             .iter()
-            .map(|&i| i as usize)
-            .filter(move |&i| self.votes[i] >= class_votes)
+            .filter(move |&&(_, l)| self.votes[l as usize] >= class_votes)
+            .map(|&(i, _)| i as usize)
+    }
+
+    /// The window of the cells set to 1 since the last clear.
+    pub fn written(&self) -> CellWindow {
+        self.written
+    }
+
+    /// Forgets the written window (a new episode).
+    pub fn clear_written(&mut self) {
+        self.written = CellWindow::EMPTY;
     }
 
     /// Votes the labelled points of one frame (depth + per-pixel labels, taken at
@@ -56,14 +71,17 @@ impl SemanticVotes {
         let n = geom.len();
         let c = rule.channels;
         debug_assert_eq!(semantic.len(), n * c);
-        if self.votes.len() != n * c {
-            self.votes = vec![0; n * c];
-            self.touched.clear();
-        }
-        for &k in &self.touched {
-            self.votes[k as usize] = 0;
+        for &(_, l) in &self.touched {
+            self.votes[l as usize] = 0;
         }
         self.touched.clear();
+        let win = projector.frame_window(pose, geom);
+        let (cols, rows) = win.ranges();
+        let wn = cols.len() * rows.len();
+        if self.votes.len() < wn * c {
+            self.votes = vec![0; wn * c];
+        }
+        let ww = cols.len();
         let w = projector.cfg.width;
         let (votes, touched) = (&mut self.votes, &mut self.touched);
         projector.for_each_point(depth, pose, |u, v, x, y, ht| {
@@ -72,16 +90,25 @@ impl SemanticVotes {
                 return;
             }
             if let Some(k) = geom.index_of(x, y) {
-                let idx = (l - 1) * n + k;
-                if votes[idx] == 0 {
-                    touched.push(idx as u32);
+                let (i, j) = ((k % geom.width) as u32, (k / geom.width) as u32);
+                if i < win.i0 || i >= win.i1 || j < win.j0 || j >= win.j1 {
+                    debug_assert!(false, "point outside the frame window");
+                    return;
                 }
-                votes[idx] = votes[idx].saturating_add(1);
+                let local = (j - win.j0) as usize * ww + (i - win.i0) as usize;
+                let idx = (l - 1) * n + k;
+                let vi = (l - 1) * wn + local;
+                if votes[vi] == 0 {
+                    touched.push((idx as u32, vi as u32));
+                }
+                votes[vi] = votes[vi].saturating_add(1);
             }
         });
-        for &idx in &self.touched {
-            if self.votes[idx as usize] >= rule.class_votes {
+        for &(idx, vi) in &self.touched {
+            if self.votes[vi as usize] >= rule.class_votes {
                 semantic[idx as usize] = 1.0;
+                self.written
+                    .include_index(idx as usize % n, geom.width);
             }
         }
     }
@@ -135,13 +162,21 @@ pub struct DetectorParams {
     pub ray_fill: bool,
 }
 
+/// The default map side, cells: 1632 × 0.05 m = 81.6 m, so the map centred on the
+/// start reaches ±40.8 m, past [`navlab_plugin_api::HOUSE_REACH_M`] (every point of
+/// an accepted house is within 40 m of any start, whatever the heading) with a
+/// 0.8 m margin; a multiple of 32, the planner's window granularity. Readers scan
+/// the written window (`MapView::bounds`), not the whole map, so the size costs
+/// memory (allocated zeroed, paged in only where written), not time per step.
+pub const DEFAULT_MAP_SIZE: u32 = 1632;
+
 /// The footprint marked explored and free around the agent every frame, metres.
 pub const AGENT_FOOTPRINT_M: f32 = 0.18;
 
 impl Default for DetectorParams {
     fn default() -> Self {
         DetectorParams {
-            map_size: 480,
+            map_size: DEFAULT_MAP_SIZE,
             resolution: 0.05,
             obstacle_min_h: 0.25,
             obstacle_max_h: 1.88,
@@ -159,7 +194,7 @@ pub const DETECTOR_PARAM_DOCS: [navlab_plugin_api::ParamDoc; 9] = [
     (
         "map_size",
         "integer",
-        "map side in cells (the map is centred on the start)",
+        "map side in cells (the map is centred on the start; default 1632 at 0.05 m covers any accepted house from any start)",
     ),
     ("resolution", "float", "cell edge in metres"),
     (
@@ -335,6 +370,15 @@ impl LabelVotes {
     pub fn marked(&self) -> impl Iterator<Item = usize> + '_ {
         self.votes.marked(self.class_votes)
     }
+
+    /// The window of every cell set to 1 since the last [`LabelVotes::clear_written`].
+    pub fn written(&self) -> CellWindow {
+        self.votes.written()
+    }
+
+    pub fn clear_written(&mut self) {
+        self.votes.clear_written();
+    }
 }
 
 /// The semantic mapping baseline's per-frame mapping, shared by the
@@ -375,17 +419,34 @@ impl DetectorMap {
 
     /// A blank map of `channels` classes for a new episode (reusing the buffers
     /// when the configuration is unchanged).
+    ///
+    /// Only the written window ([`DetectorMap::written`]) is cleared: a 1632² map
+    /// of 26 channels is 277 MB of f32, most of which an episode never touches
+    /// (and, allocated zeroed, never pages in).
     pub fn reset(&mut self, cfg: DetectorMapConfig, channels: usize) {
-        if self.cfg.geom == cfg.geom && self.cfg.projection == cfg.projection {
+        let same = self.cfg.geom == cfg.geom && self.cfg.projection == cfg.projection;
+        if same && channels == self.channels {
+            let written = self.written();
+            let n = cfg.geom.len();
+            for ch in 0..channels {
+                written.fill(&mut self.semantic[ch * n..(ch + 1) * n], cfg.geom.width, 0.0);
+            }
             self.geo.reset();
         } else {
             self.geo = GeometricMap::new(cfg.geom, cfg.projection);
+            self.semantic = vec![0.0; channels * cfg.geom.len()];
         }
         self.cfg = cfg;
         self.channels = channels;
-        self.semantic.clear();
-        self.semantic.resize(channels * cfg.geom.len(), 0.0);
         self.labels = cfg.label_votes(channels);
+    }
+
+    /// The window outside which every cell of every channel is 0 (the agent's
+    /// cell included once it has been on the map): `MapView::bounds`.
+    pub fn written(&self) -> CellWindow {
+        let mut w = self.geo.written;
+        w.union(&self.labels.written());
+        w
     }
 
     /// A new map, or `old` reset (see [`DetectorMap::reset`]).

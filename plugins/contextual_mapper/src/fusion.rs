@@ -16,7 +16,7 @@
 //! then read twice and some not at all: nearest-cell resampling).
 
 use nav_common::egocentric::{world_to_ego_cell, Anchor};
-use nav_common::projection::MapGeom;
+use nav_common::projection::{CellWindow, MapGeom};
 
 /// `logit(p)`.
 pub fn logit(p: f64) -> f64 {
@@ -39,6 +39,8 @@ pub struct BeliefMap {
     pub l_max: f32,
     /// `channels × geom.len()`, channel-major.
     pub logits: Vec<f32>,
+    /// The cells fused since the last reset: outside it every logit is the prior.
+    pub written: CellWindow,
 }
 
 impl BeliefMap {
@@ -51,17 +53,30 @@ impl BeliefMap {
             l_prior,
             l_max,
             logits: vec![0.0; channels * geom.len()],
+            written: CellWindow::EMPTY,
         };
         b.reset();
         b
     }
 
-    /// Back to the prior everywhere (same shape).
+    /// Back to the prior everywhere (same shape): a full pass over the logits.
     pub fn reset(&mut self) {
         let n = self.geom.len();
         for (ch, &lp) in self.l_prior.iter().enumerate() {
             self.logits[ch * n..(ch + 1) * n].fill(lp);
         }
+        self.written = CellWindow::EMPTY;
+    }
+
+    /// Back to the prior, rewriting only the fused window: valid when the prior
+    /// (and shape) is the one the map was last reset to.
+    pub fn reset_written(&mut self) {
+        let n = self.geom.len();
+        let w = self.geom.width;
+        for (ch, &lp) in self.l_prior.iter().enumerate() {
+            self.written.fill(&mut self.logits[ch * n..(ch + 1) * n], w, lp);
+        }
+        self.written = CellWindow::EMPTY;
     }
 
     /// Fuses one prediction `pred` (`channels × size × size`, the
@@ -84,6 +99,8 @@ impl BeliefMap {
         };
         let m2 = size * size;
         let lm = self.l_max;
+        self.written.include(i0 as u32, j0 as u32);
+        self.written.include(i1 as u32, j1 as u32);
         for j in j0..=j1 {
             for i in i0..=i1 {
                 let c = g.center([i as u32, j as u32]);

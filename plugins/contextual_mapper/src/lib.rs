@@ -61,6 +61,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::card::{ContextInput, Dims, ModelCard};
 use crate::fusion::{logit, sigmoid, BeliefMap};
+use nav_common::projection::CellWindow;
 
 /// The default model card, relative to the repository root.
 pub const DEFAULT_MODEL: &str = "plugins/contextual_mapper/model/contextual.toml";
@@ -228,6 +229,26 @@ impl Model {
             dims,
             session,
         })
+    }
+}
+
+impl Episode {
+    /// The window outside which obstacle and explored are 0 and every semantic
+    /// channel holds its background ([`Episode::background`]): the detector map's
+    /// written window plus every fused prediction square.
+    fn written(&self) -> CellWindow {
+        let mut w = self.map.written();
+        w.union(&self.belief.written);
+        w
+    }
+
+    /// What semantic channel `ch` holds outside [`Episode::written`]: σ(prior) for
+    /// a goal class the network predicts, else 0.
+    fn background(&self, ch: usize) -> f32 {
+        match self.out_class.iter().position(|&c| c == ch) {
+            Some(o) => sigmoid(self.belief.l_prior[o]),
+            None => 0.0,
+        }
     }
 }
 
@@ -415,35 +436,44 @@ impl Mapper for ContextualMapper {
             (None, _) => vec![logit(FALLBACK_PRIOR) as f32; out_class.len()],
         };
         let l_max = self.params.l_max as f32;
+        // Reused buffers are cleared through the window the last episode wrote
+        // (a full pass over a 1632² map of 26 channels is ~280 MB of writes).
+        let reuse = self.episode.as_ref().is_some_and(|e| {
+            e.map.cfg.geom == cfg.geom
+                && e.map.channels == classes.len()
+                && e.belief.channels == out_class.len()
+                && e.belief.l_prior == l_prior
+                && e.out_class == out_class
+        });
         match &mut self.episode {
-            Some(e) => {
-                e.map.reset(cfg, classes.len());
-                if e.belief.geom == cfg.geom && e.belief.channels == out_class.len() {
-                    e.belief.l_prior = l_prior.clone();
-                    e.belief.l_max = l_max;
-                    e.belief.reset();
-                } else {
-                    e.belief = BeliefMap::new(cfg.geom, l_prior.clone(), l_max);
+            Some(e) if reuse => {
+                let w = e.written();
+                let width = cfg.geom.width;
+                for ch in 0..classes.len() {
+                    let bg = e.background(ch);
+                    w.fill(&mut e.semantic[ch * n..(ch + 1) * n], width, bg);
                 }
-                e.semantic.clear();
-                e.semantic.resize(classes.len() * n, 0.0);
-                e.out_class = out_class;
+                e.map.reset(cfg, classes.len());
+                e.belief.l_max = l_max;
+                e.belief.reset_written();
                 e.frame = 0;
             }
-            None => {
-                self.episode = Some(Episode {
+            _ => {
+                let mut e = Episode {
                     map: DetectorMap::new(cfg, classes.len()),
                     belief: BeliefMap::new(cfg.geom, l_prior.clone(), l_max),
                     semantic: vec![0.0; classes.len() * n],
                     out_class,
                     frame: 0,
-                });
+                };
+                // Cells never predicted show the prior.
+                for (&c, &lp) in e.out_class.iter().zip(&l_prior) {
+                    if c < classes.len() {
+                        e.semantic[c * n..(c + 1) * n].fill(sigmoid(lp));
+                    }
+                }
+                self.episode = Some(e);
             }
-        }
-        // Cells never predicted show the prior.
-        let e = self.episode.as_mut().expect("set above");
-        for (&c, &lp) in e.out_class.iter().zip(&l_prior) {
-            e.semantic[c * n..(c + 1) * n].fill(sigmoid(lp));
         }
         Ok(())
     }
@@ -496,16 +526,22 @@ impl Mapper for ContextualMapper {
 
     fn map(&self) -> MapView<'_> {
         let geom = self.params.detector.geom();
-        let (channels, obstacle, explored, semantic): (usize, &[f32], &[f32], &[f32]) =
-            match &self.episode {
-                Some(e) => (
-                    e.map.channels,
-                    &e.map.geo.obstacle,
-                    &e.map.geo.explored,
-                    &e.semantic,
-                ),
-                None => (0, &self.empty, &self.empty, &self.empty),
-            };
+        let (channels, obstacle, explored, semantic, bounds): (
+            usize,
+            &[f32],
+            &[f32],
+            &[f32],
+            [u32; 4],
+        ) = match &self.episode {
+            Some(e) => (
+                e.map.channels,
+                &e.map.geo.obstacle,
+                &e.map.geo.explored,
+                &e.semantic,
+                e.written().bounds(),
+            ),
+            None => (0, &self.empty, &self.empty, &self.empty, [0; 4]),
+        };
         MapView {
             width: geom.width as u32,
             height: geom.height as u32,
@@ -515,6 +551,7 @@ impl Mapper for ContextualMapper {
             obstacle: RSlice::from_slice(obstacle),
             explored: RSlice::from_slice(explored),
             semantic: RSlice::from_slice(semantic),
+            bounds,
         }
     }
 }

@@ -5,8 +5,9 @@
 //! A cell of semantic channel c becomes 1 once, in a single frame, at least
 //! `class_votes` points labelled c fall into it (SemExp's `cat_pred_threshold`);
 //! maps keep the maximum over frames. The map is `map_size × map_size` cells of
-//! `resolution` metres centred on the episode start (480 × 480 at 5 cm by default,
-//! SemExp's full map).
+//! `resolution` metres centred on the episode start (1632 × 1632 at 5 cm by
+//! default: ±40.8 m, enough for any house the host accepts, from any start; SemExp's
+//! full map is 480 × 480). `MapView::bounds` is the written window.
 
 use nav_common::semantic::{Camera, DetectorMap, DetectorParams, DETECTOR_PARAM_DOCS};
 use navlab_plugin_api::abi_stable::std_types::RSlice;
@@ -82,11 +83,22 @@ impl Mapper for SemanticMapper {
 
     fn map(&self) -> MapView<'_> {
         let geom = self.params.detector.geom();
-        let (channels, obstacle, explored, semantic): (usize, &[f32], &[f32], &[f32]) =
-            match &self.map {
-                Some(m) => (m.channels, &m.geo.obstacle, &m.geo.explored, &m.semantic),
-                None => (0, &self.empty, &self.empty, &self.empty),
-            };
+        let (channels, obstacle, explored, semantic, bounds): (
+            usize,
+            &[f32],
+            &[f32],
+            &[f32],
+            [u32; 4],
+        ) = match &self.map {
+            Some(m) => (
+                m.channels,
+                &m.geo.obstacle,
+                &m.geo.explored,
+                &m.semantic,
+                m.written().bounds(),
+            ),
+            None => (0, &self.empty, &self.empty, &self.empty, [0; 4]),
+        };
         MapView {
             width: geom.width as u32,
             height: geom.height as u32,
@@ -96,6 +108,7 @@ impl Mapper for SemanticMapper {
             obstacle: RSlice::from_slice(obstacle),
             explored: RSlice::from_slice(explored),
             semantic: RSlice::from_slice(semantic),
+            bounds,
         }
     }
 }
