@@ -615,6 +615,12 @@ fn check_fails_on_the_erroring_fixture_naming_component_and_step() {
     let f = failure("nan_mapper");
     assert_eq!(f.stage, Stage::Step(0));
     assert!(f.problems[0].contains("semantic[1000] is NaN"), "{f:?}");
+    let f = failure("lying_mapper");
+    assert_eq!(f.stage, Stage::Step(0));
+    assert!(
+        f.problems[0].contains("explored[4] is 1 outside the bounds [0, 0, 4, 4)"),
+        "{f:?}"
+    );
     let f = failure("shifting_mapper");
     assert_eq!(f.stage, Stage::Step(5));
     assert!(f.problems[0].contains("shape changed"), "{f:?}");
@@ -629,7 +635,7 @@ fn check_fails_on_the_erroring_fixture_naming_component_and_step() {
     for line in text.lines().filter(|l| l.contains("erroring_")) {
         assert!(line.contains("FAIL") && line.contains("step 2"), "{line}");
     }
-    assert!(text.contains("FAIL: 6 of 6 components failed"), "{text}");
+    assert!(text.contains("FAIL: 7 of 7 components failed"), "{text}");
 }
 
 #[test]

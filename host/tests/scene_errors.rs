@@ -130,11 +130,37 @@ fn a_10_km_house_is_refused_before_any_grid_is_allocated() {
     }
 }
 
+/// The fixture with the living room stretched to `x` metres east (4 m deep).
+fn stretched_east(x: f64) -> String {
+    fixture().replace(
+        LIVING_OUTLINE,
+        &format!("outline = [[4.0, 0.0], [{x:.1}, 0.0], [{x:.1}, 4.0], [4.0, 4.0]]"),
+    )
+}
+
 #[test]
 fn a_38_m_house_is_within_the_extent_limit() {
-    // A later issue wants a 38 m house; the limit must not stand in its way.
-    let house = House::parse(Path::new("edited.toml"), &stretched(38.0), &classes()).unwrap();
+    // A later issue wants a 38 m long house; the limits must not stand in its way
+    // (38 m × 4 m: its diagonal is 38.3 m).
+    let house = House::parse(Path::new("edited.toml"), &stretched_east(38.0), &classes()).unwrap();
     house.check_limits(Path::new("edited.toml")).unwrap();
+}
+
+#[test]
+fn a_house_whose_diagonal_exceeds_40_m_is_refused() {
+    // 30 m × 30 m: within 40 m per side, but two corners are 42.5 m apart, beyond
+    // the reach the mappers' maps are sized for.
+    let e = House::parse(Path::new("edited.toml"), &stretched(30.0), &classes())
+        .unwrap_err()
+        .to_string();
+    assert!(e.starts_with("edited.toml: "), "{e}");
+    assert!(
+        e.contains("its diagonal is 42.5")
+            && e.contains("limit of 40 m")
+            && e.contains("MAX_HOUSE_DIAGONAL")
+            && e.contains("room `living_0` outline point"),
+        "{e}"
+    );
 }
 
 #[test]

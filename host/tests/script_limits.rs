@@ -26,6 +26,7 @@ fn state() -> DecisionState {
         reason: "start".into(),
         current: "none".into(),
         explored_fraction: 0.0,
+        explored_m2: 0.0,
         frontiers: vec![],
         detections: vec![],
         class_names: Arc::new(vec!["mug".into()]),

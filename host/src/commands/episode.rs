@@ -133,21 +133,15 @@ fn wrote_line(wrote: &[&str], no_map: bool, out: &Path) -> String {
 }
 
 /// Final map (explored grey, obstacles black, goal channel red), trajectory in blue,
-/// goals in green, the start in orange; north up, cropped to the explored area.
+/// goals in green, the start in orange; north up, cropped to the map's bounds.
 fn picture(t: &Trace, goal: &str) -> Option<RgbImage> {
     let m = t.final_map.as_ref()?;
     let (w, h) = (m.width as usize, m.height as usize);
-    let mut b = [usize::MAX, usize::MAX, 0, 0];
-    for j in 0..h {
-        for i in 0..w {
-            if m.explored[j * w + i] >= 0.5
-                || m.goal_channel.get(j * w + i).is_some_and(|&v| v > 0.0)
-            {
-                b = [b[0].min(i), b[1].min(j), b[2].max(i + 1), b[3].max(j + 1)];
-            }
-        }
-    }
-    if b[0] == usize::MAX {
+    // The written window (outside it nothing is explored and the goal channel is
+    // its background), so the picture stays readable on a 1632² map.
+    let [i0, j0, i1, j1] = m.bounds.map(|v| v as usize);
+    let mut b = [i0.min(w), j0.min(h), i1.min(w), j1.min(h)];
+    if b[0] >= b[2] || b[1] >= b[3] {
         b = [0, 0, w, h];
     }
     let pad = 10;

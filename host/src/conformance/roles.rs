@@ -40,7 +40,7 @@ pub(super) fn check_mapper(
         if !problems.is_empty() {
             return Err(CheckFailure { stage, problems });
         }
-        shape.get_or_insert_with(|| MapShape::of(&view));
+        shape = Some(MapShape::of(&view));
         r.steps_run = step + 1;
         ep.act(SCRIPT[step as usize % SCRIPT.len()]);
     }

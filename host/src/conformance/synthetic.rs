@@ -14,6 +14,8 @@ pub struct SyntheticMap {
     pub obstacle: Vec<f32>,
     pub explored: Vec<f32>,
     pub semantic: Vec<f32>,
+    /// The written window (`MapView::bounds`): every explored or obstacle cell.
+    pub bounds: [u32; 4],
 }
 
 pub fn synthetic_map(channels: u32) -> SyntheticMap {
@@ -23,6 +25,7 @@ pub fn synthetic_map(channels: u32) -> SyntheticMap {
     let mut obstacle = vec![0.0; n];
     let mut explored = vec![0.0; n];
     let half = side as f32 * res / 2.0;
+    let mut bounds = [side, side, 0, 0];
     for j in 0..side {
         for i in 0..side {
             let x = -half + (i as f32 + 0.5) * res;
@@ -34,6 +37,14 @@ pub fn synthetic_map(channels: u32) -> SyntheticMap {
             if (-1.1..-1.0).contains(&x) && y.abs() <= 1.5 {
                 obstacle[k] = 1.0;
             }
+            if explored[k] > 0.0 || obstacle[k] > 0.0 {
+                bounds = [
+                    bounds[0].min(i),
+                    bounds[1].min(j),
+                    bounds[2].max(i + 1),
+                    bounds[3].max(j + 1),
+                ];
+            }
         }
     }
     SyntheticMap {
@@ -43,6 +54,7 @@ pub fn synthetic_map(channels: u32) -> SyntheticMap {
         obstacle,
         explored,
         semantic: vec![0.0; n * channels as usize],
+        bounds,
     }
 }
 
@@ -57,5 +69,6 @@ pub fn synthetic_view(m: &SyntheticMap) -> MapView<'_> {
         obstacle: RSlice::from_slice(&m.obstacle),
         explored: RSlice::from_slice(&m.explored),
         semantic: RSlice::from_slice(&m.semantic),
+        bounds: m.bounds,
     }
 }

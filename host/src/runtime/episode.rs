@@ -88,6 +88,8 @@ pub struct FinalMap {
     pub obstacle: Vec<f32>,
     pub explored: Vec<f32>,
     pub goal_channel: Vec<f32>,
+    /// The map's `bounds` (the written window), `[i0, j0, i1, j1)`.
+    pub bounds: [u32; 4],
 }
 
 /// Everything an episode needs besides its components.
@@ -255,6 +257,7 @@ fn drive(
                     map.resolution,
                     map.origin,
                     map.channels as usize,
+                    map.bounds,
                     map.semantic.as_slice(),
                     |snap| {
                         let state = decision_state(
@@ -374,6 +377,7 @@ fn drive(
                 .get(g * n..(g + 1) * n)
                 .map(|s| s.to_vec())
                 .unwrap_or_default(),
+            bounds: map.bounds,
         });
     }
     Ok(())
@@ -402,7 +406,8 @@ fn check_map(
     if !problems.is_empty() {
         return Err(contract("mapper map", &problems));
     }
-    shape.get_or_insert_with(|| MapShape::of(map));
+    // The last step's shape: fixed, and bounds that may only grow from it.
+    *shape = Some(MapShape::of(map));
     Ok(())
 }
 
@@ -418,10 +423,15 @@ fn decision_state(
     snap: Arc<MapSnapshot>,
     memory: &Memory,
 ) -> DecisionState {
-    let explored = map
-        .explored
-        .iter()
-        .fold(0usize, |c, &v| c + (v >= 0.5) as usize);
+    // Only the written window: outside `bounds` nothing is explored.
+    let (cols, rows) = map.bounds_ranges();
+    let w = map.width as usize;
+    let explored = rows.fold(0usize, |c, j| {
+        let row = j as usize * w;
+        map.explored[row + cols.start as usize..row + cols.end as usize]
+            .iter()
+            .fold(c, |c, &v| c + (v >= 0.5) as usize)
+    });
     let n = (map.width as usize * map.height as usize).max(1);
     DecisionState {
         goal: inp.spec.goal.clone(),
@@ -435,6 +445,7 @@ fn decision_state(
         reason: reason.to_string(),
         current: current.map_or("none", |c| c.kind).to_string(),
         explored_fraction: explored as f64 / n as f64,
+        explored_m2: explored as f64 * (map.resolution as f64).powi(2),
         frontiers: frontiers
             .iter()
             .map(|f| (f.centroid, f.size, f.distance))

@@ -18,6 +18,12 @@ use super::house::House;
 /// their thickness) and object footprints together. 40 m keeps the 5 cm grids under
 /// a million cells.
 pub const MAX_HOUSE_EXTENT: f64 = 40.0;
+/// Largest diagonal of a house's bounding box (the same extent as
+/// [`MAX_HOUSE_EXTENT`]), metres. Any two points of an accepted house are then at
+/// most 40 m apart, so every point is within 40 m of any start whatever the start
+/// heading: the reach the mappers' maps are sized for
+/// (`navlab_plugin_api::HOUSE_REACH_M`; the default map is ±40.8 m).
+pub const MAX_HOUSE_DIAGONAL: f64 = 40.0;
 /// Most `[[room]]` tables in a house.
 pub const MAX_ROOMS: usize = 100;
 /// Most points in one room outline.
@@ -109,9 +115,11 @@ pub fn check_counts(path: &Path, house: &House) -> Result<(), SceneError> {
     Ok(())
 }
 
-/// The house's extent along x and y against [`MAX_HOUSE_EXTENT`]; needs finite
+/// The house's extent along x and y against [`MAX_HOUSE_EXTENT`], and the
+/// diagonal of its bounding box against [`MAX_HOUSE_DIAGONAL`]; needs finite
 /// coordinates and sizes (checked first by `House::parse`). The error names the two
-/// things farthest apart along the axis that is too long.
+/// things farthest apart along the axis that is too long (or, for the diagonal,
+/// what reaches each side of the box).
 pub fn check_extent(path: &Path, house: &House) -> Result<(), SceneError> {
     // Per axis: (min, what reaches it, max, what reaches it).
     let mut ext: [(f64, String, f64, String); 2] = std::array::from_fn(|_| {
@@ -170,6 +178,17 @@ pub fn check_extent(path: &Path, house: &House) -> Result<(), SceneError> {
                 ),
             ));
         }
+    }
+    let (sx, sy) = (ext[0].2 - ext[0].0, ext[1].2 - ext[1].0);
+    let diagonal = sx.hypot(sy);
+    if diagonal > MAX_HOUSE_DIAGONAL {
+        return Err(SceneError::invalid(
+            path,
+            format!(
+                "the house's bounding box is {sx:.2} m × {sy:.2} m (x from {} to {}, y from {} to {}): its diagonal is {diagonal:.2} m, more than the limit of {MAX_HOUSE_DIAGONAL} m (scene::limits::MAX_HOUSE_DIAGONAL; every point must be within that reach of any start)",
+                ext[0].1, ext[0].3, ext[1].1, ext[1].3
+            ),
+        ));
     }
     Ok(())
 }

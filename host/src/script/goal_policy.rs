@@ -14,7 +14,8 @@
 //! `state` offers: `goal` (class name), `goal_class`, `step`, `x`, `y`, `yaw`
 //! (episode frame), `reason` ("start", "periodic", "reached", "unreachable"),
 //! `current` (the kind of the current goal: "none", "go_to", "explore"),
-//! `explored_fraction`, `frontiers` (array of `#{index, x, y, size, distance}`, nearest
+//! `explored_fraction` (of all map cells: it depends on the map size), `explored_m2`
+//! (explored area, m²), `frontiers` (array of `#{index, x, y, size, distance}`, nearest
 //! first), `detections` (recent detections `#{class, confidence, pixels, step}`),
 //! `params` (the baseline's `goal_params` map), and the map queries
 //! `cells_of(class, threshold)`, `regions_of(class, threshold)`,
@@ -46,7 +47,10 @@ pub enum Decision {
 ///
 /// Nothing is copied up front: a channel is read (and kept, sparsely: only cells
 /// above zero) the first time a query asks for it, so a decision costs the channels
-/// the script uses, not the map's size. The map itself stays with the mapper;
+/// the script uses, not the map's size. Only the mapper's written window
+/// (`MapView::bounds`) is scanned; outside it a channel holds its background (0,
+/// or a learned mapper's prior belief), which the queries account for. The map
+/// itself stays with the mapper;
 /// [`MapSnapshot::scoped`] lends it for the duration of one `decide` call only, and
 /// a query after that finds it gone (an error, never a dangling read).
 #[derive(Debug)]
@@ -56,11 +60,14 @@ pub struct MapSnapshot {
     pub resolution: f32,
     pub origin: [f32; 2],
     pub channels: usize,
+    /// `MapView::bounds`: `[i0, j0, i1, j1)`.
+    pub bounds: [u32; 4],
     source: Source,
-    cache: Mutex<Vec<Option<SparseChannel>>>,
+    cache: Mutex<Vec<Option<(SparseChannel, Option<f32>)>>>,
 }
 
-/// One channel, sparsely: (row-major cell index, value > 0), ascending index.
+/// One channel inside the bounds, sparsely: (row-major cell index, value > 0),
+/// ascending index.
 pub type SparseChannel = Arc<Vec<(u32, f32)>>;
 
 #[derive(Debug)]
@@ -87,12 +94,14 @@ unsafe impl Sync for Lent {}
 impl MapSnapshot {
     /// Runs `f` with a snapshot that reads `semantic` (`channels × height × width`)
     /// on demand while `f` runs.
+    #[allow(clippy::too_many_arguments)] // the map's fields
     pub fn scoped<R>(
         width: u32,
         height: u32,
         resolution: f32,
         origin: [f32; 2],
         channels: usize,
+        bounds: [u32; 4],
         semantic: &[f32],
         f: impl FnOnce(Arc<MapSnapshot>) -> R,
     ) -> R {
@@ -102,6 +111,7 @@ impl MapSnapshot {
             resolution,
             origin,
             channels,
+            bounds,
             source: Source::Lent(Mutex::new(Some(Lent {
                 ptr: semantic.as_ptr(),
                 len: semantic.len(),
@@ -136,6 +146,7 @@ impl MapSnapshot {
             resolution,
             origin,
             channels,
+            bounds: [0, 0, width, height],
             source: Source::Owned(semantic),
             cache: Mutex::new(vec![None; channels]),
         }
@@ -154,8 +165,33 @@ impl MapSnapshot {
         }
     }
 
-    /// Channel `c`, sparsely: (row-major cell index, value > 0), ascending index.
+    /// The bounds clipped to the map: column and row ranges.
+    fn ranges(&self) -> (std::ops::Range<u32>, std::ops::Range<u32>) {
+        let [i0, j0, i1, j1] = self.bounds;
+        let (i1, j1) = (i1.min(self.width), j1.min(self.height));
+        if i0 >= i1 || j0 >= j1 {
+            return (0..0, 0..0);
+        }
+        (i0..i1, j0..j1)
+    }
+
+    fn in_bounds(&self, k: u32) -> bool {
+        let (cols, rows) = self.ranges();
+        cols.contains(&(k % self.width)) && rows.contains(&(k / self.width))
+    }
+
+    /// Channel `c` inside the bounds, sparsely: (row-major cell index, value > 0),
+    /// ascending index.
     pub fn channel(&self, c: usize) -> Result<SparseChannel, String> {
+        Ok(self.channel_and_background(c)?.0)
+    }
+
+    /// What channel `c` holds outside the bounds (`None` if they cover the map).
+    pub fn background(&self, c: usize) -> Result<Option<f32>, String> {
+        Ok(self.channel_and_background(c)?.1)
+    }
+
+    fn channel_and_background(&self, c: usize) -> Result<(SparseChannel, Option<f32>), String> {
         if c >= self.channels {
             return Err(format!(
                 "channel {c} is not in the map ({} channels)",
@@ -166,31 +202,62 @@ impl MapSnapshot {
             return Ok(ch.clone());
         }
         let n = self.width as usize * self.height as usize;
-        let sparse = self.with_data(|data| {
+        let (cols, rows) = self.ranges();
+        let w = self.width as usize;
+        // A cell outside the bounds: a corner the window does not hold.
+        let outside = [0usize, n.saturating_sub(1)]
+            .into_iter()
+            .find(|&k| n > 0 && !self.in_bounds(k as u32));
+        let (sparse, bg) = self.with_data(|data| {
             let mut out = Vec::new();
             let Some(ch) = data.get(c * n..(c + 1) * n) else {
-                return out;
+                return (out, None);
             };
             // Maps are mostly zero: skip zero blocks with a test the compiler
             // vectorises, and look at single cells only in blocks with something.
-            for (b, block) in ch.chunks(64).enumerate() {
-                if block.iter().fold(0.0f32, |m, &v| m.max(v)) <= 0.0 {
-                    continue;
-                }
-                for (o, &v) in block.iter().enumerate() {
-                    if v > 0.0 {
-                        out.push(((b * 64 + o) as u32, v));
+            for j in rows.clone() {
+                let row0 = j as usize * w + cols.start as usize;
+                let row = &ch[row0..j as usize * w + cols.end as usize];
+                for (b, block) in row.chunks(64).enumerate() {
+                    if block.iter().fold(0.0f32, |m, &v| m.max(v)) <= 0.0 {
+                        continue;
+                    }
+                    for (o, &v) in block.iter().enumerate() {
+                        if v > 0.0 {
+                            out.push(((row0 + b * 64 + o) as u32, v));
+                        }
                     }
                 }
             }
-            out
+            (out, outside.map(|k| ch[k]))
         })?;
-        let sparse = Arc::new(sparse);
-        self.cache.lock().unwrap_or_else(|e| e.into_inner())[c] = Some(sparse.clone());
-        Ok(sparse)
+        let entry = (Arc::new(sparse), bg);
+        self.cache.lock().unwrap_or_else(|e| e.into_inner())[c] = Some(entry.clone());
+        Ok(entry)
+    }
+
+    /// The cells of channel `c` at or above `threshold`, ascending index: the
+    /// sparse cells inside the bounds, and every cell outside them when the
+    /// background reaches the threshold.
+    fn cells_at_least(&self, c: usize, threshold: f64) -> Result<Vec<(u32, f32)>, String> {
+        let (ch, bg) = self.channel_and_background(c)?;
+        let mut cells: Vec<(u32, f32)> = ch
+            .iter()
+            .copied()
+            .filter(|e| e.1 as f64 >= threshold)
+            .collect();
+        if let Some(bg) = bg.filter(|&b| b > 0.0 && b as f64 >= threshold) {
+            let n = self.width * self.height;
+            cells.extend((0..n).filter(|&k| !self.in_bounds(k)).map(|k| (k, bg)));
+            cells.sort_unstable_by_key(|e| e.0);
+        }
+        Ok(cells)
     }
 
     fn value(&self, c: usize, k: u32) -> Result<f32, String> {
+        if !self.in_bounds(k) {
+            return Ok(self.background(c)?.unwrap_or(0.0));
+        }
         let ch = self.channel(c)?;
         Ok(ch
             .binary_search_by_key(&k, |e| e.0)
@@ -207,7 +274,11 @@ pub struct DecisionState {
     pub pose: [f64; 3],
     pub reason: String,
     pub current: String,
+    /// Explored cells / all map cells: depends on the map's size (a 1632² map
+    /// makes it 11× smaller than a 480² one); prefer `explored_m2`.
     pub explored_fraction: f64,
+    /// Explored area, square metres (explored cells × cell area).
+    pub explored_m2: f64,
     /// (centroid x, centroid y, size, distance) of each proposed frontier.
     pub frontiers: Vec<([f32; 2], u32, f32)>,
     /// (class, confidence, pixels, step).
@@ -274,9 +345,8 @@ impl State {
         Ok(self
             .0
             .map
-            .channel(c)?
+            .cells_at_least(c, threshold)?
             .iter()
-            .filter(|e| e.1 as f64 >= threshold)
             .map(|&(k, _)| cell_value([k % w, k / w]))
             .collect())
     }
@@ -290,12 +360,7 @@ impl State {
         let c = self.class(class)?;
         let m = &self.0.map;
         let (w, h) = (m.width as i64, m.height as i64);
-        let cells: Vec<(u32, f32)> = m
-            .channel(c)?
-            .iter()
-            .copied()
-            .filter(|e| e.1 as f64 >= threshold)
-            .collect();
+        let cells: Vec<(u32, f32)> = m.cells_at_least(c, threshold)?;
         let set: std::collections::HashMap<u32, f32> = cells.iter().copied().collect();
         let mut seen = std::collections::HashSet::new();
         let mut regions: Vec<(f32, Map)> = Vec::new();
@@ -374,13 +439,9 @@ impl State {
 
     fn max_prob(&mut self, class: &str) -> Result<f64, Box<rhai::EvalAltResult>> {
         let c = self.class(class)?;
-        Ok(self
-            .0
-            .map
-            .channel(c)?
-            .iter()
-            .map(|e| e.1)
-            .fold(0.0f32, f32::max) as f64)
+        let m = &self.0.map;
+        let bg = m.background(c)?.unwrap_or(0.0);
+        Ok(m.channel(c)?.iter().map(|e| e.1).fold(bg.max(0.0), f32::max) as f64)
     }
 }
 
@@ -501,6 +562,7 @@ pub fn register(engine: &mut Engine) {
         .register_get("reason", |s: &mut State| s.0.reason.clone())
         .register_get("current", |s: &mut State| s.0.current.clone())
         .register_get("explored_fraction", |s: &mut State| s.0.explored_fraction)
+        .register_get("explored_m2", |s: &mut State| s.0.explored_m2)
         .register_get("frontiers", |s: &mut State| frontier_maps(&s.0))
         .register_get("detections", |s: &mut State| detection_maps(&s.0))
         .register_get("params", |s: &mut State| s.0.params.clone())
@@ -648,6 +710,7 @@ mod tests {
             reason: "periodic".into(),
             current: "explore".into(),
             explored_fraction: 0.3,
+            explored_m2: 7.5,
             frontiers: vec![([1.0, 2.0], 12, 3.5), ([-1.0, 0.5], 40, 5.0)],
             detections: vec![],
             class_names: Arc::new(names),
@@ -759,10 +822,10 @@ mod tests {
     #[test]
     fn a_lent_map_is_readable_only_while_lent() {
         let sem = vec![0.0, 0.7, 0.0, 0.0];
-        let kept = MapSnapshot::scoped(2, 2, 1.0, [0.0, 0.0], 1, &sem, |m| {
+        let kept = MapSnapshot::scoped(2, 2, 1.0, [0.0, 0.0], 1, [0, 0, 2, 2], &sem, |m| {
             assert_eq!(m.channel(0).unwrap().as_slice(), &[(1, 0.7)]);
             assert_eq!(m.value(0, 1).unwrap(), 0.7);
-            let fresh = MapSnapshot::scoped(2, 2, 1.0, [0.0, 0.0], 1, &sem, |m| m);
+            let fresh = MapSnapshot::scoped(2, 2, 1.0, [0.0, 0.0], 1, [0, 0, 2, 2], &sem, |m| m);
             assert!(fresh.channel(0).is_err());
             m
         });

@@ -20,7 +20,7 @@
 //!   own collision layer for the rest of the episode.
 
 use nav_common::fmm::Fmm;
-use nav_common::morph::{bbox_at_least, dilate_into, disc_offsets, grow_window};
+use nav_common::morph::{dilate_into, disc_offsets, grow_window};
 use navlab_plugin_api::{
     export_plugin, Action, AgentState, Component, EpisodeInfo, Goal, MapView, Params, Plan,
     PlanStatus, Planner, PluginError,
@@ -119,6 +119,8 @@ pub struct FmmPlanner {
     offsets: Vec<(i32, i32)>,
     /// Collision marks of this episode, map-sized.
     collisions: Vec<bool>,
+    /// The cells set in `collisions` this episode (cleared at reset).
+    marked: Vec<u32>,
     raw: Vec<bool>,
     blocked: Vec<bool>,
     passable: Vec<bool>,
@@ -226,6 +228,7 @@ impl Component for FmmPlanner {
             turn: 30f32.to_radians(),
             fmm: Fmm::new(),
             collisions: Vec::new(),
+            marked: Vec::new(),
             raw: Vec::new(),
             blocked: Vec::new(),
             passable: Vec::new(),
@@ -243,7 +246,13 @@ impl Planner for FmmPlanner {
         self.turn = ep.turn_deg.to_radians();
         self.forward_step = ep.forward_step;
         self.agent_radius = ep.agent_radius;
-        self.collisions.clear();
+        // Clear the marks of the last episode, not the whole map-sized layer.
+        for &k in &self.marked {
+            if let Some(c) = self.collisions.get_mut(k as usize) {
+                *c = false;
+            }
+        }
+        self.marked.clear();
         self.stuck = 0;
         self.cache.valid = false;
         Ok(())
@@ -266,6 +275,7 @@ impl Planner for FmmPlanner {
         }
         if self.collisions.len() != n {
             self.collisions = vec![false; n];
+            self.marked.clear();
         }
         let Some(ac) = map.cell(agent.pose.x, agent.pose.y) else {
             return Ok(Plan {
@@ -291,12 +301,25 @@ impl Planner for FmmPlanner {
         let res = map.resolution;
         let explored = map.explored.as_slice();
         let obstacle = map.obstacle.as_slice();
-        let known = bbox_at_least(w, h, explored, 0.5).unwrap_or([
-            ac[0] as usize,
-            ac[1] as usize,
-            ac[0] as usize + 1,
-            ac[1] as usize + 1,
-        ]);
+        // The mapper's written window (`MapView::bounds`: outside it nothing is
+        // explored or an obstacle) instead of a scan of the whole explored array.
+        let _ = explored;
+        let known = if map.bounds_empty() {
+            [
+                ac[0] as usize,
+                ac[1] as usize,
+                ac[0] as usize + 1,
+                ac[1] as usize + 1,
+            ]
+        } else {
+            let (cols, rows) = map.bounds_ranges();
+            [
+                cols.start as usize,
+                rows.start as usize,
+                cols.end as usize,
+                rows.end as usize,
+            ]
+        };
         let mut extra = goals.clone();
         extra.push(ac);
         let win = grow_window(known, self.params.window_margin as usize, &extra, w, h);
@@ -493,7 +516,11 @@ impl FmmPlanner {
             let x = agent.pose.x + c * ahead + s * lat;
             let y = agent.pose.y + s * ahead - c * lat;
             if let Some(cell) = map.cell(x, y) {
-                self.collisions[map.index(cell[0], cell[1])] = true;
+                let k = map.index(cell[0], cell[1]);
+                if !self.collisions[k] {
+                    self.collisions[k] = true;
+                    self.marked.push(k as u32);
+                }
             }
         }
     }
@@ -621,6 +648,7 @@ mod tests {
             obstacle: RSlice::from_slice(o),
             explored: RSlice::from_slice(e),
             semantic: RSlice::from_slice(&[]),
+            bounds: [0, 0, 100, 100],
         }
     }
 

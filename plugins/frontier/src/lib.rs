@@ -106,6 +106,8 @@ pub struct FrontierExploration {
     blocked: Vec<bool>,
     raw: Vec<bool>,
     blocked_f: Vec<f32>,
+    /// The window's explored values.
+    lexp: Vec<f32>,
     region_of: Vec<u32>,
     offsets: Vec<(i32, i32)>,
     blacklist: Vec<[f32; 2]>,
@@ -130,6 +132,7 @@ impl Component for FrontierExploration {
             blocked: Vec::new(),
             raw: Vec::new(),
             blocked_f: Vec::new(),
+            lexp: Vec::new(),
             region_of: Vec::new(),
             blacklist: Vec::new(),
             last_geom: [0.0, 0.0, 1.0],
@@ -161,39 +164,66 @@ impl ExplorationPolicy for FrontierExploration {
             return Ok(RVec::new());
         };
         self.last_geom = [map.origin[0], map.origin[1], map.resolution];
-        let (obstacle, explored) = (map.obstacle.as_slice(), map.explored.as_slice());
+        // Work on the written window (`MapView::bounds`, outside it nothing is
+        // explored or an obstacle) plus the dilation radius and one cell: every
+        // free, frontier or passable cell lies in it, and every obstacle that can
+        // block one. The results equal a whole-map pass (row-major order kept).
+        let r = self.params.obstacle_dilation as usize;
+        let (cols, rows) = map.bounds_ranges();
+        let margin = r + 1;
+        let (ci, cj) = (agent_cell[0] as usize, agent_cell[1] as usize);
+        let (mut x0, mut y0, mut x1, mut y1) = (ci, cj, ci + 1, cj + 1);
+        if !map.bounds_empty() {
+            x0 = x0.min(cols.start as usize);
+            y0 = y0.min(rows.start as usize);
+            x1 = x1.max(cols.end as usize);
+            y1 = y1.max(rows.end as usize);
+        }
+        let (x0, y0) = (x0.saturating_sub(margin), y0.saturating_sub(margin));
+        let (x1, y1) = ((x1 + margin).min(w), (y1 + margin).min(h));
+        let (lw, lh) = (x1 - x0, y1 - y0);
+        let ln = lw * lh;
+        let global = |l: usize| (y0 + l / lw) * w + x0 + l % lw;
         self.raw.clear();
-        self.raw.extend(obstacle.iter().map(|&o| o >= 0.5));
+        self.lexp.clear();
+        for j in y0..y1 {
+            let row = j * w;
+            self.raw
+                .extend(map.obstacle[row + x0..row + x1].iter().map(|&o| o >= 0.5));
+            self.lexp.extend_from_slice(&map.explored[row + x0..row + x1]);
+        }
         self.blocked.clear();
-        self.blocked.resize(n, false);
-        dilate_into(&self.raw, w, [0, 0, w, h], &self.offsets, &mut self.blocked);
+        self.blocked.resize(ln, false);
+        dilate_into(&self.raw, lw, [0, 0, lw, lh], &self.offsets, &mut self.blocked);
+        let explored = &self.lexp;
         self.passable.clear();
         self.passable
-            .extend((0..n).map(|k| explored[k] >= 0.5 && !self.blocked[k]));
+            .extend((0..ln).map(|k| explored[k] >= 0.5 && !self.blocked[k]));
         // The agent stands where it stands, even if dilation covered it.
-        let r = self.params.obstacle_dilation as i64;
+        let (ai, aj) = ((ci - x0) as i64, (cj - y0) as i64);
+        let r = r as i64;
         for dj in -r..=r {
             for di in -r..=r {
-                let (i, j) = (agent_cell[0] as i64 + di, agent_cell[1] as i64 + dj);
+                let (i, j) = (ai + di, aj + dj);
                 if i >= 0
                     && j >= 0
-                    && (i as usize) < w
-                    && (j as usize) < h
-                    && !self.raw[j as usize * w + i as usize]
+                    && (i as usize) < lw
+                    && (j as usize) < lh
+                    && !self.raw[j as usize * lw + i as usize]
                 {
-                    self.passable[j as usize * w + i as usize] = true;
+                    self.passable[j as usize * lw + i as usize] = true;
                 }
             }
         }
-        let start = agent_cell[1] as usize * w + agent_cell[0] as usize;
+        let start = aj as usize * lw + ai as usize;
         // Frontier regions over the dilated map, so that targets are cells the agent
         // can stand on.
         self.blocked_f.clear();
         self.blocked_f
             .extend(self.blocked.iter().map(|&b| if b { 1.0f32 } else { 0.0 }));
         let regions = self.extractor.extract(
-            w,
-            h,
+            lw,
+            lh,
             &self.blocked_f,
             explored,
             self.params.min_size as usize,
@@ -201,7 +231,7 @@ impl ExplorationPolicy for FrontierExploration {
         );
         // Which region each frontier cell belongs to.
         self.region_of.clear();
-        self.region_of.resize(n, u32::MAX);
+        self.region_of.resize(ln, u32::MAX);
         for (r, reg) in regions.iter().enumerate() {
             for &k in &reg.cells {
                 self.region_of[k as usize] = r as u32;
@@ -212,6 +242,7 @@ impl ExplorationPolicy for FrontierExploration {
         // increasing distance, so the first usable cell of a region is its target).
         let br2 = (self.params.blacklist_radius as f32).powi(2);
         let blacklisted = |k: usize| {
+            let k = global(k);
             let c = map.center([(k % w) as u32, (k / w) as u32]);
             self.blacklist
                 .iter()
@@ -226,8 +257,8 @@ impl ExplorationPolicy for FrontierExploration {
             self.fmm
                 .solve_until(
                     &self.passable,
-                    w,
-                    h,
+                    lw,
+                    lh,
                     map.resolution,
                     &[(start, 0.0)],
                     &mut |k, d| {
@@ -253,10 +284,11 @@ impl ExplorationPolicy for FrontierExploration {
             .zip(&target)
             .filter_map(|(r, t)| {
                 let (k, d) = (*t)?;
+                let k = global(k as usize) as u32;
                 Some(Frontier {
                     centroid: [
-                        map.origin[0] + (r.centroid[0] + 0.5) * map.resolution,
-                        map.origin[1] + (r.centroid[1] + 0.5) * map.resolution,
+                        map.origin[0] + (r.centroid[0] + x0 as f32 + 0.5) * map.resolution,
+                        map.origin[1] + (r.centroid[1] + y0 as f32 + 0.5) * map.resolution,
                     ],
                     target: [k % w as u32, k / w as u32],
                     size: r.cells.len() as u32,

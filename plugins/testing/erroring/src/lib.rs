@@ -10,6 +10,9 @@
 //!   [`SHIFT_STEP`] (shapes must stay fixed within an episode).
 //! * `nan_mapper` — a map of the right shape whose semantic channels hold one NaN
 //!   (at index [`NAN_INDEX`]) from the first step: a value bug, not a shape bug.
+//! * `lying_mapper` — a well-shaped, finite map whose reported `bounds` (the
+//!   written window) leave out cells it has explored: outside the bounds the map
+//!   must be 0.
 //! * `bad_frontiers` — proposes a frontier with a NaN distance and one whose target
 //!   lies outside the map.
 //!
@@ -49,6 +52,8 @@ struct Buffers {
     obstacle: Vec<f32>,
     explored: Vec<f32>,
     semantic: Vec<f32>,
+    /// What `view` reports as `bounds`; the whole map unless a fixture lies.
+    bounds: [u32; 4],
 }
 
 impl Buffers {
@@ -61,6 +66,7 @@ impl Buffers {
             obstacle: vec![0.0; n],
             explored: vec![0.0; n],
             semantic: vec![0.0; n * channels as usize],
+            bounds: [0, 0, width, height],
         }
     }
 
@@ -77,6 +83,7 @@ impl Buffers {
             obstacle: RSlice::from_slice(&self.obstacle),
             explored: RSlice::from_slice(&self.explored),
             semantic: RSlice::from_slice(&self.semantic),
+            bounds: self.bounds,
         }
     }
 }
@@ -160,6 +167,36 @@ impl Mapper for NanMapper {
         if let Some(v) = b.semantic.get_mut(NAN_INDEX) {
             *v = f32::NAN;
         }
+        self.0 = b;
+        Ok(())
+    }
+    fn update(&mut self, _: &Observation<'_>) -> Result<(), PluginError> {
+        Ok(())
+    }
+    fn map(&self) -> MapView<'_> {
+        self.0.view()
+    }
+}
+
+pub struct LyingMapper(Buffers);
+
+impl Component for LyingMapper {
+    type Params = NoParams;
+    const NAME: &'static str = "lying_mapper";
+    const DESCRIPTION: &'static str =
+        "test fixture: explored cells outside the bounds the map reports";
+    fn new(_: NoParams) -> Result<Self, PluginError> {
+        Ok(LyingMapper(Buffers::new(SIDE, SIDE, 0)))
+    }
+}
+
+impl Mapper for LyingMapper {
+    fn reset(&mut self, episode: &EpisodeInfo) -> Result<(), PluginError> {
+        let mut b = Buffers::new(SIDE, SIDE, episode.classes.len() as u32);
+        // The lower half explored, but the bounds claim only a 4 × 4 corner.
+        let half = b.explored.len() / 2;
+        b.explored[..half].iter_mut().for_each(|v| *v = 1.0);
+        b.bounds = [0, 0, 4, 4];
         self.0 = b;
         Ok(())
     }
@@ -282,7 +319,7 @@ impl ExplorationPolicy for BadFrontiers {
 
 export_plugin! {
     description: "Test fixture: components that return errors or malformed maps",
-    mappers: [ErroringMapper, MalformedMapper, NanMapper, ShiftingMapper],
+    mappers: [LyingMapper, ErroringMapper, MalformedMapper, NanMapper, ShiftingMapper],
     explorations: [BadFrontiers],
     planners: [ErroringPlanner],
 }

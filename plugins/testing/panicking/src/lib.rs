@@ -77,6 +77,7 @@ impl Mapper for PanickingMapper {
             obstacle: RSlice::from_slice(&self.obstacle),
             explored: RSlice::from_slice(&self.explored),
             semantic: RSlice::from_slice(&self.semantic),
+            bounds: [0, 0, SIDE, SIDE],
         }
     }
 }
