@@ -4,6 +4,7 @@
 
 use std::path::Path;
 
+use nav_common::semantic::DetectorParams;
 use navlab::runtime::contract::map_problems;
 use navlab::runtime::ffi_bridge;
 use navlab::sim::agent::{Action, AgentConfig};
@@ -13,7 +14,6 @@ use navlab::sim::CameraConfig;
 use navlab::world::episode::{EpisodeStart, SimEpisode};
 use navlab::world::{LoadedScene, SceneLibrary};
 use navlab_plugin_api::{Component, Mapper};
-use nav_common::semantic::DetectorParams;
 use semantic_mapper::{SemanticMapper, SemanticParams};
 
 #[test]
@@ -48,24 +48,40 @@ fn a_start_at_one_end_of_a_38_m_house_maps_the_far_end() {
         }
         let b = mapper.map().bounds;
         // Bounds only grow.
-        assert!(b[0] <= last_bounds[0] || last_bounds == [0; 4], "{b:?} {last_bounds:?}");
-        assert!(b[2] >= last_bounds[2] && b[3] >= last_bounds[3], "{b:?} {last_bounds:?}");
+        assert!(
+            b[0] <= last_bounds[0] || last_bounds == [0; 4],
+            "{b:?} {last_bounds:?}"
+        );
+        assert!(
+            b[2] >= last_bounds[2] && b[3] >= last_bounds[3],
+            "{b:?} {last_bounds:?}"
+        );
         last_bounds = b;
         ep.act(Action::MoveForward);
     }
     let pose = ep.pose();
     assert!(pose.x > 36.0, "the agent stopped at x = {}", pose.x);
     let map = mapper.map();
-    assert!(map_problems(&map, None).is_empty(), "{:?}", map_problems(&map, None));
+    assert!(
+        map_problems(&map, None).is_empty(),
+        "{:?}",
+        map_problems(&map, None)
+    );
     // The floor in front of the far wall, 37 m from the start, and the agent's cell.
     let far = map.cell(36.9, 0.0).expect("the far end is inside the map");
-    assert!(map.in_bounds(far[0], far[1]), "{far:?} outside {:?}", map.bounds);
+    assert!(
+        map.in_bounds(far[0], far[1]),
+        "{far:?} outside {:?}",
+        map.bounds
+    );
     let k = map.index(far[0], far[1]);
     assert_eq!(map.explored[k], 1.0, "the far end is not explored");
     let wall = map.cell(37.5, 0.0).unwrap();
     let near_wall = (0..3).any(|d| map.obstacle[map.index(wall[0] - d, wall[1])] == 1.0);
     assert!(near_wall, "the far wall is not an obstacle");
-    let me = map.cell((pose.x - 0.5) as f32, (pose.y - 1.5) as f32).unwrap();
+    let me = map
+        .cell((pose.x - 0.5) as f32, (pose.y - 1.5) as f32)
+        .unwrap();
     assert!(map.in_bounds(me[0], me[1]));
     // The old default (480 cells, ±12 m) would have lost it.
     let old = DetectorParams {

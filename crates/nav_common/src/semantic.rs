@@ -107,8 +107,7 @@ impl SemanticVotes {
         for &(idx, vi) in &self.touched {
             if self.votes[vi as usize] >= rule.class_votes {
                 semantic[idx as usize] = 1.0;
-                self.written
-                    .include_index(idx as usize % n, geom.width);
+                self.written.include_index(idx as usize % n, geom.width);
             }
         }
     }
@@ -429,7 +428,11 @@ impl DetectorMap {
             let written = self.written();
             let n = cfg.geom.len();
             for ch in 0..channels {
-                written.fill(&mut self.semantic[ch * n..(ch + 1) * n], cfg.geom.width, 0.0);
+                written.fill(
+                    &mut self.semantic[ch * n..(ch + 1) * n],
+                    cfg.geom.width,
+                    0.0,
+                );
             }
             self.geo.reset();
         } else {

@@ -22,8 +22,13 @@ pub struct MapShape {
 
 impl PartialEq for MapShape {
     fn eq(&self, o: &Self) -> bool {
-        (self.width, self.height, self.channels, self.resolution, self.origin)
-            == (o.width, o.height, o.channels, o.resolution, o.origin)
+        (
+            self.width,
+            self.height,
+            self.channels,
+            self.resolution,
+            self.origin,
+        ) == (o.width, o.height, o.channels, o.resolution, o.origin)
     }
 }
 
@@ -276,8 +281,8 @@ pub fn sampled_value_problems(v: &MapView<'_>, step: u32) -> Vec<String> {
     let cols = cols.start as usize..cols.end as usize;
     let rows = rows.start as usize..rows.end as usize;
     let phase = step as usize % VALUE_SAMPLE_PERIOD;
-    let first_row = rows.start + (phase + VALUE_SAMPLE_PERIOD - rows.start % VALUE_SAMPLE_PERIOD)
-        % VALUE_SAMPLE_PERIOD;
+    let first_row = rows.start
+        + (phase + VALUE_SAMPLE_PERIOD - rows.start % VALUE_SAMPLE_PERIOD) % VALUE_SAMPLE_PERIOD;
     let out_row = step as usize % h;
     let mut reported: Vec<&str> = Vec::new();
     for (name, off, plane, bg, unit_range) in planes(v) {
@@ -314,14 +319,9 @@ pub fn sampled_value_problems(v: &MapView<'_>, step: u32) -> Vec<String> {
             reported.push(name);
             continue;
         }
-        if let Some(k) = outside_mismatch(
-            plane,
-            w,
-            out_row,
-            cols.clone(),
-            rows.contains(&out_row),
-            bg,
-        ) {
+        if let Some(k) =
+            outside_mismatch(plane, w, out_row, cols.clone(), rows.contains(&out_row), bg)
+        {
             out.push(outside_message(v, name, off + k, plane[k], bg));
             reported.push(name);
         }
@@ -418,7 +418,11 @@ mod tests {
         sem[100 + 4 * 10 + 4] = 0.9;
         let mut v = view(&o, &e, &sem);
         v.bounds = [2, 2, 5, 5];
-        assert!(map_problems(&v, None).is_empty(), "{:?}", map_problems(&v, None));
+        assert!(
+            map_problems(&v, None).is_empty(),
+            "{:?}",
+            map_problems(&v, None)
+        );
         for s in 0..20 {
             assert!(sampled_value_problems(&v, s).is_empty());
         }
@@ -433,7 +437,10 @@ mod tests {
             .collect();
         assert_eq!(found, [6]);
         let msg = &map_problems(&v2, None)[0];
-        assert!(msg.contains("explored[67] is 1 outside the bounds"), "{msg}");
+        assert!(
+            msg.contains("explored[67] is 1 outside the bounds"),
+            "{msg}"
+        );
         // A belief cell outside the bounds that is not the background.
         let mut sem3 = sem.clone();
         sem3[100 + 9 * 10 + 1] = 0.5;

@@ -441,7 +441,10 @@ impl State {
         let c = self.class(class)?;
         let m = &self.0.map;
         let bg = m.background(c)?.unwrap_or(0.0);
-        Ok(m.channel(c)?.iter().map(|e| e.1).fold(bg.max(0.0), f32::max) as f64)
+        Ok(m.channel(c)?
+            .iter()
+            .map(|e| e.1)
+            .fold(bg.max(0.0), f32::max) as f64)
     }
 }
 

@@ -74,7 +74,8 @@ impl BeliefMap {
         let n = self.geom.len();
         let w = self.geom.width;
         for (ch, &lp) in self.l_prior.iter().enumerate() {
-            self.written.fill(&mut self.logits[ch * n..(ch + 1) * n], w, lp);
+            self.written
+                .fill(&mut self.logits[ch * n..(ch + 1) * n], w, lp);
         }
         self.written = CellWindow::EMPTY;
     }

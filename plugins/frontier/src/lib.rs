@@ -190,11 +190,18 @@ impl ExplorationPolicy for FrontierExploration {
             let row = j * w;
             self.raw
                 .extend(map.obstacle[row + x0..row + x1].iter().map(|&o| o >= 0.5));
-            self.lexp.extend_from_slice(&map.explored[row + x0..row + x1]);
+            self.lexp
+                .extend_from_slice(&map.explored[row + x0..row + x1]);
         }
         self.blocked.clear();
         self.blocked.resize(ln, false);
-        dilate_into(&self.raw, lw, [0, 0, lw, lh], &self.offsets, &mut self.blocked);
+        dilate_into(
+            &self.raw,
+            lw,
+            [0, 0, lw, lh],
+            &self.offsets,
+            &mut self.blocked,
+        );
         let explored = &self.lexp;
         self.passable.clear();
         self.passable
