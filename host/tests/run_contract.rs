@@ -76,9 +76,9 @@ fn nan_maps_and_bad_frontiers_are_contract_errors_during_a_run() {
                 assert_eq!(e.kind, ErrorKind::Contract, "{e}");
                 assert!(e.message.contains("semantic[1000] is NaN"), "{e}");
                 assert!(!r.success);
-                // Found by the rotating chunk check: 32 × 32 cells × 26 classes in
-                // chunks of 208 values, index 1000 in chunk 4.
-                assert_eq!(r.steps, 4, "{r:?}");
+                // Found by the rotating row check: rows j with j % 128 == step;
+                // index 1000 of a 32-wide map is in row 31.
+                assert_eq!(r.steps, 31, "{r:?}");
             }
             "bad frontiers" => {
                 let e = r.error.as_ref().expect("bad proposals are an error");
