@@ -1,9 +1,11 @@
 // Table 1 of "Small Object Navigation with Context Information" on the unseen test
 // houses: Random, Neural SLAM + FBE and the contextual mapper + FBE, the same
-// episodes (220 big-object and 220 small-object goals) for every baseline, with a
-// bound row that shows how much room a method has: Oracle detector + FBE (Neural
+// episodes (220 big-object and 220 small-object goals) for every baseline, with two
+// bound rows that show how much room a method has: Oracle detector + FBE (Neural
 // SLAM + FBE perceiving with the perfect detector, scenes/detectors/perfect.toml:
-// the ceiling for better perception). Neural SLAM + FBE comes first: it is the
+// the ceiling for better perception) and Commonsense prior + FBE (belief on the
+// detected receptacles from object-on-receptacle counts of the training houses,
+// scenes/prior.toml, with the learned mapper's goal policy: what context alone gives). Neural SLAM + FBE comes first: it is the
 // reference of the paired differences.
 // Run: navlab run scripts/experiments/table1.rhai --out out/table1
 
@@ -34,6 +36,13 @@ let fbe = #{ exploration: "frontier", planner: "fmm_planner" };
             mapper: "semantic_mapper",
             goal_policy: "detected_or_frontier",
             detector: "perfect",
+        },
+        fbe + #{
+            name: "Commonsense prior + FBE",
+            mapper: "commonsense_mapper",
+            goal_policy: "contextual",
+            // Chosen on the training houses (RESULTS.md, calibration).
+            goal_params: #{ threshold: COMMONSENSE_THRESHOLD },
         },
         fbe + #{
             name: "Random",

@@ -335,16 +335,29 @@ impl Mapper for CommonsenseMapper {
 
     fn map(&self) -> MapView<'_> {
         let geom = self.params.detector.geom();
-        let (channels, obstacle, explored, semantic): (usize, &[f32], &[f32], &[f32]) =
-            match &self.episode {
-                Some(e) => (
+        #[allow(clippy::type_complexity)]
+        let (channels, obstacle, explored, semantic, bounds): (
+            usize,
+            &[f32],
+            &[f32],
+            &[f32],
+            [u32; 4],
+        ) = match &self.episode {
+            Some(e) => {
+                // Beliefs change only on receptacle cells the detector marked, but
+                // the union keeps the rule true whatever the fusion touches.
+                let mut w = e.map.written();
+                w.union(&e.belief.written);
+                (
                     e.map.channels,
                     &e.map.geo.obstacle,
                     &e.map.geo.explored,
                     &e.semantic,
-                ),
-                None => (0, &self.empty, &self.empty, &self.empty),
-            };
+                    w.bounds(),
+                )
+            }
+            None => (0, &self.empty, &self.empty, &self.empty, [0; 4]),
+        };
         MapView {
             width: geom.width as u32,
             height: geom.height as u32,
@@ -354,6 +367,7 @@ impl Mapper for CommonsenseMapper {
             obstacle: RSlice::from_slice(obstacle),
             explored: RSlice::from_slice(explored),
             semantic: RSlice::from_slice(semantic),
+            bounds,
         }
     }
 }
