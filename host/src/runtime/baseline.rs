@@ -254,12 +254,14 @@ fn baseline(
             Some(dm) => DetectorSpec::Overrides(
                 to_toml(&dm).map_err(|e| err(path, format!("{ctx}.detector: {e}")))?,
             ),
-            None => return Err(err(
-                path,
-                format!(
+            None => {
+                return Err(err(
+                    path,
+                    format!(
                     "{ctx}.detector must be a name (\"perfect\"), a .toml file or a map of rates"
                 ),
-            )),
+                ))
+            }
         },
     };
     f.no_more(&m)?;

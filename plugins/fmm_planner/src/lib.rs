@@ -8,7 +8,10 @@
 //!   0, stop or not), every non-obstacle cell within the radius of a goal cell with
 //!   a line of sight to it (`nav_common::approach`: goal objects stand on furniture
 //!   that is obstacle; a wall in between blocks), seeded with its straight-line
-//!   distance to the goal cell; otherwise the goal cells themselves.
+//!   distance to the goal cell — and when none of those can be reached from the
+//!   agent (the only viewpoints sit in a pocket between the furniture and a wall,
+//!   or behind chairs a 2-D map cannot see over), every non-obstacle cell within
+//!   the radius; otherwise the goal cells themselves.
 //! * The distance field is solved only in the window spanning the explored area,
 //!   the agent and the goal, plus a margin: nothing outside can shorten a path.
 //! * Arrival: the field at the agent is within `stop_distance` (approach goals and
@@ -389,23 +392,36 @@ impl Planner for FmmPlanner {
         }
         let a = local(ac[0] as usize, ac[1] as usize);
         let margin = self.forward_step + 2.0 * res;
-        if !(self.params.reuse_field
-            && self
-                .cache
-                .reusable(win, goal, &self.seeds, &self.passable, a, margin))
-        {
-            let field = self
-                .fmm
-                .solve_near(&self.passable, ww, wh, res, &self.seeds, a, margin)
-                .map_err(|e| PluginError::failed(e.to_string()))?;
-            self.cache.store(
-                win,
-                goal,
-                &self.seeds,
-                &self.passable,
-                field,
-                field[a] + margin,
-            );
+        // Two tries for an approach goal: the cells that see it, then — when none of
+        // them can be reached (the only viewpoints sit between the furniture and a
+        // wall, or behind chairs the 2-D map cannot see over) — every free cell
+        // within the radius, as close as the map allows.
+        for sighted in [true, false] {
+            if !sighted {
+                if !approach || self.cache.field[a].is_finite() {
+                    break;
+                }
+                self.seeds.clear();
+                self.approach_seeds_unsighted(&goals, goal.approach_radius / res, win, res);
+            }
+            if !(self.params.reuse_field
+                && self
+                    .cache
+                    .reusable(win, goal, &self.seeds, &self.passable, a, margin))
+            {
+                let field = self
+                    .fmm
+                    .solve_near(&self.passable, ww, wh, res, &self.seeds, a, margin)
+                    .map_err(|e| PluginError::failed(e.to_string()))?;
+                self.cache.store(
+                    win,
+                    goal,
+                    &self.seeds,
+                    &self.passable,
+                    field,
+                    field[a] + margin,
+                );
+            }
         }
         let field = &self.cache.field;
         let d_agent = field[a];
@@ -532,6 +548,30 @@ impl FmmPlanner {
             radius,
             win,
             |i, j| obstacle[j as usize * w + i as usize] >= 0.5,
+            &mut self.approach,
+        );
+        for (k, &d) in self.approach.iter().enumerate() {
+            if d.is_finite() && !self.raw[k] {
+                self.passable[k] = true;
+                self.seeds.push((k, d * res));
+            }
+        }
+    }
+
+    /// The fallback seeds of an approach goal: every cell within `radius` cells of
+    /// a goal cell that is not an obstacle, line of sight or not.
+    fn approach_seeds_unsighted(
+        &mut self,
+        goals: &[[u32; 2]],
+        radius: f32,
+        win: [usize; 4],
+        res: f32,
+    ) {
+        nav_common::approach::approach_distances(
+            goals,
+            radius,
+            win,
+            |_, _| false,
             &mut self.approach,
         );
         for (k, &d) in self.approach.iter().enumerate() {
