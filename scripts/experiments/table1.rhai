@@ -42,7 +42,7 @@ let fbe = #{ exploration: "frontier", planner: "fmm_planner" };
             mapper: "commonsense_mapper",
             goal_policy: "contextual",
             // Chosen on the training houses (RESULTS.md, calibration).
-            goal_params: #{ threshold: COMMONSENSE_THRESHOLD },
+            goal_params: #{ threshold: 0.1 },
         },
         fbe + #{
             name: "Random",

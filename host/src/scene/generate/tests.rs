@@ -4,10 +4,40 @@ use super::*;
 use crate::scene::house::RoomKind;
 use crate::scene::stats::HouseStats;
 
-/// Seeds of the checked-in houses: `generate_houses(TRAIN_SEED, 8, Split::Train,
-/// "train", ..)` and `generate_houses(TEST_SEED, 2, Split::Test, "test", ..)`.
-const TRAIN_SEED: u64 = 1;
-const TEST_SEED: u64 = 2;
+/// Seeds of the checked-in houses, made with the v2 settings:
+/// `generate_houses(TRAIN_SEED, 8, Split::Train, "train", ..)` and
+/// `generate_houses(TEST_SEED, 2, Split::Test, "test", ..)`.
+const TRAIN_SEED: u64 = 2026;
+const TEST_SEED: u64 = 4242;
+
+/// The first benchmark's houses (v1 settings, seeds 1 and 2), no longer checked in:
+/// the SHA-256 of each file as it was, train_00…train_07 then test_00, test_01.
+const V1_HOUSES: [(Split, &str, u64, &[&str]); 2] = [
+    (
+        Split::Train,
+        "train",
+        1,
+        &[
+            "98ef05cb476fc6d49a11dcd66bb613d1e5829a5365c63110422a8543ae062001",
+            "f6411eb87c5fdbe5b061a0d07c7d3585587fc5ceefb1d62e660371e46bc2573b",
+            "51499b9cb34256c09c027fa78d35eb8b6f3744f9cfc47aa1c577e67ddf9bd0c8",
+            "651289ef106fec7eb772775362d34cf973fedad843bd5c4132f94bc2d79f3678",
+            "27ca2768464436da5cdf4c638248ed5383a0ad87fa9e0ae99d8e6c2f23e756a8",
+            "83006c7ca4b1c839303cb5a9aecdafee25f6032857371d779a674eedafa0b66f",
+            "75ac71dc88f16d999f950d3f7588c3d135505290252166f1cda1ef48f9aa60ba",
+            "fb6ad7f52119971e123d7229ca0a89d4282a92b682948000e0f608c0179b4836",
+        ],
+    ),
+    (
+        Split::Test,
+        "test",
+        2,
+        &[
+            "530e74b3e8bc4c9ff9534ae4f59cdc0c98ae37e992662ca31d5046639ae2aaa2",
+            "43750965a4a9d2729442ce68ea366b57b50bd72fa8e67ba88930f3c35b396748",
+        ],
+    ),
+];
 const CHECKED_IN: [(Split, &str, u64, usize); 2] = [
     (Split::Train, "train", TRAIN_SEED, 8),
     (Split::Test, "test", TEST_SEED, 2),
@@ -30,6 +60,37 @@ const V2: &str = "generator/v2.toml";
 
 fn data() -> Data {
     data_with(V1)
+}
+
+/// The settings of the checked-in houses.
+fn checked_in_data() -> Data {
+    data_with(V2)
+}
+
+/// `navlab scenes generate --settings scenes/generator/v1.toml --seed 1 --count 8
+/// --split train` (and seed 2, 2 test houses) still writes the first benchmark's
+/// houses byte for byte.
+#[test]
+fn the_v1_houses_stay_reproducible_from_their_seeds() {
+    let d = data();
+    for (split, prefix, seed, hashes) in V1_HOUSES {
+        let houses = generate_houses(
+            seed,
+            hashes.len(),
+            split,
+            prefix,
+            &d.classes,
+            &d.affinity,
+            &d.rooms,
+        )
+        .unwrap();
+        for (h, want) in houses.iter().zip(hashes) {
+            use sha2::Digest;
+            let digest = sha2::Sha256::digest(house_file_text(h).as_bytes());
+            let got: String = digest.iter().map(|b| format!("{b:02x}")).collect();
+            assert_eq!(&got, want, "{} (v1, seed {seed})", h.name);
+        }
+    }
 }
 
 fn data_with(settings: &str) -> Data {
@@ -260,7 +321,7 @@ fn difficulty_settings_errors_name_the_field() {
         e.contains("house.clutter") && e.contains("min <= max"),
         "{e}"
     );
-    let e = config_error(&good.replace("small_per_class = [1, 2]", "small_per_class = [2, 1]"));
+    let e = config_error(&good.replace("small_per_class = [1, 1]", "small_per_class = [2, 1]"));
     assert!(e.contains("house.small_per_class"), "{e}");
     // Clutter classes: context classes that hold nothing.
     for (class, what) in [
@@ -391,7 +452,7 @@ fn v2_houses_meet_their_settings() {
 /// and is exactly what its recorded seed regenerates.
 #[test]
 fn checked_in_houses_are_valid_and_reproducible() {
-    let d = data();
+    let d = checked_in_data();
     for (split, dir, seed, count) in CHECKED_IN {
         let mut names: Vec<String> = std::fs::read_dir(scenes().join(dir))
             .unwrap()
@@ -430,7 +491,7 @@ fn checked_in_houses_are_valid_and_reproducible() {
 #[test]
 #[ignore = "writes scenes/train and scenes/test"]
 fn regenerate_checked_in_houses() {
-    let d = data();
+    let d = checked_in_data();
     let mut all = Vec::new();
     for (split, dir, seed, count) in CHECKED_IN {
         let out = scenes().join(dir);
