@@ -213,7 +213,7 @@ fn drive(prep: &Prepared, reg: &Registry, e: &navlab::episodes::EpisodeSpec) -> 
         ctx,
         classes: &prep.lib.classes,
         class_names: &prep.class_names,
-        detector: &prep.detector,
+        detector: &prep.detectors[0].0,
         agent: &agent_cfg,
         spec: e,
         goal,
@@ -257,7 +257,7 @@ fn drive(prep: &Prepared, reg: &Registry, e: &navlab::episodes::EpisodeSpec) -> 
     let mut sim = SimEpisode::new(
         &ctx.scene,
         &ctx.renderer,
-        &prep.detector,
+        &prep.detectors[0].0,
         agent_cfg.clone(),
         e.start(),
         goal,

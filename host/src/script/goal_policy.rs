@@ -76,8 +76,11 @@ pub struct MapSnapshot {
     /// `MapView::bounds`: `[i0, j0, i1, j1)`.
     pub bounds: [u32; 4],
     source: Source,
-    cache: Mutex<Vec<Option<(SparseChannel, Option<f32>)>>>,
+    cache: Mutex<Vec<Option<CachedChannel>>>,
 }
+
+/// A channel read once per decision: its sparse cells and its background value.
+type CachedChannel = (SparseChannel, Option<f32>);
 
 /// One channel inside the bounds, sparsely: (row-major cell index, value > 0),
 /// ascending index.
