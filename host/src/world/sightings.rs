@@ -159,3 +159,93 @@ impl Sightings {
             .min_by(|a, b| d2(a).total_cmp(&d2(b)))
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::sim::detector::DetectorConfig;
+    use crate::sim::render::Renderer;
+    use crate::world::SceneLibrary;
+    use std::path::Path;
+
+    fn root() -> std::path::PathBuf {
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("..")
+    }
+
+    /// The shipped perfect detector on a real frame: exactly the instances with at
+    /// least `min_pixels` reference pixels are detected, each with its true class
+    /// and confidence 1, their label pixels are the instance image's classes, and
+    /// nothing else is labelled.
+    #[test]
+    fn perfect_detector_labels_exactly_the_visible_instances() {
+        let lib = SceneLibrary::open(&root().join("scenes")).unwrap();
+        let cfg = DetectorConfig::load(&root().join("scenes/detectors/perfect.toml")).unwrap();
+        let det = Detector::new(cfg.clone(), &lib.classes).unwrap();
+        let scene = lib.load("train_00").unwrap();
+        let renderer = Renderer::new(&scene.solids, &lib.classes, CameraConfig::default()).unwrap();
+        let mut frame = renderer.new_frame();
+        let mut out = Detections::default();
+        let (mut checked, mut tiny) = (0, 0);
+        for (k, &free) in scene.trav.free.iter().enumerate().step_by(499).take(120) {
+            if !free {
+                continue;
+            }
+            let (i, j) = scene.trav.geom.cell_of_index(k);
+            let [x, y] = scene.trav.geom.center(i, j);
+            renderer.render(
+                &Pose {
+                    x,
+                    y,
+                    yaw: k as f64 * 0.7,
+                },
+                &mut frame,
+            );
+            det.detect(
+                frame.width,
+                frame.height,
+                &frame.instance,
+                &scene.object_classes,
+                k as u64,
+                &mut out,
+            );
+            let scale = cfg.reference_scale(frame.width, frame.height);
+            let mut pixels = std::collections::BTreeMap::new();
+            for &id in frame.instance.iter().filter(|&&id| id > 0) {
+                *pixels.entry(id).or_insert(0u32) += 1;
+            }
+            let expected: Vec<u32> = pixels
+                .iter()
+                .filter(|(_, &n)| n as f64 * scale >= cfg.min_pixels)
+                .map(|(&id, _)| id)
+                .collect();
+            tiny += pixels.len() - expected.len();
+            let got: Vec<u32> = out.detections.iter().map(|d| d.instance).collect();
+            assert_eq!(got, expected, "detected instances at cell {k}");
+            assert_eq!(
+                out.visible,
+                pixels.iter().map(|(&a, &b)| (a, b)).collect::<Vec<_>>()
+            );
+            for d in &out.detections {
+                assert_eq!(d.class, scene.object_classes[d.instance as usize - 1]);
+                assert_eq!(d.confidence, 1.0);
+            }
+            for (px, (&id, &label)) in frame.instance.iter().zip(&out.labels).enumerate() {
+                let want = if expected.contains(&id) {
+                    scene.object_classes[id as usize - 1].label()
+                } else {
+                    0
+                };
+                assert_eq!(label, want, "label of pixel {px} at cell {k}");
+            }
+            checked += expected.len();
+        }
+        assert!(
+            checked > 60,
+            "too few instances in view to test ({checked})"
+        );
+        assert!(
+            tiny > 0,
+            "no instance below min_pixels was in view: the threshold went untested"
+        );
+    }
+}
