@@ -520,7 +520,7 @@ fn test_fixtures_are_skipped_in_the_binary_folder_only() {
     );
     assert_eq!(
         from_binary.names(Role::Mapper),
-        ["contextual_mapper", "semantic_mapper"]
+        ["commonsense_mapper", "contextual_mapper", "semantic_mapper"]
     );
     assert_eq!(
         from_binary.names(Role::Planner),

@@ -108,6 +108,7 @@ impl ExperimentSpec {
                 rhai::Position::NONE
             };
             ScriptError::eval(path, &e, last, &limits, &function_spans(text))
+                .or_at_end(text, matches!(*e, rhai::EvalAltResult::ErrorParsing(..)))
         })?;
         let type_name = value.type_name().to_string();
         let map = value.try_cast::<Map>().ok_or_else(|| {

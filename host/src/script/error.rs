@@ -44,6 +44,18 @@ impl ScriptError {
         }
     }
 
+    /// A syntax error rhai gives no position for (a string left open runs to the end
+    /// of the input) is placed at the end of `text`, where the parser stopped.
+    pub fn or_at_end(mut self, text: &str, syntax: bool) -> Self {
+        if self.line == 0 && syntax {
+            let last = text.lines().last().unwrap_or("");
+            self.line = text.lines().count().max(1);
+            self.column = last.chars().count() + 1;
+            self.message.push_str(" (at the end of the script)");
+        }
+        self
+    }
+
     pub fn parse(script: &Path, e: &ParseError, limits: &Limits) -> Self {
         Self::new(script, e.position(), parse_message(e.err_type(), limits))
     }

@@ -678,7 +678,7 @@ impl GoalPolicy {
         register(&mut engine);
         let ast = engine
             .compile(text)
-            .map_err(|e| ScriptError::parse(path, &e, &limits))?;
+            .map_err(|e| ScriptError::parse(path, &e, &limits).or_at_end(text, true))?;
         if !ast
             .iter_functions()
             .any(|f| f.name == "decide" && f.params.len() == 1)
