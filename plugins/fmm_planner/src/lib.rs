@@ -877,6 +877,37 @@ mod tests {
     }
 
     #[test]
+    fn a_goal_seen_only_from_an_enclosed_pocket_is_approached_as_close_as_the_map_allows() {
+        // The table of the test above inside a closed ring of chairs 2 cells away:
+        // only the gap between them sees the goal, and the gap cannot be entered.
+        let table = |i: usize, j: usize| (60..70).contains(&i) && (45..55).contains(&j);
+        let ring = |i: usize, j: usize| {
+            (57..73).contains(&i)
+                && (42..58).contains(&j)
+                && (i == 57 || i == 72 || j == 42 || j == 57)
+        };
+        let (o, e) = map(&|i, j| table(i, j) || ring(i, j));
+        let v = view(&o, &e);
+        let goal = Goal {
+            cells: vec![[65, 50]].into(),
+            stop_on_arrival: true,
+            approach_radius: 1.0,
+        };
+        let mut p = planner();
+        let (trace, end) = drive(&mut p, &v, agent(0.5, 2.5, 0.0), &goal, 100);
+        assert_eq!(
+            trace.last().copied(),
+            Some((Action::Stop, PlanStatus::Reached)),
+            "{trace:?}"
+        );
+        assert!(!trace.iter().any(|&(_, s)| s == PlanStatus::Unreachable));
+        let g = centre([65, 50]);
+        let d = ((end.x - g[0]).powi(2) + (end.y - g[1]).powi(2)).sqrt();
+        assert!(d <= 1.0 + 0.8, "ended {d} m from the goal at {end:?}");
+        assert!(end.x < 57.0 * 0.05, "outside the ring: {end:?}");
+    }
+
+    #[test]
     fn a_goal_behind_a_wall_is_approached_from_where_it_is_seen() {
         // A wall at x = 2.5 m from y = 0 to 4 m, open above; a table just behind it
         // at x 2.6–2.9 m with the goal cell on it, 0.6 m from the agent through the
