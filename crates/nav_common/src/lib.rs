@@ -25,6 +25,7 @@ pub mod fmm;
 pub mod frontier;
 pub mod grid;
 pub mod morph;
+pub mod paths;
 pub mod prior;
 pub mod projection;
 pub mod semantic;

@@ -178,22 +178,7 @@ impl Params for ContextualParams {
 
 /// Where a `model` path is looked for (see the crate doc), in order.
 pub fn model_candidates(model: &str, cwd: Option<&Path>) -> Vec<PathBuf> {
-    let p = Path::new(model);
-    if p.is_absolute() {
-        return vec![p.to_path_buf()];
-    }
-    let mut out: Vec<PathBuf> = cwd
-        .into_iter()
-        .flat_map(|d| d.ancestors())
-        .map(|d| d.join(p))
-        .collect();
-    let built_in = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
-    let root = built_in.canonicalize().unwrap_or(built_in);
-    let w = root.join(p);
-    if !out.contains(&w) {
-        out.push(w);
-    }
-    out
+    nav_common::paths::data_file_candidates(model, cwd)
 }
 
 /// The model card a `model` path names: the first existing candidate.
