@@ -89,10 +89,17 @@ impl HouseStream {
 
     /// Draws the next configuration from the sampler and renders its sample.
     pub fn draw(&mut self) -> Sample {
+        let (idx, seed) = self.next_draw();
+        self.sample_at(idx, seed)
+    }
+
+    /// What [`HouseStream::draw`] would render next — the configuration and the
+    /// rollout/detector seed — without rendering it, so that many draws can be
+    /// rendered in parallel with [`HouseStream::sample_at`].
+    pub fn next_draw(&mut self) -> (usize, u64) {
         let idx = self.sampler.draw().expect("non-empty configuration space");
         self.drawn += 1;
-        let seed = step_seed(self.house_seed, self.drawn);
-        self.sample_at(idx, seed)
+        (idx, step_seed(self.house_seed, self.drawn))
     }
 
     /// The sample of configuration `index` with rollout/detector seed `seed`

@@ -69,6 +69,21 @@ impl ConfigSpace {
     }
 }
 
+/// Everything a [`PrioritySampler`] holds, to save and restore it exactly
+/// (a trainer's checkpoint): the losses, the visit counts and the position of its
+/// random stream.
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct SamplerState {
+    pub mode: SamplingMode,
+    pub gamma: f64,
+    pub loss: Vec<Option<f64>>,
+    pub visits: Vec<u32>,
+    /// The ChaCha8 seed, as hex (32 bytes).
+    pub seed: String,
+    /// The ChaCha8 word position, as a decimal string (a u128).
+    pub word_pos: String,
+}
+
 #[derive(Debug, Clone)]
 pub struct PrioritySampler {
     mode: SamplingMode,
@@ -91,6 +106,55 @@ impl PrioritySampler {
 
     pub fn len(&self) -> usize {
         self.loss.len()
+    }
+
+    /// The whole state (see [`SamplerState`]).
+    pub fn state(&self) -> SamplerState {
+        SamplerState {
+            mode: self.mode,
+            gamma: self.gamma,
+            loss: self.loss.clone(),
+            visits: self.visits.clone(),
+            seed: self
+                .rng
+                .get_seed()
+                .iter()
+                .map(|b| format!("{b:02x}"))
+                .collect(),
+            word_pos: self.rng.get_word_pos().to_string(),
+        }
+    }
+
+    /// The sampler a [`SamplerState`] describes: it continues with exactly the draws
+    /// the saved one would have made.
+    pub fn from_state(s: &SamplerState) -> Result<Self, String> {
+        if s.loss.len() != s.visits.len() {
+            return Err(format!(
+                "sampler state: {} losses but {} visit counts",
+                s.loss.len(),
+                s.visits.len()
+            ));
+        }
+        let bytes: Vec<u8> = (0..s.seed.len() / 2)
+            .map(|i| u8::from_str_radix(s.seed.get(2 * i..2 * i + 2).unwrap_or("x"), 16))
+            .collect::<Result<_, _>>()
+            .map_err(|_| format!("sampler state: seed `{}` is not hex", s.seed))?;
+        let seed: [u8; 32] = bytes
+            .try_into()
+            .map_err(|_| format!("sampler state: seed `{}` is not 32 bytes", s.seed))?;
+        let pos: u128 = s
+            .word_pos
+            .parse()
+            .map_err(|_| format!("sampler state: word_pos `{}` is not a u128", s.word_pos))?;
+        let mut rng = ChaCha8Rng::from_seed(seed);
+        rng.set_word_pos(pos);
+        Ok(PrioritySampler {
+            mode: s.mode,
+            gamma: s.gamma,
+            loss: s.loss.clone(),
+            visits: s.visits.clone(),
+            rng,
+        })
     }
 
     pub fn is_empty(&self) -> bool {
@@ -216,6 +280,29 @@ mod tests {
         let v: Vec<u32> = (0..4).map(|i| s.visits(i)).collect();
         let (lo, hi) = (v.iter().min().unwrap(), v.iter().max().unwrap());
         assert!(hi - lo <= 6, "{v:?}");
+    }
+
+    #[test]
+    fn a_restored_sampler_continues_the_same_draws() {
+        let mut a = PrioritySampler::new(40, SamplingMode::Priority, 0.9, 11);
+        for i in 0..25 {
+            let k = a.draw().unwrap();
+            a.update(k, (i % 5) as f64 + 0.5);
+        }
+        let saved = a.state();
+        let text = serde_json::to_string(&saved).unwrap();
+        let mut b = PrioritySampler::from_state(&serde_json::from_str(&text).unwrap()).unwrap();
+        for i in 0..25 {
+            let (ka, kb) = (a.draw().unwrap(), b.draw().unwrap());
+            assert_eq!(ka, kb, "draw {i}");
+            a.update(ka, i as f64);
+            b.update(kb, i as f64);
+        }
+        let mut bad = saved.clone();
+        bad.seed = "zz".into();
+        assert!(PrioritySampler::from_state(&bad)
+            .unwrap_err()
+            .contains("not hex"));
     }
 
     #[test]

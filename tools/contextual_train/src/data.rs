@@ -1,9 +1,10 @@
 //! Samples in memory and batches.
 //!
-//! Samples come from [`navlab::dataset::HouseStream`] (one per house). In RAM a
-//! sample keeps RGB u8 `[3,120,160]`, depth f32 `[120,160]`, the context u8
-//! `[C_in,128,128]` and only the goal-class channels of the target, u8
-//! `[C_out,64,64]`.
+//! Samples come from [`navlab::dataset::HouseStream`] (one per house), rendered
+//! once into the cache ([`crate::cache`]). In RAM a sample keeps RGB u8
+//! `[3,120,160]`, depth f32 `[120,160]`, the context `[C_in,128,128]` as packed
+//! bits ([`Bits`]: it is 0/1, and 20,000 unpacked crops would take 8.5 GB) and only
+//! the goal-class channels of the target, u8 `[C_out,64,64]`.
 
 use anyhow::{bail, Result};
 use candle_core::{Device, Tensor};
@@ -52,6 +53,43 @@ impl Classes {
     }
 }
 
+/// A 0/1 array packed 64 to a word (bit `i % 64` of word `i / 64`).
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Bits {
+    pub len: usize,
+    pub words: Vec<u64>,
+}
+
+impl Bits {
+    /// Packs `v` (any nonzero value is a 1).
+    pub fn pack(v: &[u8]) -> Self {
+        let mut words = vec![0u64; v.len().div_ceil(64)];
+        for (i, &x) in v.iter().enumerate() {
+            if x != 0 {
+                words[i / 64] |= 1 << (i % 64);
+            }
+        }
+        Bits {
+            len: v.len(),
+            words,
+        }
+    }
+
+    pub fn get(&self, i: usize) -> bool {
+        self.words[i / 64] >> (i % 64) & 1 == 1
+    }
+
+    /// Appends the values as 0.0 / 1.0.
+    pub fn extend_f32(&self, out: &mut Vec<f32>) {
+        out.extend((0..self.len).map(|i| self.get(i) as u8 as f32));
+    }
+
+    /// The values as 0 / 1 bytes.
+    pub fn unpack(&self) -> Vec<u8> {
+        (0..self.len).map(|i| self.get(i) as u8).collect()
+    }
+}
+
 #[derive(Debug, Clone)]
 pub struct Sample {
     /// Index of the house's stream.
@@ -60,7 +98,7 @@ pub struct Sample {
     pub config: u32,
     pub rgb: Vec<u8>,
     pub depth: Vec<f32>,
-    pub context: Vec<u8>,
+    pub context: Bits,
     /// Goal channels only.
     pub target: Vec<u8>,
 }
@@ -77,7 +115,7 @@ impl Sample {
             config: s.config,
             rgb: s.rgb,
             depth: s.depth,
-            context: s.context,
+            context: Bits::pack(&s.context),
             target,
         }
     }
@@ -103,11 +141,29 @@ pub fn make_batch(
         if zero_context {
             context.resize(context.len() + c_in * CTX * CTX, 0.0);
         } else {
-            context.extend(s.context.iter().map(|&v| v as f32));
+            s.context.extend_f32(&mut context);
         }
         target.extend(s.target.iter().map(|&v| v as f32));
     }
     let batch = Batch::new(rgb, depth, context, c_in)?;
     let target = Tensor::from_vec(target, (b, c_out, OUT, OUT), &Device::Cpu)?;
     Ok((batch, target))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn bits_round_trip_across_word_edges() {
+        let v: Vec<u8> = (0..200)
+            .map(|i| (i % 3 == 0 || i == 63 || i == 64) as u8)
+            .collect();
+        let b = Bits::pack(&v);
+        assert_eq!(b.words.len(), 4);
+        assert_eq!(b.unpack(), v);
+        let mut f = Vec::new();
+        b.extend_f32(&mut f);
+        assert_eq!(f.iter().map(|&x| x as u8).collect::<Vec<_>>(), v);
+    }
 }

@@ -5,7 +5,10 @@
 //! and the loss curve ([`plot`]). The binary `contextual-train` runs it all
 //! ([`run`]).
 
+pub mod adam;
+pub mod cache;
 pub mod card;
+pub mod conv;
 pub mod data;
 pub mod export;
 pub mod loss;

@@ -23,11 +23,12 @@
 //! same graph. Weights are created from a ChaCha8 generator (He-uniform, zero
 //! biases), so a seed fixes the initial network.
 //!
-//! Training speed: candle computes the gradient of every argument of a
-//! convolution, including the network inputs, and its transposed convolution is a
-//! direct loop. The first layer of each encoder and the context half of the head's
-//! first convolution therefore run as an explicit im2col of the (constant) input
-//! times the weight matrix, which is the same function (the ONNX graph uses Conv).
+//! Training speed: every convolution is an im2col and a matrix product
+//! ([`crate::conv`]: candle's own CPU convolution gradients are direct loops). The
+//! first layer of each encoder and the context half of the head's first
+//! convolution go further: their inputs are constant, so their im2col matrices are
+//! built once per batch ([`Batch`]) and need no gradient. Both compute the same
+//! function as the ONNX graph's `Conv` / `ConvTranspose`.
 
 use candle_core::{DType, Device, Result, Tensor, Var, D};
 use candle_nn::VarMap;
@@ -182,18 +183,17 @@ impl Layer {
     fn forward(&self, x: &Tensor) -> Result<Tensor> {
         let s = &self.spec;
         match s.kind {
-            LayerKind::Conv => {
-                let x = if s.extra_bottom > 0 {
-                    x.pad_with_zeros(2, 0, s.extra_bottom)?
-                } else {
-                    x.clone()
-                };
-                x.conv2d(self.w.as_tensor(), s.pad, s.stride, 1, 1)?
+            LayerKind::Conv => crate::conv::conv2d(
+                x,
+                self.w.as_tensor(),
+                s.stride,
+                [s.pad, s.pad + s.extra_bottom, s.pad, s.pad],
+            )?
+            .broadcast_add(&self.bias4()?),
+            LayerKind::ConvTranspose => {
+                crate::conv::conv_transpose2d(x, self.w.as_tensor(), s.stride, s.pad)?
                     .broadcast_add(&self.bias4()?)
             }
-            LayerKind::ConvTranspose => x
-                .conv_transpose2d(self.w.as_tensor(), s.pad, 0, s.stride, 1)?
-                .broadcast_add(&self.bias4()?),
             LayerKind::Linear => x
                 .matmul(&self.w.as_tensor().t()?)?
                 .broadcast_add(self.b.as_tensor()),
@@ -240,32 +240,18 @@ pub fn im2col(
     pad: usize,
     out: &mut Vec<f32>,
 ) -> (usize, usize) {
-    let ho = (h + 2 * pad - k) / stride + 1;
-    let wo = (w + 2 * pad - k) / stride + 1;
-    let kk = c * k * k;
+    let g = crate::conv::Geometry {
+        c,
+        h,
+        w,
+        k,
+        stride,
+        pad: [pad; 4],
+    };
+    let (ho, wo) = g.out();
     out.clear();
-    out.resize(ho * wo * kk, 0.0);
-    for oy in 0..ho {
-        for ox in 0..wo {
-            let row = &mut out[(oy * wo + ox) * kk..(oy * wo + ox + 1) * kk];
-            for ci in 0..c {
-                let plane = &src[ci * h * w..(ci + 1) * h * w];
-                for ky in 0..k {
-                    let iy = (oy * stride + ky) as isize - pad as isize;
-                    if iy < 0 || iy >= h as isize {
-                        continue;
-                    }
-                    for kx in 0..k {
-                        let ix = (ox * stride + kx) as isize - pad as isize;
-                        if ix < 0 || ix >= w as isize {
-                            continue;
-                        }
-                        row[(ci * k + ky) * k + kx] = plane[iy as usize * w + ix as usize];
-                    }
-                }
-            }
-        }
-    }
+    out.resize(ho * wo * g.cols(), 0.0);
+    g.im2col_into(src, out);
     (ho, wo)
 }
 
@@ -383,6 +369,20 @@ impl Net {
             .collect()
     }
 
+    /// The trainable variables with their names (`LAYER.weight`, `LAYER.bias`), in
+    /// layer order.
+    pub fn named_vars(&self) -> Vec<(String, Var)> {
+        self.layers
+            .iter()
+            .flat_map(|l| {
+                [
+                    (format!("{}.weight", l.spec.name), l.w.clone()),
+                    (format!("{}.bias", l.spec.name), l.b.clone()),
+                ]
+            })
+            .collect()
+    }
+
     pub fn parameter_count(&self) -> usize {
         self.vars().iter().map(|v| v.elem_count()).sum()
     }
@@ -449,7 +449,7 @@ impl Net {
         let h1 = l("head.conv1");
         let s = &h1.spec;
         let wu = h1.w.as_tensor().narrow(1, 0, 16)?;
-        let hu = u.conv2d(&wu, s.pad, s.stride, 1, 1)?;
+        let hu = crate::conv::conv2d(&u, &wu, s.stride, [s.pad; 4])?;
         let hc = h1.forward_cols(&x.skip_cols, 16, self.c_in, OUT, OUT)?;
         let h = relu((hu + hc)?.broadcast_add(&h1.bias4()?)?)?;
         l("head.conv2").forward(&h)

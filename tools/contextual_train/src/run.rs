@@ -44,17 +44,26 @@ pub struct Args {
     #[arg(long, default_value = "train_07")]
     pub held_out: String,
     /// Held-out samples (uniform, fixed seed).
-    #[arg(long, default_value_t = 150)]
+    #[arg(long, default_value_t = 300)]
     pub held_out_samples: usize,
-    /// Data rounds.
-    #[arg(long, default_value_t = 5)]
+    /// The sample cache: rendered once, shared by runs with the same data settings.
+    #[arg(long, default_value = "out/cache")]
+    pub cache: PathBuf,
+    /// Samples per training house in the cached pool.
+    #[arg(long, default_value_t = 3000)]
+    pub pool_per_house: usize,
+    /// Seed of the pool's draws and rollouts.
+    #[arg(long, default_value_t = 0)]
+    pub data_seed: u64,
+    /// Samples per cache shard.
+    #[arg(long, default_value_t = 250)]
+    pub shard_size: usize,
+    /// Priority-sampling rounds.
+    #[arg(long, default_value_t = 21)]
     pub rounds: usize,
-    /// New samples per house per round.
-    #[arg(long, default_value_t = 100)]
-    pub per_house: usize,
-    /// Epochs over the whole buffer per round.
-    #[arg(long, default_value_t = 1)]
-    pub epochs_per_round: usize,
+    /// Samples each house's sampler draws per round (rounds × draws / pool = epochs).
+    #[arg(long, default_value_t = 430)]
+    pub draws_per_round: usize,
     #[arg(long, default_value_t = 16)]
     pub batch: usize,
     #[arg(long, default_value_t = 1e-3)]
@@ -77,13 +86,21 @@ pub struct Args {
     /// Frames of the rollout each context map is built from.
     #[arg(long, default_value_t = 16)]
     pub rollout_frames: usize,
-    /// Start from these weights (a checkpoint of an earlier run).
+    /// Start from these weights (fresh optimiser and samplers; to continue an
+    /// interrupted run, run the same command again instead: it resumes from the run
+    /// folder's checkpoint).
     #[arg(long)]
-    pub resume: Option<PathBuf>,
-    /// Instead of training: load `--resume` weights, evaluate them on the held-out
+    pub init: Option<PathBuf>,
+    /// Start over even if the run folder has a checkpoint of these settings.
+    #[arg(long)]
+    pub restart: bool,
+    /// Run at most this many rounds now (the checkpoint lets the same command continue).
+    #[arg(long)]
+    pub stop_after: Option<usize>,
+    /// Instead of training: load `--init` weights, evaluate them on the held-out
     /// samples and set this card's `map.prior` (re-exporting its ONNX file with the
     /// updated card; the weights must be the ones the card describes).
-    #[arg(long, requires = "resume")]
+    #[arg(long, requires = "init")]
     pub recard: Option<PathBuf>,
     /// Worker threads (rendering and candle).
     #[arg(long, default_value_t = 2)]
@@ -124,9 +141,12 @@ pub fn run(args: &Args) -> Result<()> {
         houses: args.houses.clone(),
         held_out: args.held_out.clone(),
         held_out_samples: args.held_out_samples,
+        cache: args.cache.clone(),
+        pool_per_house: args.pool_per_house,
+        data_seed: args.data_seed,
+        shard_size: args.shard_size,
         rounds: args.rounds,
-        per_house: args.per_house,
-        epochs_per_round: args.epochs_per_round,
+        draws_per_round: args.draws_per_round,
         batch: args.batch.max(1),
         lr: args.lr,
         loss: args.loss,
@@ -137,13 +157,23 @@ pub fn run(args: &Args) -> Result<()> {
         no_context: args.no_context,
         rollout_frames: args.rollout_frames,
         run_dir: run_dir.clone(),
-        resume: args.resume.clone(),
+        init: args.init.clone(),
+        restart: args.restart,
+        stop_after: args.stop_after,
     };
     let r = train(&cfg)?;
+    if !r.finished {
+        println!(
+            "stopped after round {} of {} (--stop-after); run the same command again to continue",
+            r.epochs.len(),
+            args.rounds
+        );
+        return Ok(());
+    }
     let samples_per_s = r.sample_steps as f64 / r.train_s.max(1e-9);
     println!(
-        "done: {} samples ({} training sample-steps), wall {:.1}s (rendering {:.1}s, training {:.1}s, {:.1} samples/s), held-out bce {:.5}",
-        r.samples, r.sample_steps, r.wall_s, r.render_s, r.train_s, samples_per_s, r.held.bce
+        "done: {} pool samples ({} drawn), {} training sample-steps, wall {:.1}s (rendering {:.1}s, training {:.1}s, {:.1} samples/s), held-out bce {:.5}",
+        r.samples, r.distinct, r.sample_steps, r.wall_s, r.render_s, r.train_s, samples_per_s, r.held.bce
     );
     let out = args.out.clone().unwrap_or_else(|| run_dir.clone());
     std::fs::create_dir_all(&out).with_context(|| format!("creating {}", out.display()))?;
@@ -160,12 +190,16 @@ pub fn run(args: &Args) -> Result<()> {
     )?;
     let mut notes = vec![
         format!(
-            "{} rounds x {} new samples per house, {} epoch(s) over the buffer per round, batch {}, Adam lr {}, gamma {}, rollout {} frames",
-            args.rounds, args.per_house, args.epochs_per_round, cfg.batch, args.lr, args.gamma, args.rollout_frames
+            "{} samples per house cached ({} houses, data seed {}); {} rounds x {} draws per house ({:.2} epochs; {} distinct samples drawn), batch {}, Adam lr {}, gamma {}, rollout {} frames",
+            args.pool_per_house, args.houses.len(), args.data_seed, args.rounds, args.draws_per_round,
+            (args.rounds * args.draws_per_round) as f64 / args.pool_per_house.max(1) as f64,
+            r.distinct, cfg.batch, args.lr, args.gamma, args.rollout_frames
         ),
         format!(
-            "wall time: rendering {:.1} s, training {:.1} s; samples_per_s = training samples (forward + backward) per second of training, {} threads",
-            r.render_s, r.train_s, args.threads
+            "wall time of the last invocation {:.1} s (rendering {:.1} s for {} new samples{}); training {:.1} s over the whole run; samples_per_s = training samples (forward + backward) per second of training, {} threads",
+            r.wall_s, r.render_s, r.rendered,
+            if r.resumed_at > 0 { format!(", resumed after round {}", r.resumed_at) } else { String::new() },
+            r.train_s, args.threads
         ),
         format!(
             "held-out: {} uniform samples of {} (fixed seed); bce = plain mean BCE over all cells; final held-out {} loss = {:.5}",
@@ -242,8 +276,7 @@ pub fn run(args: &Args) -> Result<()> {
 /// `--recard`: see [`Args::recard`].
 fn recard(args: &Args, card_path: &Path) -> Result<()> {
     use crate::data::Classes;
-    use crate::train::{evaluate, held_out_samples, HELD_OUT_SEED};
-    use navlab::dataset::{DatasetConfig, HouseStream};
+    use crate::train::{evaluate, held_out_samples};
     use navlab::world::SceneLibrary;
 
     let text = std::fs::read_to_string(card_path)
@@ -277,17 +310,16 @@ fn recard(args: &Args, card_path: &Path) -> Result<()> {
         .to_string();
     let lib = SceneLibrary::open(&args.scenes.clone().unwrap_or_else(default_scenes))?;
     let classes = Classes::from_table(&lib.classes)?;
-    let dcfg = DatasetConfig {
-        seed: HELD_OUT_SEED,
-        sampling: SamplingMode::Uniform,
-        gamma: args.gamma,
-        rollout_frames: args.rollout_frames,
-        ..Default::default()
-    };
-    let mut stream = HouseStream::new(&lib, &held_out, &dcfg)?;
-    let held = held_out_samples(&mut stream, args.held_out_samples, &classes);
+    let held = held_out_samples(
+        &args.cache,
+        &lib,
+        &held_out,
+        args.held_out_samples,
+        args.rollout_frames,
+        &classes,
+    )?;
     let net = crate::model::Net::new(classes.c_in(), classes.c_out(), 0)?;
-    let weights = args.resume.as_ref().expect("clap requires --resume");
+    let weights = args.init.as_ref().expect("clap requires --init");
     let mut vm = net.varmap.clone();
     vm.load(weights)
         .with_context(|| format!("loading weights from {}", weights.display()))?;

@@ -1,31 +1,43 @@
-//! The training loop: rounds of priority-sampled data, Adam, per-epoch logs and
-//! checkpoints, held-out evaluation.
+//! The training loop: priority-sampled rounds over the cached samples, Adam,
+//! per-round logs, held-out evaluation, and a checkpoint after every round from
+//! which an interrupted run resumes exactly.
 //!
-//! Round r: every training house's [`HouseStream`] draws `per_house` new
-//! configurations from its sampler (houses rendered in parallel), the samples join
-//! the in-memory buffer, the network trains `epochs_per_round` epochs over the whole
-//! buffer (shuffled, seeded), and then every buffered sample's latest training loss
-//! (the per-sample value of the training loss, from its last mini-batch) goes back to
-//! its house's sampler with `sampler.update(config, loss)`, so that the next round's
-//! draws follow p ∝ L · γ^N. With `--sampling uniform` the samplers ignore losses.
+//! Data: every training house's first `pool_per_house` samples are rendered once
+//! into the cache ([`crate::cache`], in parallel) and read into memory. Round r:
+//! every house's [`PrioritySampler`] over its pool draws `draws_per_round` samples
+//! (p ∝ L · γ^N, the paper's priority sampling; `--sampling uniform` ignores L),
+//! the drawn samples are shuffled (seeded) and trained on in mini-batches, and
+//! each one's per-sample training loss goes back to its sampler with
+//! `sampler.update(index, loss)`, so the next round draws more of what the network
+//! gets wrong. `rounds × draws_per_round / pool_per_house` is the number of epochs.
+//!
+//! Resuming: after every round `run_dir/checkpoint/` holds the weights, Adam's
+//! moments and step count, every sampler's state (losses, visits, the position of
+//! its random stream), the shuffle generator's position and the logs so far. A run
+//! started with the same settings and run folder continues from it: its result is
+//! the uninterrupted run's bit for bit (`tests/resume.rs`) at the same thread count.
 //!
 //! The held-out house is sampled once, uniformly, with a seed that does not depend
 //! on `--seed` (every run and ablation is scored on the same samples).
 
 use std::io::Write;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::time::Instant;
 
-use anyhow::{Context, Result};
+use anyhow::{bail, Context, Result};
 use candle_core::Tensor;
-use candle_nn::{AdamW, Optimizer, ParamsAdamW};
-use navlab::dataset::{DatasetConfig, HouseStream, SamplingMode};
+use navlab::dataset::sampling::{PrioritySampler, SamplerState};
+use navlab::dataset::SamplingMode;
+use navlab::sim::detector::step_seed;
 use navlab::world::SceneLibrary;
 use rand::seq::SliceRandom;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
 
+use crate::adam::Adam;
+use crate::cache::{pool_config, Pool};
 use crate::data::{make_batch, Classes, Sample};
 use crate::loss::{loss, LossKind};
 use crate::metrics::average_precision;
@@ -34,16 +46,22 @@ use crate::model::Net;
 /// The held-out samples' dataset seed (fixed: independent of `--seed`).
 pub const HELD_OUT_SEED: u64 = 0x4e41_564c_4142;
 
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, Serialize)]
 pub struct TrainConfig {
     pub scenes: PathBuf,
     pub houses: Vec<String>,
     pub held_out: String,
     pub held_out_samples: usize,
+    /// The sample cache folder ([`crate::cache`]).
+    pub cache: PathBuf,
+    /// Samples per training house in the pool.
+    pub pool_per_house: usize,
+    /// Seed of the pools' draws and rollouts.
+    pub data_seed: u64,
+    pub shard_size: usize,
     pub rounds: usize,
-    /// New samples per house and round.
-    pub per_house: usize,
-    pub epochs_per_round: usize,
+    /// Samples each house's sampler draws per round.
+    pub draws_per_round: usize,
     pub batch: usize,
     pub lr: f64,
     pub loss: LossKind,
@@ -53,24 +71,28 @@ pub struct TrainConfig {
     pub seed: u64,
     pub no_context: bool,
     pub rollout_frames: usize,
+    #[serde(skip)]
     pub run_dir: PathBuf,
-    pub resume: Option<PathBuf>,
+    /// Start from these weights (not a resume: fresh optimiser and samplers).
+    pub init: Option<PathBuf>,
+    /// Ignore an existing checkpoint in `run_dir` and start over.
+    #[serde(skip)]
+    pub restart: bool,
+    /// Stop after this many rounds of this invocation (time-boxing; tests of
+    /// resuming). The checkpoint lets a later run continue.
+    #[serde(skip)]
+    pub stop_after: Option<usize>,
 }
 
 impl TrainConfig {
-    pub fn dataset_config(&self, seed: u64, sampling: SamplingMode) -> DatasetConfig {
-        DatasetConfig {
-            seed,
-            sampling,
-            gamma: self.gamma,
-            rollout_frames: self.rollout_frames,
-            ..Default::default()
-        }
+    /// Everything that must match for a checkpoint to be resumed by this run.
+    fn fingerprint(&self) -> String {
+        serde_json::to_string(self).expect("plain data")
     }
 }
 
 /// Held-out (or any) evaluation of a network on samples.
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
 pub struct Eval {
     /// The training loss (its kind and β).
     pub loss: f64,
@@ -151,7 +173,7 @@ pub fn evaluate(
 /// The network and its optimiser.
 pub struct Trainer {
     pub net: Net,
-    pub opt: AdamW,
+    pub opt: Adam,
     pub kind: LossKind,
     pub beta: f64,
     pub zero_context: bool,
@@ -166,16 +188,7 @@ pub struct StepOut {
 
 impl Trainer {
     pub fn new(net: Net, lr: f64, kind: LossKind, beta: f64, zero_context: bool) -> Result<Self> {
-        let opt = AdamW::new(
-            net.vars(),
-            ParamsAdamW {
-                lr,
-                beta1: 0.9,
-                beta2: 0.999,
-                eps: 1e-8,
-                weight_decay: 0.0,
-            },
-        )?;
+        let opt = Adam::new(net.named_vars(), lr)?;
         Ok(Trainer {
             net,
             opt,
@@ -199,10 +212,13 @@ impl Trainer {
     }
 }
 
-#[derive(Debug, Clone)]
+/// One round's log line (also `loss.csv`).
+#[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct EpochLog {
+    /// The round (the log's index).
     pub epoch: usize,
     pub round: usize,
+    /// Distinct samples drawn so far.
     pub buffer: usize,
     pub seconds: f64,
     pub train_loss: f64,
@@ -216,31 +232,23 @@ pub struct TrainResult {
     pub epochs: Vec<EpochLog>,
     pub held: Eval,
     pub wall_s: f64,
+    /// Rendering the missing cache shards (this invocation).
     pub render_s: f64,
+    /// Samples rendered into the cache by this invocation.
+    pub rendered: usize,
     pub train_s: f64,
-    /// Training samples processed (forward + backward), repeats counted.
+    /// Training samples processed (forward + backward), repeats counted, over the
+    /// whole run (resumed rounds included).
     pub sample_steps: usize,
-    /// Distinct samples drawn for training.
+    /// Samples in the training pools.
     pub samples: usize,
+    /// Distinct pool samples drawn at least once.
+    pub distinct: usize,
     pub held_out_samples: usize,
-}
-
-fn draw_round(
-    streams: &mut [HouseStream],
-    k: usize,
-    classes: &Classes,
-    offset: usize,
-) -> Vec<Sample> {
-    streams
-        .par_iter_mut()
-        .enumerate()
-        .map(|(h, s)| {
-            (0..k)
-                .map(|_| Sample::from_host(s.draw(), h + offset, classes))
-                .collect::<Vec<_>>()
-        })
-        .flatten()
-        .collect()
+    /// Whether every round ran (false: stopped by `stop_after`).
+    pub finished: bool,
+    /// The round this invocation started at (0 unless resumed).
+    pub resumed_at: usize,
 }
 
 fn csv_header(classes: &Classes) -> String {
@@ -280,7 +288,7 @@ fn csv_row(e: &EpochLog) -> String {
     r.join(",")
 }
 
-fn mean_ap(e: &Eval, classes: &Classes, small: bool) -> f64 {
+pub fn mean_ap(e: &Eval, classes: &Classes, small: bool) -> f64 {
     let v: Vec<f64> =
         e.ap.iter()
             .zip(&classes.output_small)
@@ -290,24 +298,85 @@ fn mean_ap(e: &Eval, classes: &Classes, small: bool) -> f64 {
     v.iter().sum::<f64>() / v.len().max(1) as f64
 }
 
-/// The fixed held-out samples: `n` uniform draws of the held-out house's stream
-/// (built with [`HELD_OUT_SEED`]), rendered in parallel.
-pub fn held_out_samples(s: &mut HouseStream, n: usize, classes: &Classes) -> Vec<Sample> {
-    let picks: Vec<(usize, u32)> = (0..n)
-        .map(|k| (s.sampler.draw().unwrap(), k as u32 + 1))
-        .collect();
-    let s = &*s;
-    picks
-        .par_iter()
-        .map(|&(idx, k)| {
-            let seed = navlab::sim::detector::step_seed(HELD_OUT_SEED ^ 0x5eed, k);
-            Sample::from_host(s.sample_at(idx, seed), usize::MAX, classes)
-        })
-        .collect()
+/// The held-out samples: the first `n` of the held-out house's pool (uniform
+/// draws with [`HELD_OUT_SEED`]), rendered into the cache if missing.
+pub fn held_out_samples(
+    cache: &Path,
+    lib: &SceneLibrary,
+    house: &str,
+    n: usize,
+    rollout_frames: usize,
+    classes: &Classes,
+) -> Result<Vec<Sample>> {
+    let pool = Pool::open(
+        cache,
+        lib,
+        house,
+        classes,
+        &pool_config(HELD_OUT_SEED, rollout_frames),
+        50,
+    )?;
+    pool.render(lib, classes, n)?;
+    pool.load(n, usize::MAX, classes)
 }
 
-/// The whole run. Logs to stdout and `run_dir/loss.csv`, checkpoints each epoch to
-/// `run_dir/epoch_NNN.safetensors` and `run_dir/last.safetensors`.
+/// What `run_dir/checkpoint/state.json` holds.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+struct CheckpointState {
+    fingerprint: String,
+    /// Rounds done.
+    rounds_done: usize,
+    adam_t: usize,
+    samplers: Vec<SamplerState>,
+    shuffle_seed: u64,
+    shuffle_word_pos: String,
+    sample_steps: usize,
+    train_s: f64,
+    drawn: Vec<Vec<bool>>,
+    logs: Vec<EpochLog>,
+}
+
+fn checkpoint_dir(run_dir: &Path) -> PathBuf {
+    run_dir.join("checkpoint")
+}
+
+/// Writes the checkpoint as a whole: into `checkpoint.tmp`, then swapped in, so an
+/// interruption leaves the previous checkpoint or the new one, never half of one.
+fn save_checkpoint(run_dir: &Path, t: &Trainer, st: &CheckpointState) -> Result<()> {
+    let tmp = run_dir.join("checkpoint.tmp");
+    std::fs::remove_dir_all(&tmp).ok();
+    std::fs::create_dir_all(&tmp).with_context(|| format!("creating {}", tmp.display()))?;
+    t.net.varmap.save(tmp.join("weights.safetensors"))?;
+    t.opt.save(&tmp.join("adam.safetensors"))?;
+    std::fs::write(tmp.join("state.json"), serde_json::to_string(st)?)
+        .with_context(|| format!("writing {}", tmp.join("state.json").display()))?;
+    let dir = checkpoint_dir(run_dir);
+    let old = run_dir.join("checkpoint.old");
+    std::fs::remove_dir_all(&old).ok();
+    if dir.exists() {
+        std::fs::rename(&dir, &old)?;
+    }
+    std::fs::rename(&tmp, &dir)?;
+    std::fs::remove_dir_all(&old).ok();
+    Ok(())
+}
+
+fn load_checkpoint(run_dir: &Path) -> Result<Option<(PathBuf, CheckpointState)>> {
+    // An interruption between the two renames of `save_checkpoint` leaves `.old`.
+    let dir = [checkpoint_dir(run_dir), run_dir.join("checkpoint.old")]
+        .into_iter()
+        .find(|d| d.join("state.json").exists());
+    let Some(dir) = dir else { return Ok(None) };
+    let p = dir.join("state.json");
+    let text = std::fs::read_to_string(&p).with_context(|| format!("reading {}", p.display()))?;
+    let st: CheckpointState = serde_json::from_str(&text)
+        .with_context(|| format!("{}: not a checkpoint", p.display()))?;
+    Ok(Some((dir, st)))
+}
+
+/// The whole run. Logs to stdout and `run_dir/loss.csv`; checkpoints every round
+/// to `run_dir/checkpoint/` (see the module doc), and keeps the final weights in
+/// `run_dir/last.safetensors`.
 pub fn train(cfg: &TrainConfig) -> Result<TrainResult> {
     let t0 = Instant::now();
     std::fs::create_dir_all(&cfg.run_dir)
@@ -315,139 +384,213 @@ pub fn train(cfg: &TrainConfig) -> Result<TrainResult> {
     let lib = SceneLibrary::open(&cfg.scenes)?;
     let classes = Classes::from_table(&lib.classes)?;
     if cfg.houses.contains(&cfg.held_out) {
-        anyhow::bail!(
+        bail!(
             "the held-out house {} is also a training house",
             cfg.held_out
         );
     }
-    let train_cfg = cfg.dataset_config(cfg.seed, cfg.sampling);
-    let mut streams = cfg
-        .houses
-        .par_iter()
-        .map(|h| HouseStream::new(&lib, h, &train_cfg))
-        .collect::<Result<Vec<_>>>()?;
+    if cfg.houses.is_empty() || cfg.pool_per_house == 0 || cfg.draws_per_round == 0 {
+        bail!("no training data: give houses, a pool size and draws per round above 0");
+    }
+    // The cache: render what is missing (houses in parallel, samples in parallel).
     let tr = Instant::now();
-    let mut held_stream = HouseStream::new(
+    let dcfg = pool_config(cfg.data_seed, cfg.rollout_frames);
+    let pools = cfg
+        .houses
+        .iter()
+        .map(|h| Pool::open(&cfg.cache, &lib, h, &classes, &dcfg, cfg.shard_size))
+        .collect::<Result<Vec<_>>>()?;
+    let rendered: usize = pools
+        .par_iter()
+        .map(|p| p.render(&lib, &classes, cfg.pool_per_house))
+        .collect::<Result<Vec<_>>>()?
+        .iter()
+        .sum();
+    let held = held_out_samples(
+        &cfg.cache,
         &lib,
         &cfg.held_out,
-        &cfg.dataset_config(HELD_OUT_SEED, SamplingMode::Uniform),
+        cfg.held_out_samples,
+        cfg.rollout_frames,
+        &classes,
     )?;
-    let held = held_out_samples(&mut held_stream, cfg.held_out_samples, &classes);
-    let mut render_s = tr.elapsed().as_secs_f64();
+    let render_s = tr.elapsed().as_secs_f64();
+    if rendered > 0 {
+        println!(
+            "cache {}: rendered {rendered} samples in {render_s:.1}s ({:.1} samples/s)",
+            cfg.cache.display(),
+            rendered as f64 / render_s.max(1e-9)
+        );
+    }
+    let tl = Instant::now();
+    let data: Vec<Vec<Sample>> = pools
+        .iter()
+        .enumerate()
+        .map(|(h, p)| p.load(cfg.pool_per_house, h, &classes))
+        .collect::<Result<_>>()?;
+    let total: usize = data.iter().map(Vec::len).sum();
     println!(
-        "held-out {}: {} samples in {:.1}s; training houses: {}",
+        "{total} training samples from {} loaded in {:.1}s; held-out {}: {} samples",
+        cfg.houses.join(", "),
+        tl.elapsed().as_secs_f64(),
         cfg.held_out,
-        held.len(),
-        render_s,
-        cfg.houses.join(", ")
+        held.len()
     );
 
     let net = Net::new(classes.c_in(), classes.c_out(), cfg.seed)?;
-    if let Some(p) = &cfg.resume {
+    if let Some(p) = &cfg.init {
         let mut vm = net.varmap.clone();
         vm.load(p)
             .with_context(|| format!("loading weights from {}", p.display()))?;
-        println!("resumed weights from {}", p.display());
+        println!("initial weights from {}", p.display());
     }
     println!("parameters: {}", net.parameter_count());
     let mut trainer = Trainer::new(net, cfg.lr, cfg.loss, cfg.beta, cfg.no_context)?;
-    let mut shuffle_rng = ChaCha8Rng::seed_from_u64(cfg.seed ^ 0x5348_5546);
+    let shuffle_seed = cfg.seed ^ 0x5348_5546;
+    let mut shuffle_rng = ChaCha8Rng::seed_from_u64(shuffle_seed);
+    let mut samplers: Vec<PrioritySampler> = data
+        .iter()
+        .enumerate()
+        .map(|(h, d)| {
+            PrioritySampler::new(
+                d.len(),
+                cfg.sampling,
+                cfg.gamma,
+                step_seed(cfg.seed, h as u32),
+            )
+        })
+        .collect();
+    let mut drawn: Vec<Vec<bool>> = data.iter().map(|d| vec![false; d.len()]).collect();
+    let mut epochs: Vec<EpochLog> = Vec::new();
+    let (mut train_s, mut sample_steps, mut start) = (0f64, 0usize, 0usize);
+
+    let fingerprint = cfg.fingerprint();
+    if !cfg.restart {
+        if let Some((dir, st)) = load_checkpoint(&cfg.run_dir)? {
+            if st.fingerprint != fingerprint {
+                bail!(
+                    "{}: a checkpoint of a run with other settings; use another --run-dir, or --restart to start this one over (it deletes the checkpoint)",
+                    dir.display()
+                );
+            }
+            let mut vm = trainer.net.varmap.clone();
+            vm.load(dir.join("weights.safetensors"))?;
+            trainer.opt.load(&dir.join("adam.safetensors"), st.adam_t)?;
+            samplers = st
+                .samplers
+                .iter()
+                .map(PrioritySampler::from_state)
+                .collect::<std::result::Result<_, _>>()
+                .map_err(anyhow::Error::msg)?;
+            shuffle_rng = ChaCha8Rng::seed_from_u64(st.shuffle_seed);
+            shuffle_rng.set_word_pos(st.shuffle_word_pos.parse().context("shuffle_word_pos")?);
+            drawn = st.drawn;
+            epochs = st.logs;
+            train_s = st.train_s;
+            sample_steps = st.sample_steps;
+            start = st.rounds_done;
+            println!("resuming {} after round {start}", dir.display());
+        }
+    }
 
     let csv_path = cfg.run_dir.join("loss.csv");
-    let mut csv = std::fs::File::create(&csv_path)
-        .with_context(|| format!("creating {}", csv_path.display()))?;
-    writeln!(csv, "{}", csv_header(&classes))?;
-
-    let mut buffer: Vec<Sample> = Vec::new();
-    let mut last_loss: Vec<f32> = Vec::new();
-    let mut epochs = Vec::new();
-    let (mut train_s, mut sample_steps) = (0f64, 0usize);
-    for round in 0..cfg.rounds {
-        let tr = Instant::now();
-        let new = draw_round(&mut streams, cfg.per_house, &classes, 0);
-        let dt = tr.elapsed().as_secs_f64();
-        render_s += dt;
+    let write_csv = |epochs: &[EpochLog]| -> Result<()> {
+        let mut csv = std::fs::File::create(&csv_path)
+            .with_context(|| format!("creating {}", csv_path.display()))?;
+        writeln!(csv, "{}", csv_header(&classes))?;
+        for e in epochs {
+            writeln!(csv, "{}", csv_row(e))?;
+        }
+        Ok(())
+    };
+    let mut finished = true;
+    for round in start..cfg.rounds {
+        if cfg.stop_after.is_some_and(|n| round >= start + n) {
+            finished = false;
+            break;
+        }
+        let te = Instant::now();
+        let mut picks: Vec<(usize, usize)> = Vec::new();
+        for (h, s) in samplers.iter_mut().enumerate() {
+            for _ in 0..cfg.draws_per_round {
+                let k = s.draw().expect("non-empty pool");
+                drawn[h][k] = true;
+                picks.push((h, k));
+            }
+        }
+        picks.shuffle(&mut shuffle_rng);
+        let (mut sum, mut n) = (0f64, 0usize);
+        let mut pc = vec![0f64; classes.c_out()];
+        let mut losses = Vec::with_capacity(picks.len());
+        for chunk in picks.chunks(cfg.batch.max(1)) {
+            let refs: Vec<&Sample> = chunk.iter().map(|&(h, k)| &data[h][k]).collect();
+            let out = trainer.step(&refs)?;
+            losses.extend(chunk.iter().copied().zip(out.per_sample.iter().copied()));
+            sum += out.loss * chunk.len() as f64;
+            for (a, &v) in pc.iter_mut().zip(&out.per_class) {
+                *a += v as f64 * chunk.len() as f64;
+            }
+            n += chunk.len();
+        }
+        // The losses go back to the samplers: the next round's priorities.
+        for ((h, k), l) in losses {
+            samplers[h].update(k, l as f64);
+        }
+        sample_steps += n;
+        let secs = te.elapsed().as_secs_f64();
+        train_s += secs;
+        let held_eval = evaluate(
+            &trainer.net,
+            &held,
+            cfg.loss,
+            cfg.beta,
+            cfg.no_context,
+            cfg.batch,
+        )?;
+        let distinct: usize = drawn.iter().map(|d| d.iter().filter(|&&x| x).count()).sum();
+        let e = EpochLog {
+            epoch: epochs.len(),
+            round,
+            buffer: distinct,
+            seconds: secs,
+            train_loss: sum / n.max(1) as f64,
+            train_per_class: pc.iter().map(|v| v / n.max(1) as f64).collect(),
+            held: held_eval,
+        };
         println!(
-            "round {round}: drew {} samples in {dt:.1}s ({:.1} samples/s)",
-            new.len(),
-            new.len() as f64 / dt.max(1e-9)
+            "round {round:>3} ({n} draws, {distinct} distinct so far, {secs:.1}s, {:.1} samples/s): train {:.4}  held-out {:.4}  bce {:.4}  mAP big {:.3} small {:.3}",
+            n as f64 / secs.max(1e-9),
+            e.train_loss,
+            e.held.loss,
+            e.held.bce,
+            mean_ap(&e.held, &classes, false),
+            mean_ap(&e.held, &classes, true)
         );
-        last_loss.extend(std::iter::repeat_n(f32::NAN, new.len()));
-        buffer.extend(new);
-        for _ in 0..cfg.epochs_per_round {
-            let te = Instant::now();
-            let mut order: Vec<usize> = (0..buffer.len()).collect();
-            order.shuffle(&mut shuffle_rng);
-            let (mut sum, mut n) = (0f64, 0usize);
-            let mut pc = vec![0f64; classes.c_out()];
-            for chunk in order.chunks(cfg.batch) {
-                let refs: Vec<&Sample> = chunk.iter().map(|&i| &buffer[i]).collect();
-                let out = trainer.step(&refs)?;
-                for (&i, &l) in chunk.iter().zip(&out.per_sample) {
-                    last_loss[i] = l;
-                }
-                sum += out.loss * chunk.len() as f64;
-                for (a, &v) in pc.iter_mut().zip(&out.per_class) {
-                    *a += v as f64 * chunk.len() as f64;
-                }
-                n += chunk.len();
-            }
-            sample_steps += n;
-            let secs = te.elapsed().as_secs_f64();
-            train_s += secs;
-            let held_eval = evaluate(
-                &trainer.net,
-                &held,
-                cfg.loss,
-                cfg.beta,
-                cfg.no_context,
-                cfg.batch,
-            )?;
-            let e = EpochLog {
-                epoch: epochs.len(),
-                round,
-                buffer: buffer.len(),
-                seconds: secs,
-                train_loss: sum / n.max(1) as f64,
-                train_per_class: pc.iter().map(|v| v / n.max(1) as f64).collect(),
-                held: held_eval,
-            };
-            println!(
-                "epoch {:>3} (round {round}, {} samples, {secs:.1}s, {:.1} samples/s): train {:.4}  held-out {:.4}  bce {:.4}  mAP big {:.3} small {:.3}",
-                e.epoch,
-                buffer.len(),
-                n as f64 / secs.max(1e-9),
-                e.train_loss,
-                e.held.loss,
-                e.held.bce,
-                mean_ap(&e.held, &classes, false),
-                mean_ap(&e.held, &classes, true)
-            );
-            let per_class: Vec<String> = classes
-                .output
-                .iter()
-                .zip(&e.train_per_class)
-                .zip(&e.held.per_class_loss)
-                .map(|((c, t), h)| format!("{c} {t:.3}/{h:.3}"))
-                .collect();
-            println!("  per-class loss train/held-out: {}", per_class.join(", "));
-            writeln!(csv, "{}", csv_row(&e))?;
-            csv.flush()?;
-            let ck = cfg
-                .run_dir
-                .join(format!("epoch_{:03}.safetensors", e.epoch));
-            trainer.net.varmap.save(&ck)?;
-            // `last` is the same weights: copy the file rather than serialise twice.
-            let last = cfg.run_dir.join("last.safetensors");
-            std::fs::copy(&ck, &last)
-                .with_context(|| format!("copying {} to {}", ck.display(), last.display()))?;
-            epochs.push(e);
-        }
-        for (s, &l) in buffer.iter().zip(&last_loss) {
-            if l.is_finite() {
-                streams[s.house].sampler.update(s.config as usize, l as f64);
-            }
-        }
+        epochs.push(e);
+        write_csv(&epochs)?;
+        let (seed_, pos) = (shuffle_seed, shuffle_rng.get_word_pos());
+        save_checkpoint(
+            &cfg.run_dir,
+            &trainer,
+            &CheckpointState {
+                fingerprint: fingerprint.clone(),
+                rounds_done: round + 1,
+                adam_t: trainer.opt.t,
+                samplers: samplers.iter().map(PrioritySampler::state).collect(),
+                shuffle_seed: seed_,
+                shuffle_word_pos: pos.to_string(),
+                sample_steps,
+                train_s,
+                drawn: drawn.clone(),
+                logs: epochs.clone(),
+            },
+        )?;
+    }
+    if finished {
+        trainer
+            .net
+            .varmap
+            .save(cfg.run_dir.join("last.safetensors"))?;
     }
     let held_eval = match epochs.last() {
         Some(e) => e.held.clone(),
@@ -460,18 +603,21 @@ pub fn train(cfg: &TrainConfig) -> Result<TrainResult> {
             cfg.batch,
         )?,
     };
-    println!("held-out average precision (base rate):");
-    for ((c, ap), br) in classes
-        .output
-        .iter()
-        .zip(&held_eval.ap)
-        .zip(&held_eval.base_rate)
-    {
-        match ap {
-            Some(a) => println!("  {c:>12}: {a:.4} ({br:.5})"),
-            None => println!("  {c:>12}: no positive cell"),
+    if finished {
+        println!("held-out average precision (base rate):");
+        for ((c, ap), br) in classes
+            .output
+            .iter()
+            .zip(&held_eval.ap)
+            .zip(&held_eval.base_rate)
+        {
+            match ap {
+                Some(a) => println!("  {c:>12}: {a:.4} ({br:.5})"),
+                None => println!("  {c:>12}: no positive cell"),
+            }
         }
     }
+    let distinct = drawn.iter().map(|d| d.iter().filter(|&&x| x).count()).sum();
     Ok(TrainResult {
         net: trainer.net,
         classes,
@@ -479,10 +625,14 @@ pub fn train(cfg: &TrainConfig) -> Result<TrainResult> {
         held: held_eval,
         wall_s: t0.elapsed().as_secs_f64(),
         render_s,
+        rendered,
         train_s,
         sample_steps,
-        samples: buffer.len(),
+        samples: total,
+        distinct,
         held_out_samples: held.len(),
+        finished,
+        resumed_at: start,
     })
 }
 
