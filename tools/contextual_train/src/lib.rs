@@ -15,5 +15,6 @@ pub mod loss;
 pub mod metrics;
 pub mod model;
 pub mod plot;
+pub mod prior_eval;
 pub mod run;
 pub mod train;

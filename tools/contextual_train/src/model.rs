@@ -34,6 +34,7 @@ use candle_core::{DType, Device, Result, Tensor, Var, D};
 use candle_nn::VarMap;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
+use rayon::prelude::*;
 
 /// Input and output sizes (fixed by the contract).
 pub const RGB_H: usize = 120;
@@ -273,29 +274,31 @@ impl Batch {
     pub fn new(rgb: Vec<f32>, depth: Vec<f32>, context: Vec<f32>, c_in: usize) -> Result<Self> {
         let dev = Device::Cpu;
         let b = depth.len() / (RGB_H * RGB_W);
-        let (mut rc, mut dc, mut cc, mut sc) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
-        let mut tmp = Vec::new();
-        let mut skip = vec![0f32; c_in * OUT * OUT];
-        for i in 0..b {
-            let r = &rgb[i * 3 * RGB_H * RGB_W..(i + 1) * 3 * RGB_H * RGB_W];
-            im2col(r, 3, RGB_H, RGB_W, 5, 2, 2, &mut tmp);
-            rc.extend_from_slice(&tmp);
-            let d = &depth[i * RGB_H * RGB_W..(i + 1) * RGB_H * RGB_W];
-            im2col(d, 1, RGB_H, RGB_W, 5, 2, 2, &mut tmp);
-            dc.extend_from_slice(&tmp);
-            let x = &context[i * c_in * CTX * CTX..(i + 1) * c_in * CTX * CTX];
-            im2col(x, c_in, CTX, CTX, 3, 2, 1, &mut tmp);
-            cc.extend_from_slice(&tmp);
-            for ch in 0..c_in {
-                for r in 0..OUT {
-                    let src = ch * CTX * CTX + r * CTX + SKIP_COL;
-                    skip[ch * OUT * OUT + r * OUT..ch * OUT * OUT + (r + 1) * OUT]
-                        .copy_from_slice(&x[src..src + OUT]);
+        // Per sample (in parallel): the im2col matrices of the constant inputs.
+        let per: Vec<[Vec<f32>; 4]> = (0..b)
+            .into_par_iter()
+            .map(|i| {
+                let mut m: [Vec<f32>; 4] = Default::default();
+                let r = &rgb[i * 3 * RGB_H * RGB_W..(i + 1) * 3 * RGB_H * RGB_W];
+                im2col(r, 3, RGB_H, RGB_W, 5, 2, 2, &mut m[0]);
+                let d = &depth[i * RGB_H * RGB_W..(i + 1) * RGB_H * RGB_W];
+                im2col(d, 1, RGB_H, RGB_W, 5, 2, 2, &mut m[1]);
+                let x = &context[i * c_in * CTX * CTX..(i + 1) * c_in * CTX * CTX];
+                im2col(x, c_in, CTX, CTX, 3, 2, 1, &mut m[2]);
+                let mut skip = vec![0f32; c_in * OUT * OUT];
+                for ch in 0..c_in {
+                    for r in 0..OUT {
+                        let src = ch * CTX * CTX + r * CTX + SKIP_COL;
+                        skip[ch * OUT * OUT + r * OUT..ch * OUT * OUT + (r + 1) * OUT]
+                            .copy_from_slice(&x[src..src + OUT]);
+                    }
                 }
-            }
-            im2col(&skip, c_in, OUT, OUT, 3, 1, 1, &mut tmp);
-            sc.extend_from_slice(&tmp);
-        }
+                im2col(&skip, c_in, OUT, OUT, 3, 1, 1, &mut m[3]);
+                m
+            })
+            .collect();
+        let cat = |k: usize| -> Vec<f32> { per.iter().flat_map(|m| m[k].iter().copied()).collect() };
+        let (rc, dc, cc, sc) = (cat(0), cat(1), cat(2), cat(3));
         let rows = |v: Vec<f32>, n: usize| -> Result<Tensor> {
             let k = v.len() / (b * n);
             Tensor::from_vec(v, (b, n, k), &dev)

@@ -135,3 +135,54 @@ pub fn loss_curve(path: &Path, title: &str, series: &[(&str, [u8; 3], Vec<f64>)]
     img.save(path)
         .with_context(|| format!("writing {}", path.display()))
 }
+
+/// A reliability diagram on log-log axes (10⁻⁵ … 1): per series, points (mean
+/// prediction, observed frequency) joined by lines, and the diagonal of perfect
+/// calibration. An observed frequency of 0 is drawn on the bottom edge.
+pub fn calibration(
+    path: &Path,
+    title: &str,
+    series: &[(&str, [u8; 3], Vec<(f64, f64)>)],
+) -> Result<()> {
+    const W2: u32 = 640;
+    const H2: u32 = 520;
+    let mut img = RgbImage::from_pixel(W2, H2, Rgb([255, 255, 255]));
+    let black = Rgb([0, 0, 0]);
+    let grey = Rgb([215, 215, 215]);
+    let (lo, hi) = (-5.0f64, 0.0f64);
+    let (x0, x1) = (LEFT as f64, (W2 as i64 - 190) as f64);
+    let (y0, y1) = ((H2 as i64 - BOTTOM) as f64, TOP as f64);
+    let px = |v: f64| x0 + (x1 - x0) * (v.max(1e-5).log10() - lo) / (hi - lo);
+    let py = |v: f64| y0 + (y1 - y0) * (v.max(1e-5).log10() - lo) / (hi - lo);
+    for k in 0..=5 {
+        let v = 10f64.powi(-k);
+        let (x, y) = (px(v), py(v));
+        line(&mut img, (x0, y), (x1, y), grey, 1);
+        line(&mut img, (x, y0), (x, y1), grey, 1);
+        let s = format!("1e-{k}");
+        text(&mut img, 14, y as i64 - 4, &s, black);
+        text(&mut img, x as i64 - 16, y0 as i64 + 8, &s, black);
+    }
+    line(&mut img, (px(1e-5), py(1e-5)), (px(1.0), py(1.0)), Rgb([150, 150, 150]), 1);
+    line(&mut img, (x0, y0), (x1, y0), black, 1);
+    line(&mut img, (x0, y0), (x0, y1), black, 1);
+    text(&mut img, x0 as i64 + 60, H2 as i64 - 18, "mean predicted probability", black);
+    text(&mut img, LEFT, 10, title, black);
+    text(&mut img, x1 as i64 + 10, TOP - 6, "observed frequency", black);
+    for (k, (label, col, pts)) in series.iter().enumerate() {
+        let c = Rgb(*col);
+        let pts: Vec<(f64, f64)> = pts.iter().map(|&(m, o)| (px(m), py(o))).collect();
+        for w in pts.windows(2) {
+            line(&mut img, w[0], w[1], c, 2);
+        }
+        for &p in &pts {
+            line(&mut img, (p.0 - 3.0, p.1), (p.0 + 3.0, p.1), c, 5);
+        }
+        let ly = TOP + 14 + 14 * k as i64;
+        let lx = x1 as i64 + 10;
+        line(&mut img, (lx as f64, ly as f64 + 4.0), (lx as f64 + 16.0, ly as f64 + 4.0), c, 3);
+        text(&mut img, lx + 20, ly, label, black);
+    }
+    img.save(path)
+        .with_context(|| format!("writing {}", path.display()))
+}

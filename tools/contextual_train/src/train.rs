@@ -91,6 +91,20 @@ impl TrainConfig {
     }
 }
 
+/// Whether a checkpoint's fingerprint fits this run: equal settings except the
+/// number of rounds (nothing in a round depends on how many follow, so a run can
+/// be resumed with more rounds, or stopped at fewer).
+fn resumable(saved: &str, now: &str) -> bool {
+    let strip = |s: &str| {
+        let mut v: serde_json::Value = serde_json::from_str(s).unwrap_or_default();
+        if let Some(m) = v.as_object_mut() {
+            m.remove("rounds");
+        }
+        v
+    };
+    strip(saved) == strip(now)
+}
+
 /// Held-out (or any) evaluation of a network on samples.
 #[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
 pub struct Eval {
@@ -467,7 +481,7 @@ pub fn train(cfg: &TrainConfig) -> Result<TrainResult> {
     let fingerprint = cfg.fingerprint();
     if !cfg.restart {
         if let Some((dir, st)) = load_checkpoint(&cfg.run_dir)? {
-            if st.fingerprint != fingerprint {
+            if !resumable(&st.fingerprint, &fingerprint) {
                 bail!(
                     "{}: a checkpoint of a run with other settings; use another --run-dir, or --restart to start this one over (it deletes the checkpoint)",
                     dir.display()

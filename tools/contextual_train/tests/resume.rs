@@ -1,6 +1,6 @@
 //! An interrupted training run, resumed from its checkpoint, ends with the very
 //! weights (and losses) of the uninterrupted run; a checkpoint of other settings
-//! is refused.
+//! is refused; a finished run takes more rounds.
 
 use std::path::{Path, PathBuf};
 
@@ -71,6 +71,11 @@ fn a_resumed_run_equals_an_uninterrupted_one_bit_for_bit() {
         let bits = |v: &Vec<f32>| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
         assert!(bits(va) == bits(vb), "{na} differs after resuming");
     }
+    // More rounds than planned: the finished run continues from its last round.
+    let mut longer = config(&tmp, "split");
+    longer.rounds = 5;
+    let more = train(&longer).unwrap();
+    assert_eq!((more.resumed_at, more.epochs.len()), (4, 5));
     // And the interruption mattered: the weights moved after round 2.
     let mut again = config(&tmp, "other");
     again.stop_after = Some(2);
