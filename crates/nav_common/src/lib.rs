@@ -17,6 +17,8 @@
 //!   ([`prior::CommonsensePrior`]): `navlab prior fit` writes it, the
 //!   `commonsense_mapper` reads it.
 //! * [`morph`] — disc dilation, bounding boxes and windows on grids.
+//! * [`reach`] — the geodesic path length from the agent to within view of goal
+//!   cells ([`reach::Reach`]), for goal policies that weigh places by distance.
 
 pub mod approach;
 pub mod belief;
@@ -28,6 +30,7 @@ pub mod morph;
 pub mod paths;
 pub mod prior;
 pub mod projection;
+pub mod reach;
 pub mod semantic;
 
 pub use fmm::{distance_field, Fmm, FmmError, Order};
