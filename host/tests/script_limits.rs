@@ -33,6 +33,7 @@ fn state() -> DecisionState {
         map: Arc::new(MapSnapshot::owned(4, 4, 0.5, [0.0, 0.0], 1, vec![0.0; 16])),
         params: rhai::Map::new(),
         memory: Memory::default(),
+        hfov_deg: 79.0,
     }
 }
 

@@ -97,6 +97,7 @@ pub fn episode(root: &Path, a: &EpisodeArgs, plugin_dirs: &[PathBuf]) -> Result<
             }
             Decision::Stop => "stop".into(),
             Decision::LookAround => "look around".into(),
+            Decision::LookAt { x, y } => format!("look at ({x:.2}, {y:.2})"),
         };
         log.push_str(&format!("step {step:>3}: {what}\n"));
     }

@@ -234,8 +234,43 @@ enum StopSource {
 struct Current {
     goal: api::Goal,
     frontier: Option<api::Frontier>,
+    /// A `look_at` point: the agent turns, the planner is not asked.
+    look_at: Option<[f32; 2]>,
+    /// Turns taken toward `look_at`.
+    turns: u32,
     chosen_at: u32,
     kind: &'static str,
+}
+
+/// Which way to turn to face `target` from `pose`, or `None` if it is faced: its
+/// bearing is within `max(hfov / 4, turn / 2)` (see `script::goal_policy`, look_at),
+/// or it lies within `near` metres.
+fn face_turn(
+    pose: &api::Pose2,
+    target: [f32; 2],
+    hfov_deg: f32,
+    turn_deg: f32,
+    near: f32,
+) -> Option<api::Action> {
+    let (dx, dy) = (target[0] - pose.x, target[1] - pose.y);
+    if dx.hypot(dy) <= near {
+        return None;
+    }
+    let mut b = dy.atan2(dx) - pose.yaw;
+    while b > std::f32::consts::PI {
+        b -= std::f32::consts::TAU;
+    }
+    while b < -std::f32::consts::PI {
+        b += std::f32::consts::TAU;
+    }
+    let tol = (hfov_deg / 4.0).max(turn_deg / 2.0).to_radians() + 1e-4;
+    if b.abs() <= tol {
+        None
+    } else if b > 0.0 {
+        Some(api::Action::TurnLeft)
+    } else {
+        Some(api::Action::TurnRight)
+    }
 }
 
 fn drive(
@@ -321,6 +356,7 @@ fn drive(
                     map.channels as usize,
                     map.bounds,
                     map.semantic.as_slice(),
+                    map.obstacle.as_slice(),
                     |snap| {
                         let state = decision_state(
                             inp,
@@ -340,6 +376,18 @@ fn drive(
                 let next = match &d {
                     Decision::Stop => None,
                     Decision::LookAround => None,
+                    Decision::LookAt { x, y } => Some(Current {
+                        goal: api::Goal {
+                            cells: Vec::new().into(),
+                            stop_on_arrival: false,
+                            approach_radius: 0.0,
+                        },
+                        frontier: None,
+                        look_at: Some([*x, *y]),
+                        turns: 0,
+                        chosen_at: step,
+                        kind: "look_at",
+                    }),
                     Decision::GoTo {
                         cells,
                         stop,
@@ -352,6 +400,8 @@ fn drive(
                             approach_radius: radius.unwrap_or(inp.baseline.approach_radius),
                         },
                         frontier: None,
+                        look_at: None,
+                        turns: 0,
                         chosen_at: step,
                         kind: "go_to",
                     }),
@@ -374,6 +424,8 @@ fn drive(
                                 approach_radius: 0.0,
                             },
                             frontier: Some(f),
+                            look_at: None,
+                            turns: 0,
                             chosen_at: step,
                             kind: "explore",
                         })
@@ -399,7 +451,31 @@ fn drive(
                     Some(n) => current = Some(n),
                 }
             }
-            let cur = current.as_ref().expect("a goal was just set");
+            let cur = current.as_mut().expect("a goal was just set");
+            if let Some(target) = cur.look_at {
+                let turn = face_turn(
+                    &agent.pose,
+                    target,
+                    inp.ctx.renderer.camera().hfov_deg as f32,
+                    inp.agent.turn_deg as f32,
+                    map.resolution / 2.0,
+                );
+                // A full turn without facing it (cannot happen with a sane turn
+                // step and field of view) counts as faced.
+                let limit = (360.0 / inp.agent.turn_deg.max(1.0)).ceil() as u32;
+                match turn {
+                    Some(a) if cur.turns < limit => {
+                        cur.turns += 1;
+                        action = Some(a);
+                        break;
+                    }
+                    _ => {
+                        reason = Some("faced");
+                        continue;
+                    }
+                }
+            }
+            let cur = &*cur;
             let plan = ok(c.planner.plan(&map, &agent, &cur.goal), "planner plan")?;
             match plan.status {
                 api::PlanStatus::Planning => {
@@ -544,6 +620,7 @@ fn decision_state(
         map: snap,
         params: inp.baseline.goal_params.clone(),
         memory: memory.clone(),
+        hfov_deg: inp.ctx.renderer.camera().hfov_deg,
     }
 }
 
@@ -644,6 +721,44 @@ on = "nightstand_0"
         d.confusion.rate = 0.0;
         d.false_positives.per_frame = 0.0;
         d
+    }
+
+    #[test]
+    fn look_at_turns_the_shorter_way_until_the_point_is_in_view() {
+        let pose = |yaw_deg: f32| api::Pose2 {
+            x: 1.0,
+            y: 1.0,
+            yaw: yaw_deg.to_radians(),
+        };
+        let face = |yaw: f32, p: [f32; 2]| face_turn(&pose(yaw), p, 79.0, 30.0, 0.025);
+        // Straight ahead, or within a quarter of the field of view: faced.
+        assert_eq!(face(0.0, [3.0, 1.0]), None);
+        // 19.3° to the left.
+        assert_eq!(face(0.0, [3.0, 1.7]), None);
+        // Left of the view's central half (26.6°): turn left; right (−90°): turn
+        // right.
+        assert_eq!(face(0.0, [3.0, 2.0]), Some(api::Action::TurnLeft));
+        assert_eq!(face(0.0, [1.0, -2.0]), Some(api::Action::TurnRight));
+        // Across ±180°, the shorter way: facing 150°, a point at −170° is 40° to
+        // the left; facing −150°, a point at 170° is 40° to the right.
+        assert_eq!(face(150.0, [0.0, 0.824]), Some(api::Action::TurnLeft));
+        assert_eq!(face(-150.0, [0.0, 1.176]), Some(api::Action::TurnRight));
+        // Turning by 30° converges from anywhere in at most 6 turns.
+        for start in (-180..180).step_by(7) {
+            let mut yaw = start as f32;
+            let mut turns = 0;
+            while let Some(a) = face(yaw, [1.0, 3.0]) {
+                yaw += if a == api::Action::TurnLeft {
+                    30.0
+                } else {
+                    -30.0
+                };
+                turns += 1;
+                assert!(turns <= 6, "from {start}°");
+            }
+        }
+        // A point where the agent stands is faced.
+        assert_eq!(face(0.0, [1.01, 0.99]), None);
     }
 
     #[test]

@@ -15,17 +15,47 @@
 //! * `explore(frontier)` — drive to one of `state.frontiers`;
 //! * `stop()` — end the episode here;
 //! * `look_around()` — turn in place for this step and decide again on the next (for
-//!   when nothing is known yet, e.g. the start facing a wall).
+//!   when nothing is known yet, e.g. the start facing a wall);
+//! * `look_at(x, y)` — turn in place (toward the point, the shorter way) until the
+//!   point (episode frame, metres) lies within the central half of the camera's
+//!   horizontal field of view (bearing within `hfov / 4`, or within half a turn
+//!   step if that is wider), then decide again with `reason` "faced" — at once,
+//!   in the same step, if it already does. A point within half a cell of the agent
+//!   counts as faced.
 //!
 //! `state` offers: `goal` (class name), `goal_class`, `step`, `x`, `y`, `yaw`
-//! (episode frame), `reason` ("start", "periodic", "reached", "unreachable"),
-//! `current` (the kind of the current goal: "none", "go_to", "explore"),
+//! (episode frame), `reason` ("start", "periodic", "reached", "unreachable",
+//! "faced"), `current` (the kind of the current goal: "none", "go_to", "explore",
+//! "look_at"), `hfov` (the camera's horizontal field of view, degrees),
 //! `explored_fraction` (of all map cells: it depends on the map size), `explored_m2`
 //! (explored area, m²), `frontiers` (array of `#{index, x, y, size, distance}`, nearest
 //! first), `detections` (recent detections `#{class, confidence, pixels, step}`),
 //! `params` (the baseline's `goal_params` map), and the map queries
 //! `cells_of(class, threshold)`, `regions_of(class, threshold)`,
-//! `prob_at(class, x, y)`, `max_prob(class)`.
+//! `prob_at(class, x, y)`, `max_prob(class)`, and the geodesic ones below.
+//!
+//! A region (from `regions_of` or `belief_regions`) is `#{cells, size, max, mean,
+//! mass, x, y}`: its cells (`[i, j]`), their count, the greatest and the mean value,
+//! `mass` (the sum of the values over its cells: the expected number of target
+//! cells in it, for a belief channel) and the centroid (episode frame).
+//!
+//! Geodesic queries (a distance field from the agent's cell over the mapper's
+//! obstacle channel — obstacle ≥ 0.5 blocks, unknown cells are free, as for the
+//! planner —, covering the bounds plus [`REACH_MARGIN`] cells; marched once per
+//! decide call, at the first query that needs it, on blocks of several cells when
+//! the window exceeds [`REACH_MAX_BLOCKS`]; see `nav_common::reach`):
+//!
+//! * `belief_regions(class, threshold, radius[, min_size])` — the regions of
+//!   `regions_of` inside the bounds (outside them a channel holds only its
+//!   background) with at least `min_size` cells (default 1), each with `distance`:
+//!   the path length in metres from the agent to the nearest free cell within
+//!   `radius` metres of the region with a line of sight to it — where a
+//!   `go_to(region.cells, false, radius)` would arrive —, or, if none is
+//!   reachable, to any free cell within the radius (the planner's fallback), or
+//!   `()` if that is unreachable too. Nearest first, unreachable ones last. The
+//!   view is sought from the region's outline cells (a line of sight into a
+//!   region enters through them).
+//! * `distance_to(cells, radius)` — the same `distance` for any cells or regions.
 //!
 //! Memory across calls: `state.remember(key, value)` keeps a value for the rest of
 //! the episode and `state.recall(key)` returns it (or `()` if never set) — e.g. the
@@ -35,6 +65,8 @@
 use std::path::{Path, PathBuf};
 use std::sync::{Arc, Mutex};
 
+use nav_common::fmm::Fmm;
+use nav_common::reach::Reach;
 use rhai::{Array, Dynamic, Engine, Map, Scope, AST};
 
 use super::error::{function_spans, FnSpan, ScriptError};
@@ -54,6 +86,11 @@ pub enum Decision {
     },
     Stop,
     LookAround,
+    /// Turn in place until the point (episode frame, metres) is in view.
+    LookAt {
+        x: f32,
+        y: f32,
+    },
 }
 
 /// The semantic channels of the mapper's map, as the goal script reads them.
@@ -77,7 +114,19 @@ pub struct MapSnapshot {
     pub bounds: [u32; 4],
     source: Source,
     cache: Mutex<Vec<Option<CachedChannel>>>,
+    /// The geodesic field from the agent's cell, marched at the first query that
+    /// needs it (see [`MapSnapshot::reach`]).
+    reach: Mutex<Option<([u32; 2], Arc<Reach>)>>,
 }
+
+/// Most blocks the `belief_regions` distance field marches: a larger window is
+/// marched on blocks of 2×2 (3×3, …) cells (`nav_common::reach`, coarsening), which
+/// keeps a decision on a house-sized map within a few milliseconds.
+pub const REACH_MAX_BLOCKS: usize = 50_000;
+
+/// Cells of unknown space around the bounds that the distance field covers (a path
+/// may round a wall through space nothing has been written to).
+pub const REACH_MARGIN: usize = 24;
 
 /// A channel read once per decision: its sparse cells and its background value.
 type CachedChannel = (SparseChannel, Option<f32>);
@@ -88,9 +137,11 @@ pub type SparseChannel = Arc<Vec<(u32, f32)>>;
 
 #[derive(Debug)]
 enum Source {
-    /// Borrowed for the duration of `scoped` (None afterwards).
-    Lent(Mutex<Option<Lent>>),
-    Owned(Vec<f32>),
+    /// Borrowed for the duration of `scoped` (None afterwards): the semantic
+    /// channels and the obstacle channel.
+    Lent(Mutex<Option<(Lent, Lent)>>),
+    /// The semantic channels and the obstacle channel (empty: no obstacles).
+    Owned(Vec<f32>, Vec<f32>),
 }
 
 /// A `&[f32]` whose lifetime `MapSnapshot::scoped` guarantees by clearing it before
@@ -109,7 +160,7 @@ unsafe impl Sync for Lent {}
 
 impl MapSnapshot {
     /// Runs `f` with a snapshot that reads `semantic` (`channels × height × width`)
-    /// on demand while `f` runs.
+    /// and `obstacle` (`height × width`) on demand while `f` runs.
     #[allow(clippy::too_many_arguments)] // the map's fields
     pub fn scoped<R>(
         width: u32,
@@ -119,6 +170,7 @@ impl MapSnapshot {
         channels: usize,
         bounds: [u32; 4],
         semantic: &[f32],
+        obstacle: &[f32],
         f: impl FnOnce(Arc<MapSnapshot>) -> R,
     ) -> R {
         let snap = Arc::new(MapSnapshot {
@@ -128,11 +180,18 @@ impl MapSnapshot {
             origin,
             channels,
             bounds,
-            source: Source::Lent(Mutex::new(Some(Lent {
-                ptr: semantic.as_ptr(),
-                len: semantic.len(),
-            }))),
+            source: Source::Lent(Mutex::new(Some((
+                Lent {
+                    ptr: semantic.as_ptr(),
+                    len: semantic.len(),
+                },
+                Lent {
+                    ptr: obstacle.as_ptr(),
+                    len: obstacle.len(),
+                },
+            )))),
             cache: Mutex::new(vec![None; channels]),
+            reach: Mutex::new(None),
         });
         // Ends the loan however `f` ends, panics included.
         struct EndLoan<'a>(&'a MapSnapshot);
@@ -147,7 +206,8 @@ impl MapSnapshot {
         f(snap.clone())
     }
 
-    /// A snapshot that owns its data (tests, tools).
+    /// A snapshot that owns its data (tests, tools), with no obstacles (see
+    /// [`MapSnapshot::with_obstacle`]).
     pub fn owned(
         width: u32,
         height: u32,
@@ -163,22 +223,122 @@ impl MapSnapshot {
             origin,
             channels,
             bounds: [0, 0, width, height],
-            source: Source::Owned(semantic),
+            source: Source::Owned(semantic, Vec::new()),
             cache: Mutex::new(vec![None; channels]),
+            reach: Mutex::new(None),
         }
     }
 
+    /// An owned snapshot with an obstacle channel (`height × width`, ≥ 0.5 is an
+    /// obstacle).
+    pub fn with_obstacle(mut self, obstacle: Vec<f32>) -> Self {
+        if let Source::Owned(_, o) = &mut self.source {
+            *o = obstacle;
+        }
+        self
+    }
+
+    /// An owned snapshot whose written window is `bounds` (`[i0, j0, i1, j1)`).
+    pub fn with_bounds(mut self, bounds: [u32; 4]) -> Self {
+        self.bounds = bounds;
+        self
+    }
+
     fn with_data<R>(&self, f: impl FnOnce(&[f32]) -> R) -> Result<R, String> {
+        self.with_both(|sem, _| f(sem))
+    }
+
+    /// Runs `f` on the semantic channels and the obstacle channel.
+    fn with_both<R>(&self, f: impl FnOnce(&[f32], &[f32]) -> R) -> Result<R, String> {
         match &self.source {
-            Source::Owned(v) => Ok(f(v)),
+            Source::Owned(v, o) => Ok(f(v, o)),
             Source::Lent(m) => {
                 let guard = m.lock().unwrap_or_else(|e| e.into_inner());
-                let lent = guard.ok_or("the map can only be read while decide() runs")?;
+                let (sem, obs) = guard.ok_or("the map can only be read while decide() runs")?;
                 // SAFETY: see `Lent`: the loan is live while it is Some under the lock.
-                let data = unsafe { std::slice::from_raw_parts(lent.ptr, lent.len) };
-                Ok(f(data))
+                let (sem, obs) = unsafe {
+                    (
+                        std::slice::from_raw_parts(sem.ptr, sem.len),
+                        std::slice::from_raw_parts(obs.ptr, obs.len),
+                    )
+                };
+                Ok(f(sem, obs))
             }
         }
+    }
+
+    /// The geodesic distance field from `start` (a map cell) over the bounds plus
+    /// [`REACH_MARGIN`] cells: obstacle ≥ 0.5 blocks, unknown cells are free (as for
+    /// the planner). Marched once per snapshot and start, at the first call.
+    pub fn reach(&self, start: [u32; 2]) -> Result<Arc<Reach>, String> {
+        let mut cached = self.reach.lock().unwrap_or_else(|e| e.into_inner());
+        if let Some((s, r)) = cached.as_ref() {
+            if *s == start {
+                return Ok(r.clone());
+            }
+        }
+        let (w, h) = (self.width as usize, self.height as usize);
+        let (cols, rows) = self.ranges();
+        // Nothing written yet: the start cell alone (`Reach::solve` grows the
+        // window to hold the start anyway).
+        let window = if cols.is_empty() {
+            [
+                start[0] as usize,
+                start[1] as usize,
+                start[0] as usize,
+                start[1] as usize,
+            ]
+        } else {
+            [
+                (cols.start as usize).saturating_sub(REACH_MARGIN),
+                (rows.start as usize).saturating_sub(REACH_MARGIN),
+                (cols.end as usize + REACH_MARGIN).min(w),
+                (rows.end as usize + REACH_MARGIN).min(h),
+            ]
+        };
+        let cells = (window[2].max(start[0] as usize + 1) - window[0].min(start[0] as usize))
+            * (window[3].max(start[1] as usize + 1) - window[1].min(start[1] as usize));
+        let mut factor = 1;
+        while cells.div_ceil(factor * factor) > REACH_MAX_BLOCKS {
+            factor += 1;
+        }
+        let reach = self.with_both(|_, obs| {
+            Reach::solve(
+                &mut Fmm::new(),
+                w,
+                h,
+                self.resolution,
+                window,
+                factor,
+                start,
+                |i, j| obstacle_at(obs, w, i, j),
+            )
+        })?;
+        let reach = Arc::new(reach.map_err(|e| e.to_string())?);
+        *cached = Some((start, reach.clone()));
+        Ok(reach)
+    }
+
+    /// [`Reach::approach_distance`] of `goals` within `radius` cells, on this map's
+    /// obstacles.
+    fn approach_distance(
+        &self,
+        reach: &Reach,
+        goals: &[[u32; 2]],
+        radius: f32,
+    ) -> Result<Option<f32>, String> {
+        let w = self.width as usize;
+        self.with_both(|_, obs| {
+            reach.approach_distance(goals, radius, |i, j| obstacle_at(obs, w, i, j))
+        })
+    }
+
+    /// The map cell of a point of the episode frame, if it is on the map.
+    pub fn cell_of(&self, x: f64, y: f64) -> Option<[u32; 2]> {
+        let i = ((x as f32 - self.origin[0]) / self.resolution).floor();
+        let j = ((y as f32 - self.origin[1]) / self.resolution).floor();
+        (i >= 0.0 && j >= 0.0 && i < self.width as f32 && j < self.height as f32)
+            .then_some([i as u32, j as u32])
     }
 
     /// The bounds clipped to the map: column and row ranges.
@@ -281,6 +441,71 @@ impl MapSnapshot {
     }
 }
 
+/// Whether cell `(i, j)` of a `w`-wide obstacle channel is an obstacle (≥ 0.5); an
+/// empty or short channel has none.
+fn obstacle_at(obs: &[f32], w: usize, i: u32, j: u32) -> bool {
+    obs.get(j as usize * w + i as usize)
+        .is_some_and(|&v| v >= 0.5)
+}
+
+/// One 8-connected region of a channel's cells at or above a threshold.
+struct Region {
+    /// Row-major cell indices, ascending.
+    members: Vec<u32>,
+    max: f32,
+    mean: f32,
+    /// Sum of the values.
+    mass: f64,
+    /// Centroid, episode frame.
+    x: f64,
+    y: f64,
+}
+
+impl Region {
+    fn to_map(&self, width: u32) -> Map {
+        let mut r = Map::new();
+        r.insert(
+            "cells".into(),
+            Dynamic::from_array(
+                self.members
+                    .iter()
+                    .map(|&k| cell_value([k % width, k / width]))
+                    .collect(),
+            ),
+        );
+        r.insert("size".into(), Dynamic::from_int(self.members.len() as i64));
+        r.insert("max".into(), Dynamic::from_float(self.max as f64));
+        r.insert("mean".into(), Dynamic::from_float(self.mean as f64));
+        r.insert("mass".into(), Dynamic::from_float(self.mass));
+        r.insert("x".into(), Dynamic::from_float(self.x));
+        r.insert("y".into(), Dynamic::from_float(self.y));
+        r
+    }
+
+    /// The members with a 4-neighbour outside the region (or on the map's edge):
+    /// where a view of the region starts.
+    fn boundary(&self, width: u32, height: u32) -> Vec<[u32; 2]> {
+        let inside = |i: i64, j: i64| {
+            i >= 0
+                && j >= 0
+                && i < width as i64
+                && j < height as i64
+                && self
+                    .members
+                    .binary_search(&((j * width as i64 + i) as u32))
+                    .is_ok()
+        };
+        self.members
+            .iter()
+            .map(|&k| ((k % width) as i64, (k / width) as i64))
+            .filter(|&(i, j)| {
+                !(inside(i - 1, j) && inside(i + 1, j) && inside(i, j - 1) && inside(i, j + 1))
+            })
+            .map(|(i, j)| [i as u32, j as u32])
+            .collect()
+    }
+}
+
 /// The data behind `state` (shared, so cloning the rhai value is cheap).
 #[derive(Debug, Clone)]
 pub struct DecisionState {
@@ -304,6 +529,8 @@ pub struct DecisionState {
     pub params: Map,
     /// The episode's script memory ([`Memory::default`] for a fresh episode).
     pub memory: Memory,
+    /// The camera's horizontal field of view, degrees.
+    pub hfov_deg: f64,
 }
 
 /// Most keys a policy's memory holds.
@@ -375,71 +602,89 @@ impl State {
     ) -> Result<Array, Box<rhai::EvalAltResult>> {
         let c = self.class(class)?;
         let m = &self.0.map;
-        let (w, h) = (m.width as i64, m.height as i64);
-        let cells: Vec<(u32, f32)> = m.cells_at_least(c, threshold)?;
-        let set: std::collections::HashMap<u32, f32> = cells.iter().copied().collect();
-        let mut seen = std::collections::HashSet::new();
-        let mut regions: Vec<(f32, Map)> = Vec::new();
-        for &(start, _) in &cells {
-            if !seen.insert(start) {
-                continue;
-            }
-            let mut stack = vec![start];
-            let mut members = Vec::new();
-            while let Some(k) = stack.pop() {
-                members.push(k);
-                let (i, j) = ((k as i64) % w, (k as i64) / w);
-                for dj in -1..=1 {
-                    for di in -1..=1 {
-                        let (ni, nj) = (i + di, j + dj);
-                        if ni < 0 || nj < 0 || ni >= w || nj >= h {
-                            continue;
-                        }
-                        let nk = (nj * w + ni) as u32;
-                        if set.contains_key(&nk) && seen.insert(nk) {
-                            stack.push(nk);
-                        }
-                    }
-                }
-            }
-            members.sort_unstable();
-            let vals: Vec<f32> = members.iter().map(|k| set[k]).collect();
-            let max = vals.iter().copied().fold(0.0f32, f32::max);
-            let mean = vals.iter().sum::<f32>() / vals.len() as f32;
-            let (mut sx, mut sy) = (0.0f64, 0.0f64);
-            for &k in &members {
-                sx += (k % m.width) as f64;
-                sy += (k / m.width) as f64;
-            }
-            let n = members.len() as f64;
-            let mut r = Map::new();
-            r.insert(
-                "cells".into(),
-                Dynamic::from_array(
-                    members
-                        .iter()
-                        .map(|&k| cell_value([k % m.width, k / m.width]))
-                        .collect(),
-                ),
-            );
-            r.insert("size".into(), Dynamic::from_int(members.len() as i64));
-            r.insert("max".into(), Dynamic::from_float(max as f64));
-            r.insert("mean".into(), Dynamic::from_float(mean as f64));
-            r.insert(
-                "x".into(),
-                Dynamic::from_float(m.origin[0] as f64 + (sx / n + 0.5) * m.resolution as f64),
-            );
-            r.insert(
-                "y".into(),
-                Dynamic::from_float(m.origin[1] as f64 + (sy / n + 0.5) * m.resolution as f64),
-            );
-            regions.push((max, r));
-        }
-        regions.sort_by(|a, b| b.0.total_cmp(&a.0));
+        let cells = m.cells_at_least(c, threshold)?;
+        let mut regions = regions(m, &cells);
+        regions.sort_by(|a, b| b.max.total_cmp(&a.max));
         Ok(regions
-            .into_iter()
-            .map(|(_, r)| Dynamic::from_map(r))
+            .iter()
+            .map(|r| Dynamic::from_map(r.to_map(m.width)))
             .collect())
+    }
+
+    /// The regions of `regions_of` inside the bounds with at least `min_size`
+    /// cells, each with `distance`: the geodesic path length (metres) from the
+    /// agent to the nearest free cell within `radius` metres of the region with a
+    /// line of sight to it (or, failing that, any free cell within the radius), or
+    /// `()` if none is reachable. Nearest first, unreachable ones last.
+    fn belief_regions(
+        &mut self,
+        class: &str,
+        threshold: f64,
+        radius: f64,
+        min_size: i64,
+    ) -> Result<Array, Box<rhai::EvalAltResult>> {
+        let c = self.class(class)?;
+        if !(radius.is_finite() && radius >= 0.0) {
+            return Err(
+                format!("belief_regions: the radius must be metres >= 0, got {radius}").into(),
+            );
+        }
+        let m = &self.0.map;
+        let cells: Vec<(u32, f32)> = m
+            .channel(c)?
+            .iter()
+            .copied()
+            .filter(|e| e.1 as f64 >= threshold)
+            .collect();
+        let regions: Vec<Region> = regions(m, &cells)
+            .into_iter()
+            .filter(|r| r.members.len() as i64 >= min_size)
+            .collect();
+        let mut out: Vec<(f32, Map)> = Vec::with_capacity(regions.len());
+        if !regions.is_empty() {
+            let start = m
+                .cell_of(self.0.pose[0], self.0.pose[1])
+                .ok_or("belief_regions: the agent is off the map")?;
+            let reach = m.reach(start)?;
+            let r_cells = radius as f32 / m.resolution;
+            for r in &regions {
+                let goals = r.boundary(m.width, m.height);
+                let d = m.approach_distance(&reach, &goals, r_cells)?;
+                let mut map = r.to_map(m.width);
+                map.insert(
+                    "distance".into(),
+                    d.map_or(Dynamic::UNIT, |d| Dynamic::from_float(d as f64)),
+                );
+                out.push((d.unwrap_or(f32::INFINITY), map));
+            }
+        }
+        out.sort_by(|a, b| a.0.total_cmp(&b.0));
+        Ok(out.into_iter().map(|(_, r)| Dynamic::from_map(r)).collect())
+    }
+
+    /// The geodesic path length (metres) from the agent to within `radius` metres
+    /// of `cells` (the meaning of `belief_regions`' `distance`), or `()`.
+    fn distance_to(
+        &mut self,
+        cells: Array,
+        radius: f64,
+    ) -> Result<Dynamic, Box<rhai::EvalAltResult>> {
+        let goals = match go_to(cells, false)? {
+            Decision::GoTo { cells, .. } => cells,
+            _ => unreachable!("go_to returns GoTo"),
+        };
+        if !(radius.is_finite() && radius >= 0.0) {
+            return Err(
+                format!("distance_to: the radius must be metres >= 0, got {radius}").into(),
+            );
+        }
+        let m = &self.0.map;
+        let start = m
+            .cell_of(self.0.pose[0], self.0.pose[1])
+            .ok_or("distance_to: the agent is off the map")?;
+        let reach = m.reach(start)?;
+        let d = m.approach_distance(&reach, &goals, radius as f32 / m.resolution)?;
+        Ok(d.map_or(Dynamic::UNIT, |d| Dynamic::from_float(d as f64)))
     }
 
     fn prob_at(&mut self, class: &str, x: f64, y: f64) -> Result<f64, Box<rhai::EvalAltResult>> {
@@ -462,6 +707,57 @@ impl State {
             .map(|e| e.1)
             .fold(bg.max(0.0), f32::max) as f64)
     }
+}
+
+/// 8-connected regions of `cells` (ascending index, with their values).
+fn regions(m: &MapSnapshot, cells: &[(u32, f32)]) -> Vec<Region> {
+    let (w, h) = (m.width as i64, m.height as i64);
+    let set: std::collections::HashMap<u32, f32> = cells.iter().copied().collect();
+    let mut seen = std::collections::HashSet::new();
+    let mut regions = Vec::new();
+    for &(start, _) in cells {
+        if !seen.insert(start) {
+            continue;
+        }
+        let mut stack = vec![start];
+        let mut members = Vec::new();
+        while let Some(k) = stack.pop() {
+            members.push(k);
+            let (i, j) = ((k as i64) % w, (k as i64) / w);
+            for dj in -1..=1 {
+                for di in -1..=1 {
+                    let (ni, nj) = (i + di, j + dj);
+                    if ni < 0 || nj < 0 || ni >= w || nj >= h {
+                        continue;
+                    }
+                    let nk = (nj * w + ni) as u32;
+                    if set.contains_key(&nk) && seen.insert(nk) {
+                        stack.push(nk);
+                    }
+                }
+            }
+        }
+        members.sort_unstable();
+        let vals: Vec<f32> = members.iter().map(|k| set[k]).collect();
+        let max = vals.iter().copied().fold(0.0f32, f32::max);
+        let mass: f64 = vals.iter().map(|&v| v as f64).sum();
+        let mean = (mass / vals.len() as f64) as f32;
+        let (mut sx, mut sy) = (0.0f64, 0.0f64);
+        for &k in &members {
+            sx += (k % m.width) as f64;
+            sy += (k / m.width) as f64;
+        }
+        let n = members.len() as f64;
+        regions.push(Region {
+            members,
+            max,
+            mean,
+            mass,
+            x: m.origin[0] as f64 + (sx / n + 0.5) * m.resolution as f64,
+            y: m.origin[1] as f64 + (sy / n + 0.5) * m.resolution as f64,
+        });
+    }
+    regions
 }
 
 fn cell_value(c: [u32; 2]) -> Dynamic {
@@ -592,6 +888,16 @@ fn go_to(cells: Array, stop: bool) -> Result<Decision, Box<rhai::EvalAltResult>>
     })
 }
 
+fn look_at(x: f64, y: f64) -> Result<Decision, Box<rhai::EvalAltResult>> {
+    if !(x.is_finite() && y.is_finite()) {
+        return Err(format!("look_at: the point must be finite, got ({x}, {y})").into());
+    }
+    Ok(Decision::LookAt {
+        x: x as f32,
+        y: y as f32,
+    })
+}
+
 fn explore(f: Map) -> Result<Decision, Box<rhai::EvalAltResult>> {
     let idx = f
         .get("index")
@@ -623,8 +929,17 @@ pub fn register(engine: &mut Engine) {
         .register_get("frontiers", |s: &mut State| frontier_maps(&s.0))
         .register_get("detections", |s: &mut State| detection_maps(&s.0))
         .register_get("params", |s: &mut State| s.0.params.clone())
+        .register_get("hfov", |s: &mut State| s.0.hfov_deg)
         .register_fn("cells_of", State::cells_of)
         .register_fn("regions_of", State::regions_of)
+        .register_fn("belief_regions", State::belief_regions)
+        .register_fn(
+            "belief_regions",
+            |s: &mut State, class: &str, threshold: f64, radius: f64| {
+                s.belief_regions(class, threshold, radius, 1)
+            },
+        )
+        .register_fn("distance_to", State::distance_to)
         .register_fn("prob_at", State::prob_at)
         .register_fn("max_prob", State::max_prob)
         .register_fn("remember", |s: &mut State, k: &str, v: Dynamic| {
@@ -639,7 +954,11 @@ pub fn register(engine: &mut Engine) {
         })
         .register_fn("explore", explore)
         .register_fn("stop", || Decision::Stop)
-        .register_fn("look_around", || Decision::LookAround);
+        .register_fn("look_around", || Decision::LookAround)
+        .register_fn("look_at", look_at)
+        .register_fn("look_at", |x: i64, y: f64| look_at(x as f64, y))
+        .register_fn("look_at", |x: f64, y: i64| look_at(x, y as f64))
+        .register_fn("look_at", |x: i64, y: i64| look_at(x as f64, y as f64));
 }
 
 /// A compiled goal policy.
@@ -746,7 +1065,7 @@ impl GoalPolicy {
             ScriptError::at(
                 &self.path,
                 at,
-                format!("decide returned a {type_name}; it must return go_to(cells, stop), explore(frontier), look_around() or stop()"),
+                format!("decide returned a {type_name}; it must return go_to(cells, stop), explore(frontier), look_at(x, y), look_around() or stop()"),
             )
         })
     }
@@ -778,6 +1097,7 @@ mod tests {
             map: Arc::new(MapSnapshot::owned(10, 10, 0.5, [-2.5, -2.5], 2, sem)),
             params: Map::new(),
             memory: Memory::default(),
+            hfov_deg: 79.0,
         }
     }
 
@@ -903,10 +1223,11 @@ mod tests {
     #[test]
     fn a_lent_map_is_readable_only_while_lent() {
         let sem = vec![0.0, 0.7, 0.0, 0.0];
-        let kept = MapSnapshot::scoped(2, 2, 1.0, [0.0, 0.0], 1, [0, 0, 2, 2], &sem, |m| {
+        let kept = MapSnapshot::scoped(2, 2, 1.0, [0.0, 0.0], 1, [0, 0, 2, 2], &sem, &[], |m| {
             assert_eq!(m.channel(0).unwrap().as_slice(), &[(1, 0.7)]);
             assert_eq!(m.value(0, 1).unwrap(), 0.7);
-            let fresh = MapSnapshot::scoped(2, 2, 1.0, [0.0, 0.0], 1, [0, 0, 2, 2], &sem, |m| m);
+            let fresh =
+                MapSnapshot::scoped(2, 2, 1.0, [0.0, 0.0], 1, [0, 0, 2, 2], &sem, &[], |m| m);
             assert!(fresh.channel(0).is_err());
             m
         });

@@ -4,7 +4,8 @@
 //!   files, `eval` off, bounded operations, call depth and data sizes.
 //! * [`goal_policy`] — `scripts/goal_policies/*.rhai`: `decide(state)` every k steps
 //!   returns `go_to(cells, stop[, radius])` (approach the cells within view),
-//!   `explore(frontier)`, `look_around()` or `stop()`.
+//!   `explore(frontier)`, `look_at(x, y)`, `look_around()` or `stop()`; `state`
+//!   offers the map queries, geodesic ones included (`belief_regions`).
 //! * [`error`] — [`ScriptError`]: script, line and column of any failure.
 
 pub mod error;
