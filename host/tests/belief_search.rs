@@ -439,10 +439,13 @@ let nslam = #{ mapper: "semantic_mapper", exploration: "frontier", planner: "fmm
 }
 "#;
 
-/// Real episodes: with the semantic_mapper, belief_search drives exactly like
-/// detected_or_frontier; with the commonsense_mapper it runs without error.
-#[test]
-fn real_episodes_agree_with_fbe_on_a_detector_only_map() {
+/// Runs `experiment` (text) beside copies of the shipped policies plus `extra`
+/// (name, text) for `max_steps` steps, 1 episode per group.
+fn run_real(
+    experiment: &str,
+    extra: &[(&str, &str)],
+    max_steps: u32,
+) -> Vec<navlab::eval::EpisodeRecord> {
     use navlab::runtime::run::{prepare, RunOptions};
     use navlab::sim::agent::AgentConfig;
     use navlab::sim::camera::CameraConfig;
@@ -454,20 +457,25 @@ fn real_episodes_agree_with_fbe_on_a_detector_only_map() {
         plugin_dirs: vec![],
         camera: CameraConfig::default(),
         agent: AgentConfig {
-            max_steps: 150,
+            max_steps,
             ..AgentConfig::default()
         },
     };
-    // The experiment beside copies of the two policies, as in scripts/.
-    let dir = std::env::temp_dir().join(format!("navlab_belief_search_{}", std::process::id()));
+    // The experiment beside copies of the policies, as in scripts/.
+    static RUNS: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);
+    let n = RUNS.fetch_add(1, std::sync::atomic::Ordering::SeqCst);
+    let dir = std::env::temp_dir().join(format!("navlab_belief_search_{}_{n}", std::process::id()));
     std::fs::create_dir_all(dir.join("experiments")).unwrap();
     std::fs::create_dir_all(dir.join("goal_policies")).unwrap();
     for p in ["belief_search.rhai", "detected_or_frontier.rhai"] {
         std::fs::copy(script(p), dir.join("goal_policies").join(p)).unwrap();
     }
-    let experiment = dir.join("experiments/belief_small.rhai");
-    std::fs::write(&experiment, EXPERIMENT).unwrap();
-    let prep = prepare(&root.join("scenes"), &experiment, opts).unwrap();
+    for (name, text) in extra {
+        std::fs::write(dir.join("goal_policies").join(name), text).unwrap();
+    }
+    let path = dir.join("experiments/x.rhai");
+    std::fs::write(&path, experiment).unwrap();
+    let prep = prepare(&root.join("scenes"), &path, opts).unwrap();
     let mut out = Vec::new();
     prep.run_all(&Default::default(), |r| {
         out.push(r.clone());
@@ -475,6 +483,37 @@ fn real_episodes_agree_with_fbe_on_a_detector_only_map() {
     })
     .unwrap();
     std::fs::remove_dir_all(&dir).ok();
+    out
+}
+
+/// look_at in a real episode: a point straight behind the agent takes six turns
+/// of 30° (then it is within a quarter of the 79° view), and the policy hears
+/// "faced" at the seventh step.
+#[test]
+fn look_at_turns_a_real_agent_until_the_point_is_in_view() {
+    let policy = "fn decide(s) {
+        if s.reason == \"faced\" { return stop(); }
+        let d = 3.0;
+        look_at(s.x - d * s.yaw.cos(), s.y - d * s.yaw.sin())
+    }";
+    let exp = r#"#{ episodes: "train", seed: 1, baselines: [#{ name: "turn",
+        mapper: "semantic_mapper", exploration: "frontier", planner: "fmm_planner",
+        goal_policy: "turn_around" }] }"#;
+    let out = run_real(exp, &[("turn_around.rhai", policy)], 40);
+    assert_eq!(out.len(), 2);
+    for r in &out {
+        assert!(r.error.is_none(), "{r:?}");
+        assert_eq!(r.outcome, navlab::eval::Outcome::GaveUp, "{r:?}");
+        assert_eq!(r.path_length, 0.0, "{r:?}");
+        assert_eq!(r.steps, 7, "six turns, then the stop: {r:?}");
+    }
+}
+
+/// Real episodes: with the semantic_mapper, belief_search drives exactly like
+/// detected_or_frontier; with the commonsense_mapper it runs without error.
+#[test]
+fn real_episodes_agree_with_fbe_on_a_detector_only_map() {
+    let out = run_real(EXPERIMENT, &[], 150);
     assert_eq!(out.len(), 3 * 2, "3 baselines × (1 big + 1 small)");
     assert!(out.iter().all(|r| r.error.is_none()), "{out:?}");
     let of = |b: &str| {

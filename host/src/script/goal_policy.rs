@@ -1117,6 +1117,24 @@ mod tests {
                 radius: None
             }
         );
+        // A region's mass is the sum of its values.
+        let d = run(
+            "fn decide(s) { let r = s.regions_of(s.goal, 0.3); look_at(r[0].mass, r[1].mass) }",
+        )
+        .unwrap();
+        let Decision::LookAt { x, y } = d else {
+            panic!("{d:?}")
+        };
+        assert!((x - 1.7).abs() < 1e-6 && (y - 0.4).abs() < 1e-6, "{x} {y}");
+        assert_eq!(
+            run("fn decide(s) { look_at(1, 2.5) }").unwrap(),
+            Decision::LookAt { x: 1.0, y: 2.5 }
+        );
+        let e = run("fn decide(s) { look_at(1.0 / 0.0, 0.0) }").unwrap_err();
+        assert!(
+            e.message.contains("look_at: the point must be finite"),
+            "{e}"
+        );
         let d = run("fn decide(s) { explore(s.frontiers[1]) }").unwrap();
         assert_eq!(d, Decision::Explore { frontier: 1 });
         let d = run("fn decide(s) { if s.prob_at(\"mug\", 0.3, 0.3) > 0.85 { stop() } else { go_to([[0, 0]], false) } }").unwrap();
