@@ -712,36 +712,43 @@ impl State {
 /// 8-connected regions of `cells` (ascending index, with their values).
 fn regions(m: &MapSnapshot, cells: &[(u32, f32)]) -> Vec<Region> {
     let (w, h) = (m.width as i64, m.height as i64);
-    let set: std::collections::HashMap<u32, f32> = cells.iter().copied().collect();
-    let mut seen = std::collections::HashSet::new();
+    // Membership by binary search in the sorted cells; `seen` by position.
+    let find = |k: u32| cells.binary_search_by_key(&k, |e| e.0).ok();
+    let mut seen = vec![false; cells.len()];
     let mut regions = Vec::new();
-    for &(start, _) in cells {
-        if !seen.insert(start) {
+    for s0 in 0..cells.len() {
+        if seen[s0] {
             continue;
         }
-        let mut stack = vec![start];
+        seen[s0] = true;
+        let mut stack = vec![s0];
         let mut members = Vec::new();
-        while let Some(k) = stack.pop() {
+        let mut vals = Vec::new();
+        while let Some(p) = stack.pop() {
+            let k = cells[p].0;
             members.push(k);
+            vals.push(cells[p].1);
             let (i, j) = ((k as i64) % w, (k as i64) / w);
             for dj in -1..=1 {
                 for di in -1..=1 {
                     let (ni, nj) = (i + di, j + dj);
-                    if ni < 0 || nj < 0 || ni >= w || nj >= h {
+                    if ni < 0 || nj < 0 || ni >= w || nj >= h || (di == 0 && dj == 0) {
                         continue;
                     }
-                    let nk = (nj * w + ni) as u32;
-                    if set.contains_key(&nk) && seen.insert(nk) {
-                        stack.push(nk);
+                    if let Some(q) = find((nj * w + ni) as u32) {
+                        if !seen[q] {
+                            seen[q] = true;
+                            stack.push(q);
+                        }
                     }
                 }
             }
         }
         members.sort_unstable();
-        let vals: Vec<f32> = members.iter().map(|k| set[k]).collect();
         let max = vals.iter().copied().fold(0.0f32, f32::max);
         let mass: f64 = vals.iter().map(|&v| v as f64).sum();
-        let mean = (mass / vals.len() as f64) as f32;
+        // In f32, as regions_of always had it.
+        let mean = vals.iter().sum::<f32>() / vals.len() as f32;
         let (mut sx, mut sy) = (0.0f64, 0.0f64);
         for &k in &members {
             sx += (k % m.width) as f64;
