@@ -16,7 +16,10 @@ pub struct TrainingInfo {
     pub beta: f64,
     pub sampling: String,
     pub samples: usize,
-    pub epochs: usize,
+    /// Priority-sampling rounds trained.
+    pub rounds: usize,
+    /// Passes over the cached pool: rounds × draws per round / pool size.
+    pub epochs: f64,
     pub houses: Vec<String>,
     pub held_out_house: String,
     pub wall_time_s: f64,
@@ -184,7 +187,8 @@ impl Card {
         writeln!(s, "beta = {}", float(t.beta)).unwrap();
         writeln!(s, "sampling = {}", q(&t.sampling)).unwrap();
         writeln!(s, "samples = {}", t.samples).unwrap();
-        writeln!(s, "epochs = {}", t.epochs).unwrap();
+        writeln!(s, "rounds = {}", t.rounds).unwrap();
+        writeln!(s, "epochs = {}", float((t.epochs * 100.0).round() / 100.0)).unwrap();
         writeln!(s, "houses = {}", list(&t.houses)).unwrap();
         writeln!(s, "held_out_house = {}", q(&t.held_out_house)).unwrap();
         writeln!(
@@ -258,7 +262,8 @@ mod tests {
                 beta: 1.0,
                 sampling: "priority".into(),
                 samples: 100,
-                epochs: 2,
+                rounds: 2,
+                epochs: 0.5,
                 houses: vec!["train_00".into()],
                 held_out_house: "train_07".into(),
                 wall_time_s: 12.34,

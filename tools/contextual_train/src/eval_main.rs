@@ -83,7 +83,10 @@ fn main() -> Result<()> {
             Some((n, c)) => (n.to_string(), PathBuf::from(c)),
             None => {
                 let p = PathBuf::from(m);
-                let stem = p.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
+                let stem = p
+                    .file_stem()
+                    .map(|s| s.to_string_lossy().into_owned())
+                    .unwrap_or_default();
                 (stem, p)
             }
         };
@@ -105,7 +108,13 @@ fn main() -> Result<()> {
     std::fs::create_dir_all(&args.out)
         .with_context(|| format!("creating {}", args.out.display()))?;
     let command: Vec<String> = std::env::args().collect();
-    let md = prior_eval::markdown(&rows, &classes, &samples, &args.held_out, &command[1..].join(" "));
+    let md = prior_eval::markdown(
+        &rows,
+        &classes,
+        &samples,
+        &args.held_out,
+        &command[1..].join(" "),
+    );
     let md_path = args.out.join("prior_eval.md");
     std::fs::write(&md_path, &md).with_context(|| format!("writing {}", md_path.display()))?;
     print!("{md}");
@@ -118,12 +127,23 @@ fn main() -> Result<()> {
                 (
                     r.name.as_str(),
                     COLOURS[k % COLOURS.len()],
-                    r.bins[g].iter().filter(|b| b.0 > 0).map(|b| (b.1, b.2)).collect(),
+                    r.bins[g]
+                        .iter()
+                        .filter(|b| b.0 > 0)
+                        .map(|b| (b.1, b.2))
+                        .collect(),
                 )
             })
             .collect();
         let p = args.out.join(format!("calibration_{group}.png"));
-        plot::calibration(&p, &format!("calibration, {group} goal classes (held-out {})", args.held_out), &series)?;
+        plot::calibration(
+            &p,
+            &format!(
+                "calibration, {group} goal classes (held-out {})",
+                args.held_out
+            ),
+            &series,
+        )?;
         println!("wrote {}", p.display());
     }
     Ok(())

@@ -297,7 +297,8 @@ impl Batch {
                 m
             })
             .collect();
-        let cat = |k: usize| -> Vec<f32> { per.iter().flat_map(|m| m[k].iter().copied()).collect() };
+        let cat =
+            |k: usize| -> Vec<f32> { per.iter().flat_map(|m| m[k].iter().copied()).collect() };
         let (rc, dc, cc, sc) = (cat(0), cat(1), cat(2), cat(3));
         let rows = |v: Vec<f32>, n: usize| -> Result<Tensor> {
             let k = v.len() / (b * n);

@@ -1,4 +1,4 @@
-//! The loss curve PNG: training and held-out loss per epoch, with axes, ticks and
+//! The loss curve PNG: training and held-out loss per training round, with axes, ticks and
 //! a legend (8 × 8 bitmap font).
 
 use std::path::Path;
@@ -47,7 +47,7 @@ fn text(img: &mut RgbImage, x: i64, y: i64, s: &str, c: Rgb<u8>) {
     }
 }
 
-/// Draws `series` (label, colour, one value per epoch) against the epoch number.
+/// Draws `series` (label, colour, one value per round) against the round number.
 pub fn loss_curve(path: &Path, title: &str, series: &[(&str, [u8; 3], Vec<f64>)]) -> Result<()> {
     let mut img = RgbImage::from_pixel(W, H, Rgb([255, 255, 255]));
     let black = Rgb([0, 0, 0]);
@@ -105,7 +105,7 @@ pub fn loss_curve(path: &Path, title: &str, series: &[(&str, [u8; 3], Vec<f64>)]
     }
     line(&mut img, (x0, y0), (x1, y0), black, 1);
     line(&mut img, (x0, y0), (x0, y1), black, 1);
-    text(&mut img, (W as i64) / 2 - 20, H as i64 - 18, "epoch", black);
+    text(&mut img, (W as i64) / 2 - 20, H as i64 - 18, "round", black);
     text(&mut img, LEFT, 10, title, black);
     for (k, (label, col, v)) in series.iter().enumerate() {
         let c = Rgb(*col);
@@ -163,12 +163,30 @@ pub fn calibration(
         text(&mut img, 14, y as i64 - 4, &s, black);
         text(&mut img, x as i64 - 16, y0 as i64 + 8, &s, black);
     }
-    line(&mut img, (px(1e-5), py(1e-5)), (px(1.0), py(1.0)), Rgb([150, 150, 150]), 1);
+    line(
+        &mut img,
+        (px(1e-5), py(1e-5)),
+        (px(1.0), py(1.0)),
+        Rgb([150, 150, 150]),
+        1,
+    );
     line(&mut img, (x0, y0), (x1, y0), black, 1);
     line(&mut img, (x0, y0), (x0, y1), black, 1);
-    text(&mut img, x0 as i64 + 60, H2 as i64 - 18, "mean predicted probability", black);
+    text(
+        &mut img,
+        x0 as i64 + 60,
+        H2 as i64 - 18,
+        "mean predicted probability",
+        black,
+    );
     text(&mut img, LEFT, 10, title, black);
-    text(&mut img, x1 as i64 + 10, TOP - 6, "observed frequency", black);
+    text(
+        &mut img,
+        x1 as i64 + 10,
+        TOP - 6,
+        "observed frequency",
+        black,
+    );
     for (k, (label, col, pts)) in series.iter().enumerate() {
         let c = Rgb(*col);
         let pts: Vec<(f64, f64)> = pts.iter().map(|&(m, o)| (px(m), py(o))).collect();
@@ -180,7 +198,13 @@ pub fn calibration(
         }
         let ly = TOP + 14 + 14 * k as i64;
         let lx = x1 as i64 + 10;
-        line(&mut img, (lx as f64, ly as f64 + 4.0), (lx as f64 + 16.0, ly as f64 + 4.0), c, 3);
+        line(
+            &mut img,
+            (lx as f64, ly as f64 + 4.0),
+            (lx as f64 + 16.0, ly as f64 + 4.0),
+            c,
+            3,
+        );
         text(&mut img, lx + 20, ly, label, black);
     }
     img.save(path)

@@ -95,7 +95,11 @@ pub fn model_scores(card: &Path, samples: &[Sample], classes: &Classes) -> Resul
         ])?;
         let (_, logits) = outputs[lo.as_str()].try_extract_tensor::<f32>()?;
         for (c, o) in out.iter_mut().enumerate() {
-            o.extend(logits[c * cells..(c + 1) * cells].iter().map(|&l| sigmoid(l)));
+            o.extend(
+                logits[c * cells..(c + 1) * cells]
+                    .iter()
+                    .map(|&l| sigmoid(l)),
+            );
         }
     }
     Ok(out.into_iter().map(Some).collect())
@@ -137,7 +141,8 @@ pub fn commonsense_scores(
                             v.push(1.0);
                             continue;
                         }
-                        let l: f64 = lp0 + terms.iter().filter(|t| at(t.0)).map(|t| t.1).sum::<f64>();
+                        let l: f64 =
+                            lp0 + terms.iter().filter(|t| at(t.0)).map(|t| t.1).sum::<f64>();
                         v.push(sigmoid(l.clamp(-l_max, l_max) as f32));
                     }
                 }
@@ -218,7 +223,12 @@ pub fn markdown(
         .map(|c| {
             let pos: usize = samples
                 .iter()
-                .map(|s| s.target[c * cells..(c + 1) * cells].iter().filter(|&&v| v != 0).count())
+                .map(|s| {
+                    s.target[c * cells..(c + 1) * cells]
+                        .iter()
+                        .filter(|&&v| v != 0)
+                        .count()
+                })
                 .sum();
             pos as f64 / (samples.len() * cells).max(1) as f64
         })
@@ -245,13 +255,12 @@ pub fn markdown(
             s += &format!(" {} |", fmt(*a));
         }
         for small in [false, true] {
-            let v: Vec<f64> = r
-                .ap
-                .iter()
-                .zip(&classes.output_small)
-                .filter(|(_, &sm)| sm == small)
-                .filter_map(|(a, _)| *a)
-                .collect();
+            let v: Vec<f64> =
+                r.ap.iter()
+                    .zip(&classes.output_small)
+                    .filter(|(_, &sm)| sm == small)
+                    .filter_map(|(a, _)| *a)
+                    .collect();
             s += &format!(
                 " {} |",
                 if v.is_empty() {
@@ -262,7 +271,14 @@ pub fn markdown(
             );
         }
         for e in r.ece {
-            s += &format!(" {} |", if e.is_nan() { "–".into() } else { format!("{e:.4}") });
+            s += &format!(
+                " {} |",
+                if e.is_nan() {
+                    "–".into()
+                } else {
+                    format!("{e:.4}")
+                }
+            );
         }
         s += "\n";
     }
