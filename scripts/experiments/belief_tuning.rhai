@@ -3,8 +3,8 @@
 // paired differences; the commonsense prior runs at four settings of the two key
 // parameters (threshold: which beliefs count as a region; frontier_value: what a
 // frontier is worth in belief mass, i.e. how readily the agent leaves the
-// beliefs to explore), and the learned contextual mapper at the policy's
-// defaults. Everything else is at its default (scripts/goal_policies/
+// beliefs to explore). The learned mapper is not tuned here: it was trained on
+// these houses, so its beliefs on them are better than on unseen houses. Everything else is at its default (scripts/goal_policies/
 // belief_search.rhai lists them).
 // Run: navlab run scripts/experiments/belief_tuning.rhai --episodes 40 --out out/belief_tuning
 
@@ -25,14 +25,5 @@ let prior = |threshold, frontier_value| fbe + #{
         prior.call(0.3, 10.0),
         prior.call(0.1, 30.0),
         prior.call(0.3, 3.0),
-        fbe + #{
-            name: "Contextual + belief search (defaults)",
-            mapper: "contextual_mapper",
-            goal_policy: "belief_search",
-            params: #{ contextual_mapper: #{
-                model: "plugins/contextual_mapper/model/contextual.toml",
-                predict_every: 4,
-            } },
-        },
     ],
 }

@@ -5,7 +5,9 @@
 // SLAM + FBE perceiving with the perfect detector, scenes/detectors/perfect.toml:
 // the ceiling for better perception) and Commonsense prior + FBE (belief on the
 // detected receptacles from object-on-receptacle counts of the training houses,
-// scenes/prior.toml, with the learned mapper's goal policy: what context alone gives). Neural SLAM + FBE comes first: it is the
+// scenes/prior.toml, driven by the learned mapper's goal policy: what context
+// alone gives). Both belief rows use the belief_search goal policy, which weighs
+// belief regions against frontiers by belief mass per metre of path. Neural SLAM + FBE comes first: it is the
 // reference of the paired differences.
 // Run: navlab run scripts/experiments/table1.rhai --out out/table1
 
@@ -23,9 +25,9 @@ let fbe = #{ exploration: "frontier", planner: "fmm_planner" };
         fbe + #{
             name: "Contextual + FBE",
             mapper: "contextual_mapper",
-            goal_policy: "contextual",
-            // Chosen on the training houses (contextual_tuning.rhai).
-            goal_params: #{ threshold: 0.9 },
+            goal_policy: "belief_search",
+            // Chosen on the held-out training house (contextual_tuning.rhai).
+            goal_params: #{ threshold: 0.1 },
             params: #{ contextual_mapper: #{
                 model: "plugins/contextual_mapper/model/contextual.toml",
                 predict_every: 4,
@@ -40,8 +42,8 @@ let fbe = #{ exploration: "frontier", planner: "fmm_planner" };
         fbe + #{
             name: "Commonsense prior + FBE",
             mapper: "commonsense_mapper",
-            goal_policy: "contextual",
-            // Chosen on the training houses (RESULTS.md, calibration).
+            goal_policy: "belief_search",
+            // Chosen on the training houses (belief_tuning.rhai).
             goal_params: #{ threshold: 0.1 },
         },
         fbe + #{
