@@ -6,10 +6,13 @@
 //!   returns `go_to(cells, stop[, radius])` (approach the cells within view),
 //!   `explore(frontier)`, `look_at(x, y)`, `look_around()` or `stop()`; `state`
 //!   offers the map queries, geodesic ones included (`belief_regions`).
+//! * [`map_snapshot`] — the map as `state` reads it: lazily read channels lent for
+//!   one call, the geodesic field, regions.
 //! * [`error`] — [`ScriptError`]: script, line and column of any failure.
 
 pub mod error;
 pub mod goal_policy;
+pub mod map_snapshot;
 pub mod sandbox;
 
 pub use error::ScriptError;
