@@ -26,7 +26,6 @@ use std::time::Instant;
 
 use navlab::runtime::run::{prepare, RunOptions};
 use navlab::sim::agent::AgentConfig;
-use navlab::sim::CameraConfig;
 
 const PER_GROUP: usize = 12;
 const ROUNDS: usize = 3;
@@ -63,11 +62,9 @@ fn main() {
         }
         let opts = RunOptions {
             episodes_per_group: Some(if full { PER_GROUP } else { 1 }),
-            jobs: 1,
-            seed: None,
             plugin_dirs: vec![libs.clone()],
-            camera: CameraConfig::default(),
             agent,
+            ..RunOptions::default()
         };
         let t = Instant::now();
         let prep = prepare(

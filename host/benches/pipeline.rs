@@ -47,7 +47,6 @@ use navlab::runtime::episode::{self, Components, EpisodeInputs, Trace};
 use navlab::runtime::ffi_bridge::{episode_info, to_sim_action};
 use navlab::runtime::run::{episode_seed, prepare, Prepared, RunOptions};
 use navlab::sim::agent::AgentConfig;
-use navlab::sim::CameraConfig;
 use navlab::world::episode::SimEpisode;
 use navlab_plugin_api::abi_stable::std_types::{RSlice, RVec};
 use navlab_plugin_api::{
@@ -365,11 +364,8 @@ fn setup() -> Fixture {
     let libs = library_dir();
     let opts = RunOptions {
         episodes_per_group: Some(8),
-        jobs: 1,
-        seed: None,
         plugin_dirs: vec![libs.clone()],
-        camera: CameraConfig::default(),
-        agent: AgentConfig::default(),
+        ..RunOptions::default()
     };
     let prep = prepare(
         &root.join("scenes"),

@@ -448,18 +448,14 @@ fn run_real(
 ) -> Vec<navlab::eval::EpisodeRecord> {
     use navlab::runtime::run::{prepare, RunOptions};
     use navlab::sim::agent::AgentConfig;
-    use navlab::sim::camera::CameraConfig;
     let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
     let opts = RunOptions {
         episodes_per_group: Some(1),
-        jobs: 1,
-        seed: None,
-        plugin_dirs: vec![],
-        camera: CameraConfig::default(),
         agent: AgentConfig {
             max_steps,
             ..AgentConfig::default()
         },
+        ..RunOptions::default()
     };
     // The experiment beside copies of the policies, as in scripts/.
     static RUNS: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);

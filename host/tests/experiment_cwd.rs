@@ -43,11 +43,7 @@ fn a_relative_experiment_path_finds_the_policies_beside_it() {
     // As `navlab run ./ok.rhai` does it.
     let opts = RunOptions {
         episodes_per_group: Some(1),
-        jobs: 1,
-        seed: None,
-        plugin_dirs: vec![],
-        camera: Default::default(),
-        agent: Default::default(),
+        ..RunOptions::default()
     };
     let prep = prepare(&root().join("scenes"), Path::new("./ok.rhai"), opts);
     let found = prep

@@ -9,7 +9,6 @@ use std::path::{Path, PathBuf};
 use navlab::eval::{EpisodeRecord, ErrorKind};
 use navlab::runtime::run::{prepare, RunOptions};
 use navlab::sim::agent::AgentConfig;
-use navlab::sim::camera::CameraConfig;
 
 fn root() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("..")
@@ -40,14 +39,13 @@ fn records() -> Vec<EpisodeRecord> {
     let opts = RunOptions {
         episodes_per_group: Some(1),
         jobs: 2,
-        seed: None,
         plugin_dirs: vec![fixture_plugins()],
-        camera: CameraConfig::default(),
         // Long enough for the sampled value check to reach the NaN.
         agent: AgentConfig {
             max_steps: 80,
             ..AgentConfig::default()
         },
+        ..RunOptions::default()
     };
     let prep = prepare(
         &root().join("scenes"),

@@ -15,7 +15,6 @@ use std::path::{Path, PathBuf};
 use navlab::eval::{EpisodeRecord, ErrorKind, RecordLog};
 use navlab::runtime::run::{prepare, Prepared, RunOptions};
 use navlab::sim::agent::AgentConfig;
-use navlab::sim::camera::CameraConfig;
 
 fn root() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("..")
@@ -29,13 +28,11 @@ fn opts(episodes: usize, jobs: usize, max_steps: u32) -> RunOptions {
     RunOptions {
         episodes_per_group: Some(episodes),
         jobs,
-        seed: None,
-        plugin_dirs: vec![],
-        camera: CameraConfig::default(),
         agent: AgentConfig {
             max_steps,
             ..AgentConfig::default()
         },
+        ..RunOptions::default()
     }
 }
 

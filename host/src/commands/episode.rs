@@ -10,8 +10,6 @@ use crate::imaging::{self, draw_text};
 use crate::runtime::episode::Trace;
 use crate::runtime::run::{prepare, RunOptions};
 use crate::script::Decision;
-use crate::sim::agent::AgentConfig;
-use crate::sim::camera::CameraConfig;
 
 #[derive(clap::Args, Debug)]
 pub struct EpisodeArgs {
@@ -30,12 +28,9 @@ pub struct EpisodeArgs {
 
 pub fn episode(root: &Path, a: &EpisodeArgs, plugin_dirs: &[PathBuf]) -> Result<()> {
     let opts = RunOptions {
-        episodes_per_group: None,
-        jobs: 1,
         seed: a.seed,
         plugin_dirs: plugin_dirs.to_vec(),
-        camera: CameraConfig::default(),
-        agent: AgentConfig::default(),
+        ..RunOptions::default()
     };
     let prep = prepare(root, &a.experiment, opts)?;
     for w in prep.registry.warnings() {

@@ -41,6 +41,21 @@ pub struct RunOptions {
     pub agent: AgentConfig,
 }
 
+/// The whole episode set on one worker with the experiment's seed, the
+/// shipped plugins only, and the default camera and agent.
+impl Default for RunOptions {
+    fn default() -> Self {
+        RunOptions {
+            episodes_per_group: None,
+            jobs: 1,
+            seed: None,
+            plugin_dirs: vec![],
+            camera: CameraConfig::default(),
+            agent: AgentConfig::default(),
+        }
+    }
+}
+
 impl RunOptions {
     /// Refuses the settings no run can use, naming the flag that sets each.
     pub fn validate(&self) -> Result<()> {
@@ -498,11 +513,7 @@ mod tests {
     fn zero_jobs_or_episodes_are_refused_naming_the_flag() {
         let opts = RunOptions {
             episodes_per_group: Some(1),
-            jobs: 1,
-            seed: None,
-            plugin_dirs: vec![],
-            camera: CameraConfig::default(),
-            agent: AgentConfig::default(),
+            ..RunOptions::default()
         };
         opts.validate().unwrap();
         let e = RunOptions {

@@ -243,6 +243,18 @@ mod tests {
             .unwrap()
     }
 
+    /// Backpropagates the same random probe through both outputs and checks
+    /// that every variable gets the same gradient from ours and candle's.
+    fn assert_same_gradients(ours: &Tensor, theirs: &Tensor, vars: &[&Var], seed: u64, what: &str) {
+        let probe = rand(ours.dims(), seed);
+        let grads = |y: &Tensor| (y * &probe).unwrap().sum_all().unwrap().backward().unwrap();
+        let (g1, g2) = (grads(ours), grads(theirs));
+        for v in vars {
+            let (a, b) = (g1.get(v).unwrap(), g2.get(v).unwrap());
+            assert!(max_diff(a, b) < 1e-4, "{what}: {}", max_diff(a, b));
+        }
+    }
+
     #[test]
     fn conv_equals_candles_conv_forward_and_backward() {
         for (k, s, p, h, w) in [(3, 2, 1, 16, 20), (5, 2, 2, 12, 16), (3, 1, 1, 9, 7)] {
@@ -252,23 +264,7 @@ mod tests {
             let theirs = x.as_tensor().conv2d(wt.as_tensor(), p, s, 1, 1).unwrap();
             assert_eq!(ours.dims(), theirs.dims());
             assert!(max_diff(&ours, &theirs) < 1e-5);
-            let probe = rand(ours.dims(), 3);
-            let g1 = (&ours * &probe)
-                .unwrap()
-                .sum_all()
-                .unwrap()
-                .backward()
-                .unwrap();
-            let g2 = (&theirs * &probe)
-                .unwrap()
-                .sum_all()
-                .unwrap()
-                .backward()
-                .unwrap();
-            for v in [&x, &wt] {
-                let (a, b) = (g1.get(v).unwrap(), g2.get(v).unwrap());
-                assert!(max_diff(a, b) < 1e-4, "k {k} s {s}: {}", max_diff(a, b));
-            }
+            assert_same_gradients(&ours, &theirs, &[&x, &wt], 3, &format!("k {k} s {s}"));
         }
     }
 
@@ -297,22 +293,6 @@ mod tests {
             .unwrap();
         assert_eq!(ours.dims(), &[2, 3, 8, 12]);
         assert!(max_diff(&ours, &theirs) < 1e-5);
-        let probe = rand(ours.dims(), 8);
-        let g1 = (&ours * &probe)
-            .unwrap()
-            .sum_all()
-            .unwrap()
-            .backward()
-            .unwrap();
-        let g2 = (&theirs * &probe)
-            .unwrap()
-            .sum_all()
-            .unwrap()
-            .backward()
-            .unwrap();
-        for v in [&x, &w] {
-            let (a, b) = (g1.get(v).unwrap(), g2.get(v).unwrap());
-            assert!(max_diff(a, b) < 1e-4, "{}", max_diff(a, b));
-        }
+        assert_same_gradients(&ours, &theirs, &[&x, &w], 8, "transposed");
     }
 }

@@ -47,6 +47,21 @@ fn text(img: &mut RgbImage, x: i64, y: i64, s: &str, c: Rgb<u8>) {
     }
 }
 
+/// One legend row at (x, y): a sample stroke `len` pixels long and `thick`
+/// wide in the series colour, then its label in black.
+fn legend_entry(
+    img: &mut RgbImage,
+    (x, y): (i64, i64),
+    len: i64,
+    thick: i64,
+    c: Rgb<u8>,
+    label: &str,
+) {
+    let mid = y as f64 + 4.0;
+    line(img, (x as f64, mid), ((x + len) as f64, mid), c, thick);
+    text(img, x + len + 4, y, label, Rgb([0, 0, 0]));
+}
+
 /// Draws `series` (label, colour, one value per round) against the round number.
 pub fn loss_curve(path: &Path, title: &str, series: &[(&str, [u8; 3], Vec<f64>)]) -> Result<()> {
     let mut img = RgbImage::from_pixel(W, H, Rgb([255, 255, 255]));
@@ -121,16 +136,8 @@ pub fn loss_curve(path: &Path, title: &str, series: &[(&str, [u8; 3], Vec<f64>)]
         for &p in &pts {
             line(&mut img, (p.0 - 2.0, p.1), (p.0 + 2.0, p.1), c, 3);
         }
-        let ly = TOP + 8 + 14 * k as i64;
-        let lx = W as i64 - RIGHT - 150;
-        line(
-            &mut img,
-            (lx as f64, ly as f64 + 4.0),
-            (lx as f64 + 20.0, ly as f64 + 4.0),
-            c,
-            2,
-        );
-        text(&mut img, lx + 26, ly, label, black);
+        let (lx, ly) = (W as i64 - RIGHT - 150, TOP + 8 + 14 * k as i64);
+        legend_entry(&mut img, (lx, ly), 20, 2, c, label);
     }
     img.save(path)
         .with_context(|| format!("writing {}", path.display()))
@@ -196,16 +203,8 @@ pub fn calibration(
         for &p in &pts {
             line(&mut img, (p.0 - 3.0, p.1), (p.0 + 3.0, p.1), c, 5);
         }
-        let ly = TOP + 14 + 14 * k as i64;
-        let lx = x1 as i64 + 10;
-        line(
-            &mut img,
-            (lx as f64, ly as f64 + 4.0),
-            (lx as f64 + 16.0, ly as f64 + 4.0),
-            c,
-            3,
-        );
-        text(&mut img, lx + 20, ly, label, black);
+        let (lx, ly) = (x1 as i64 + 10, TOP + 14 + 14 * k as i64);
+        legend_entry(&mut img, (lx, ly), 16, 3, c, label);
     }
     img.save(path)
         .with_context(|| format!("writing {}", path.display()))

@@ -428,6 +428,9 @@ pub fn train(cfg: &TrainConfig) -> Result<TrainResult> {
         cfg.rollout_frames,
         &classes,
     )?;
+    // The held-out evaluation is the same after every round and at the end.
+    let evaluate_held =
+        |net: &Net| evaluate(net, &held, cfg.loss, cfg.beta, cfg.no_context, cfg.batch);
     let render_s = tr.elapsed().as_secs_f64();
     if rendered > 0 {
         println!(
@@ -553,14 +556,7 @@ pub fn train(cfg: &TrainConfig) -> Result<TrainResult> {
         sample_steps += n;
         let secs = te.elapsed().as_secs_f64();
         train_s += secs;
-        let held_eval = evaluate(
-            &trainer.net,
-            &held,
-            cfg.loss,
-            cfg.beta,
-            cfg.no_context,
-            cfg.batch,
-        )?;
+        let held_eval = evaluate_held(&trainer.net)?;
         let distinct: usize = drawn.iter().map(|d| d.iter().filter(|&&x| x).count()).sum();
         let e = EpochLog {
             epoch: epochs.len(),
@@ -608,14 +604,7 @@ pub fn train(cfg: &TrainConfig) -> Result<TrainResult> {
     }
     let held_eval = match epochs.last() {
         Some(e) => e.held.clone(),
-        None => evaluate(
-            &trainer.net,
-            &held,
-            cfg.loss,
-            cfg.beta,
-            cfg.no_context,
-            cfg.batch,
-        )?,
+        None => evaluate_held(&trainer.net)?,
     };
     if finished {
         println!("held-out average precision (base rate):");
