@@ -46,6 +46,12 @@ enum Command {
     },
     /// Run every baseline of an experiment on the same episodes and compare them.
     Run(commands::run::RunArgs),
+    /// Join the shard folders of one run (`run --shard I/N`) into what a single
+    /// run writes; refuses shards of different runs, duplicates and gaps.
+    Merge(commands::merge::MergeArgs),
+    /// Slurm job arrays: write (and submit) one shard per array task plus a merge
+    /// job, or say how far the shards of such a run got.
+    Slurm(commands::slurm::SlurmArgs),
     /// Run one episode of one baseline and draw its maps and trajectory.
     Episode(commands::episode::EpisodeArgs),
     /// Plugin components: list what loads (and what does not, and why), or check
@@ -142,6 +148,8 @@ fn main() -> ExitCode {
             },
             Command::Dataset(args) => commands::dataset::dataset(&root()?, &args),
             Command::Run(args) => commands::run::run(&root()?, &args, &cli.plugin_dirs),
+            Command::Merge(args) => commands::merge::merge(&args),
+            Command::Slurm(args) => commands::slurm::slurm(&root, &args, &cli.plugin_dirs),
             Command::Episode(args) => commands::episode::episode(&root()?, &args, &cli.plugin_dirs),
         }
     })();

@@ -4,11 +4,13 @@
 pub mod dataset;
 pub mod episode;
 pub mod episodes;
+pub mod merge;
 pub mod plugins;
 pub mod prior;
 pub mod render;
 pub mod run;
 pub mod scenes;
+pub mod slurm;
 
 use std::path::{Path, PathBuf};
 

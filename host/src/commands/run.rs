@@ -15,14 +15,14 @@ use navlab_plugin_api::Role;
 
 use crate::eval::lock::OutDirLock;
 use crate::eval::stats::DEFAULT_RESAMPLES;
+use crate::eval::write_records_sorted;
 use crate::eval::{
     read_records, render_table, write_summary_csv, write_summary_md, RecordLog, Report,
     RECORDS_FILE,
 };
-use crate::runtime::identity::{Difference, RunIdentity, IDENTITY_FILE};
-use crate::runtime::run::{available_cores, prepare, RunOptions};
-use crate::sim::agent::AgentConfig;
-use crate::sim::camera::CameraConfig;
+use crate::runtime::identity::{absolute, Difference, RunIdentity, IDENTITY_FILE};
+use crate::runtime::run::{available_cores, prepare, Prepared, RunOptions};
+use crate::runtime::shard::{Pair, Shard, ShardError, ShardManifest};
 
 #[derive(clap::Args, Debug)]
 pub struct RunArgs {
@@ -53,6 +53,11 @@ pub struct RunArgs {
     /// Bootstrap resamples for the intervals.
     #[arg(long, default_value_t = DEFAULT_RESAMPLES)]
     pub bootstrap: usize,
+    /// Run only shard I of N (0 <= I < N): every N-th (baseline, episode) pair,
+    /// dealt round-robin. Each shard writes its own --out; `navlab merge` joins
+    /// them into what one run would have written.
+    #[arg(long, value_name = "I/N")]
+    pub shard: Option<Shard>,
 }
 
 /// A run that finished and wrote its results, but in which some episodes ended
@@ -105,8 +110,8 @@ pub fn run(root: &Path, a: &RunArgs, plugin_dirs: &[PathBuf]) -> Result<()> {
         jobs: a.jobs.unwrap_or_else(available_cores),
         seed: a.seed,
         plugin_dirs: plugin_dirs.to_vec(),
-        camera: CameraConfig::default(),
-        agent: AgentConfig::default(),
+        shard: a.shard,
+        ..RunOptions::default()
     };
     run_with(root, a, opts)
 }
@@ -129,11 +134,16 @@ pub fn run_with(root: &Path, a: &RunArgs, opts: RunOptions) -> Result<()> {
     if a.resume {
         check_same_run(&a.out, &identity)?;
     }
+    let manifest = shard_manifest(&prep);
+    check_same_partition(&a.out, manifest.as_ref())?;
     let (mut log, previous) = RecordLog::open(&a.out, a.resume)?;
     if !log.recovery().is_clean() {
         eprint!("warning: {}", log.recovery());
     }
     identity.save(&a.out)?;
+    if let Some(m) = &manifest {
+        m.save(&a.out)?;
+    }
     let done: HashSet<(String, String)> = previous.iter().map(|r| r.key()).collect();
     std::fs::write(a.out.join("run.toml"), run_toml(&prep, a)?)
         .with_context(|| format!("cannot write {}", a.out.join("run.toml").display()))?;
@@ -145,10 +155,13 @@ pub fn run_with(root: &Path, a: &RunArgs, opts: RunOptions) -> Result<()> {
         eprintln!("note: {why}");
     }
     eprintln!(
-        "{}: {} baselines x {} episodes ({} already done), {} jobs",
+        "{}: {} baselines x {} episodes{} ({} already done), {} jobs",
         prep.exp.name,
         prep.exp.baselines.len(),
         prep.episodes.len(),
+        a.shard
+            .map(|s| format!(", shard {s}: {} pairs", prep.tasks().len()))
+            .unwrap_or_default(),
         done.len(),
         workers.threads
     );
@@ -158,10 +171,22 @@ pub fn run_with(root: &Path, a: &RunArgs, opts: RunOptions) -> Result<()> {
         fresh.push(rec.clone());
         Ok(())
     })?;
+    drop(log);
+    // Every record in the log, also those of episodes this run did not select
+    // (a resume with a smaller --episodes): the canonical order loses nothing.
+    let all: Vec<_> = previous.into_iter().chain(fresh).collect();
+    write_records_sorted(&a.out, &all)?;
+    if let Some(mut m) = manifest {
+        let recorded: HashSet<(String, String)> = all.iter().map(|r| r.key()).collect();
+        m.finished = m
+            .pairs
+            .iter()
+            .all(|p| recorded.contains(&(p.baseline.clone(), p.episode.clone())));
+        m.save(&a.out)?;
+    }
     let wanted: HashSet<String> = prep.episodes.iter().map(|e| e.id.clone()).collect();
-    let mut records: Vec<_> = previous
+    let mut records: Vec<_> = all
         .into_iter()
-        .chain(fresh)
         .filter(|r| wanted.contains(&r.episode))
         .collect();
     records.sort_by_key(|r| r.key());
@@ -174,13 +199,17 @@ pub fn run_with(root: &Path, a: &RunArgs, opts: RunOptions) -> Result<()> {
     print!("{table}");
     let secs = started.elapsed().as_secs_f64();
     let header = format!(
-        "Experiment `{}` on episode set `{}` ({} episodes per baseline), seed {}.\n\nCommand: `navlab run {}{}` — {:.0} s on {} jobs.\nDetector and agent settings: `run.toml`.{}",
+        "Experiment `{}` on episode set `{}` ({} episodes per baseline{}), seed {}.\n\nCommand: `navlab run {}{}{}` — {:.0} s on {} jobs.\nDetector and agent settings: `run.toml`.{}",
         prep.exp.name,
         prep.exp.episodes,
         prep.episodes.len(),
+        a.shard
+            .map(|s| format!("; shard {s} of the pairs"))
+            .unwrap_or_default(),
         prep.seed,
         a.experiment.display(),
         a.episodes.map(|n| format!(" --episodes {n}")).unwrap_or_default(),
+        a.shard.map(|s| format!(" --shard {s}")).unwrap_or_default(),
         secs,
         workers.threads,
         if errored_note.is_empty() {
@@ -236,6 +265,55 @@ pub fn check_same_run(dir: &Path, now: &RunIdentity) -> Result<()> {
     Ok(())
 }
 
+/// The manifest of a sharded run: its shard, the pairs it owns, not finished.
+fn shard_manifest(prep: &Prepared) -> Option<ShardManifest> {
+    let shard = prep.opts.shard?;
+    Some(ShardManifest {
+        shard,
+        experiment: prep.exp.name.clone(),
+        episodes: prep.episodes.len(),
+        episodes_per_group: prep.opts.episodes_per_group,
+        finished: false,
+        pairs: prep
+            .tasks()
+            .into_iter()
+            .map(|(b, e)| Pair {
+                baseline: prep.exp.baselines[b].name.clone(),
+                episode: e.id.clone(),
+            })
+            .collect(),
+    })
+}
+
+/// Refuses to mix two partitions in one folder: a shard resuming another shard's
+/// folder (or one of other `--episodes`), a shard resuming an unsharded run's
+/// records, or an unsharded run resuming a shard's.
+fn check_same_partition(dir: &Path, now: Option<&ShardManifest>) -> Result<()> {
+    let recorded = ShardManifest::load(dir)?;
+    let has_records = || -> Result<bool> {
+        let path = dir.join(RECORDS_FILE);
+        Ok(path.is_file() && !read_records(&path)?.0.is_empty())
+    };
+    match (now, recorded) {
+        (Some(now), Some(recorded)) => now.check_resumes(dir, &recorded)?,
+        (Some(_), None) if has_records()? => {
+            return Err(ShardError::Unsharded {
+                dir: dir.to_path_buf(),
+            }
+            .into())
+        }
+        (None, Some(recorded)) => anyhow::bail!(
+            "{} holds shard {} of a run; continue it with --shard {} (or start the unsharded \
+             run in another --out)",
+            dir.display(),
+            recorded.shard,
+            recorded.shard
+        ),
+        _ => {}
+    }
+    Ok(())
+}
+
 /// The line under the table that names the baselines with errored episodes.
 fn errored_note(errored: &[(String, usize, usize)]) -> String {
     if errored.is_empty() {
@@ -274,7 +352,7 @@ fn run_toml(prep: &crate::runtime::run::Prepared, a: &RunArgs) -> Result<String>
     let mut t = toml::map::Map::new();
     t.insert(
         "experiment".into(),
-        Value::String(a.experiment.display().to_string()),
+        Value::String(absolute(&a.experiment).display().to_string()),
     );
     t.insert(
         "episode_set".into(),
@@ -309,14 +387,14 @@ fn run_toml(prep: &crate::runtime::run::Prepared, a: &RunArgs) -> Result<String>
                         "{} {} ({})",
                         lib.manifest.name,
                         lib.manifest.version,
-                        lib.path.display()
+                        absolute(&lib.path).display()
                     )),
                 );
             }
         }
         m.insert(
             "goal_policy".into(),
-            Value::String(b.goal_policy.display().to_string()),
+            Value::String(absolute(&b.goal_policy).display().to_string()),
         );
         m.insert("decide_every".into(), Value::Integer(b.decide_every as i64));
         // Which detector this baseline perceived with, and its rates in full.

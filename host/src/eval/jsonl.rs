@@ -322,6 +322,38 @@ pub fn read_records(path: &Path) -> Result<(Vec<EpisodeRecord>, Recovery), EvalE
     Ok((records, recovery))
 }
 
+/// Replaces `dir/episodes.jsonl` with `records` in the canonical order (by
+/// baseline name, then episode id), atomically: the new file is written beside
+/// it and renamed over it, so a kill leaves the old log or the new one, never
+/// a mix. A finished run and a merge of its shards write the same bytes.
+pub fn write_records_sorted(dir: &Path, records: &[EpisodeRecord]) -> Result<(), EvalError> {
+    let path = dir.join(RECORDS_FILE);
+    let mut sorted: Vec<&EpisodeRecord> = records.iter().collect();
+    sorted.sort_by_key(|r| r.key());
+    let mut bytes = Vec::new();
+    for r in sorted {
+        serde_json::to_writer(&mut bytes, r).map_err(|source| EvalError::Encode {
+            path: path.clone(),
+            source,
+        })?;
+        bytes.push(b'\n');
+    }
+    let tmp = dir.join(format!(".{RECORDS_FILE}.tmp"));
+    let io = |path: &Path, action: &'static str| {
+        let path = path.to_path_buf();
+        move |source| EvalError::Io {
+            path,
+            action,
+            source,
+        }
+    };
+    let mut f = File::create(&tmp).map_err(io(&tmp, "create"))?;
+    f.write_all(&bytes).map_err(io(&tmp, "write"))?;
+    // The old log is replaced only by a complete new one.
+    f.sync_all().map_err(io(&tmp, "sync"))?;
+    fs::rename(&tmp, &path).map_err(io(&path, "replace"))
+}
+
 /// Keeps the first record of each (baseline, episode) key, in file order.
 fn first_of_each_key(
     numbered: Vec<(usize, EpisodeRecord)>,

@@ -108,6 +108,38 @@ impl OutDirLock {
     pub fn path(&self) -> &Path {
         &self.path
     }
+
+    /// Who holds `dir`'s lock right now, or `None` when no process does (or the
+    /// folder has no lock file). For status reports: it takes a *shared* lock for
+    /// an instant and never creates or writes the file, so it does not disturb a
+    /// run; a run starting in that same instant would report the folder in use.
+    pub fn holder(dir: &Path) -> Result<Option<String>, LockError> {
+        let path = dir.join(LOCK_FILE);
+        let mut file = match File::open(&path) {
+            Ok(f) => f,
+            Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(None),
+            Err(source) => {
+                return Err(LockError::Io {
+                    path,
+                    action: "open the lock file",
+                    source,
+                })
+            }
+        };
+        match file.try_lock_shared() {
+            Ok(()) => Ok(None),
+            Err(std::fs::TryLockError::WouldBlock) => {
+                let mut note = String::new();
+                let _ = file.read_to_string(&mut note);
+                Ok(Some(describe(note.trim())))
+            }
+            Err(std::fs::TryLockError::Error(source)) => Err(LockError::Io {
+                path,
+                action: "probe the lock",
+                source,
+            }),
+        }
+    }
 }
 
 /// Who took a lock; written into the lock file as `key = value` lines.

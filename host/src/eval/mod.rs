@@ -21,7 +21,7 @@ pub mod report;
 pub mod stats;
 
 pub use failures::{Failures, Reach};
-pub use jsonl::{read_records, EvalError, RecordLog, Recovery, RECORDS_FILE};
+pub use jsonl::{read_records, write_records_sorted, EvalError, RecordLog, Recovery, RECORDS_FILE};
 pub use measures::{Measure, PerMeasure, MEASURES};
 pub use record::{EpisodeError, EpisodeRecord, ErrorKind, Outcome, StopCause};
 pub use report::{render_table, write_summary_csv, write_summary_md, Report};

@@ -42,14 +42,15 @@ pub struct FileHash {
 }
 
 impl FileHash {
-    /// Reads and hashes a file.
+    /// Reads and hashes a file; the path kept is absolute, so that the shards of
+    /// a run on several machines say which file each node read.
     pub fn of(path: &Path) -> Result<FileHash, IdentityError> {
         let bytes = std::fs::read(path).map_err(|source| IdentityError::Read {
             path: path.to_path_buf(),
             source,
         })?;
         Ok(FileHash {
-            path: path.display().to_string(),
+            path: absolute(path).display().to_string(),
             sha256: sha256_hex(&bytes),
         })
     }
@@ -65,6 +66,11 @@ impl fmt::Display for FileHash {
         let short: String = self.sha256.chars().take(12).collect();
         write!(f, "{} (sha256 {short}…)", self.path)
     }
+}
+
+/// `path` with symbolic links and `..` resolved, or as given when that fails.
+pub fn absolute(path: &Path) -> PathBuf {
+    std::fs::canonicalize(path).unwrap_or_else(|_| path.to_path_buf())
 }
 
 /// SHA-256 of `bytes` as lowercase hex.

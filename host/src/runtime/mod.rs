@@ -7,6 +7,7 @@
 //! * [`episode`] — one episode: simulator + components + goal script.
 //! * [`identity`] — [`identity::RunIdentity`], what makes two runs the same run.
 //! * [`run`] — a whole run across cores, resumable.
+//! * [`shard`] — a run's pairs split over processes or machines, `shard.toml`.
 
 pub mod baseline;
 pub mod contract;
@@ -14,3 +15,4 @@ pub mod episode;
 pub mod ffi_bridge;
 pub mod identity;
 pub mod run;
+pub mod shard;

@@ -18,6 +18,7 @@ use rayon::prelude::*;
 
 use super::baseline::{DetectorSpec, ExperimentSpec};
 use super::episode::{self, Components, EpisodeInputs, SceneContext};
+use super::shard::Shard;
 use crate::episodes::{EpisodeSet, EpisodeSpec};
 use crate::eval::EpisodeRecord;
 use crate::plugins::{registry, Registry};
@@ -39,6 +40,8 @@ pub struct RunOptions {
     pub plugin_dirs: Vec<PathBuf>,
     pub camera: CameraConfig,
     pub agent: AgentConfig,
+    /// Run only this shard's pairs (see [`super::shard`]); all when `None`.
+    pub shard: Option<Shard>,
 }
 
 /// The whole episode set on one worker with the experiment's seed, the
@@ -52,6 +55,7 @@ impl Default for RunOptions {
             plugin_dirs: vec![],
             camera: CameraConfig::default(),
             agent: AgentConfig::default(),
+            shard: None,
         }
     }
 }
@@ -353,12 +357,25 @@ impl Prepared {
         episode::run(&inputs, comps, trace)
     }
 
-    /// The (baseline index, episode) tasks without a record in `done`, in episode
-    /// order.
-    pub fn pending(&self, done: &HashSet<(String, String)>) -> Vec<(usize, &EpisodeSpec)> {
+    /// The (baseline index, episode) tasks of this run (of its shard, when
+    /// sharded), in episode order: a run cut short has every baseline on the same
+    /// episodes.
+    pub fn tasks(&self) -> Vec<(usize, &EpisodeSpec)> {
+        let n = self.episodes.len();
         self.episodes
             .iter()
-            .flat_map(|e| (0..self.exp.baselines.len()).map(move |b| (b, e)))
+            .enumerate()
+            .flat_map(|(i, e)| (0..self.exp.baselines.len()).map(move |b| (b, i, e)))
+            // Numbered baseline-major: see `shard` for why.
+            .filter(|&(b, i, _)| self.opts.shard.is_none_or(|s| s.owns(b * n + i)))
+            .map(|(b, _, e)| (b, e))
+            .collect()
+    }
+
+    /// [`tasks`](Self::tasks) without a record in `done`.
+    pub fn pending(&self, done: &HashSet<(String, String)>) -> Vec<(usize, &EpisodeSpec)> {
+        self.tasks()
+            .into_iter()
             .filter(|(b, e)| !done.contains(&(self.exp.baselines[*b].name.clone(), e.id.clone())))
             .collect()
     }
