@@ -286,6 +286,7 @@ mod run_command {
             resume,
             allow_errors: false,
             bootstrap: 200,
+            shard: None,
         }
     }
 
