@@ -291,6 +291,10 @@ fn shards_of_other_runs_are_refused_naming_the_part_that_differs() {
         e.contains("is shard 0/3 but") && e.contains("is shard 1/2"),
         "{e}"
     );
+    // As many shards as baselines: numbered episode-major, each shard would get one
+    // baseline only; baseline-major deals both out.
+    let baselines: BTreeSet<_> = keys(&halves).into_iter().map(|k| k.0).collect();
+    assert_eq!(baselines.len(), 2, "{baselines:?}");
 }
 
 #[test]
@@ -304,7 +308,8 @@ fn damaged_or_incomplete_shard_logs_are_refused_and_nothing_is_written() {
     std::fs::write(cut.join("episodes.jsonl"), &text[..text.len() - 40]).unwrap();
     let e = merge_refused(&[&r.shards[0], &r.shards[1], &cut]);
     assert!(
-        e.contains("the last line is truncated") && e.contains("--shard 2/3 --resume"),
+        e.contains("the last line is truncated")
+            && e.contains("--shard 2/3 --episodes 2 --seed 3 --resume"),
         "{e}"
     );
     assert!(!r.dir.join("refused/episodes.jsonl").exists());
@@ -322,6 +327,24 @@ fn damaged_or_incomplete_shard_logs_are_refused_and_nothing_is_written() {
         e.contains("shard 2/3") && e.contains("1 of 2 pair(s) missing"),
         "{e}"
     );
+
+    // A repeated line within one shard's log.
+    let repeated = copy(&r.shards[2], "shard2_repeated");
+    std::fs::write(
+        repeated.join("episodes.jsonl"),
+        format!("{text}{}\n", lines[0]),
+    )
+    .unwrap();
+    let e = merge_refused(&[&r.shards[0], &r.shards[1], &repeated]);
+    assert!(e.contains(":3: repeats baseline"), "{e}");
+
+    // A record of a pair the shard does not own (another partition's).
+    let foreign = copy(&r.shards[2], "shard2_foreign");
+    let of_0 = log(&r.shards[0]);
+    let other = of_0.lines().next().unwrap();
+    std::fs::write(foreign.join("episodes.jsonl"), format!("{other}\n{text}")).unwrap();
+    let e = merge_refused(&[&foreign, &r.shards[1], &r.shards[0]]);
+    assert!(e.contains("is not one of shard 2/3's pairs"), "{e}");
 
     // A pair recorded by two shards.
     let twice = copy(&r.shards[1], "shard1_twice");
@@ -385,6 +408,51 @@ fn a_shard_folder_resumes_only_as_the_same_shard() {
     assert!(e.contains("shard 3 of 3 does not exist"), "{e}");
     let e = refused(&["run", s(&exp), "--shard", "0/0", "--out", s(&d)]);
     assert!(e.contains("at least 1 shard"), "{e}");
+    // A shard cannot continue an unsharded run's records.
+    let whole = copy(&r.single, "single_resume");
+    let e = refused(&[
+        "run",
+        s(&exp),
+        "--episodes",
+        "2",
+        "--shard",
+        "0/3",
+        "--resume",
+        "--out",
+        s(&whole),
+    ]);
+    assert!(e.contains("records of a run without --shard"), "{e}");
+    // A resume that selects fewer episodes keeps the others' records through the
+    // rewrite of the log at the end.
+    ok(&[
+        "run",
+        s(&exp),
+        "--episodes",
+        "1",
+        "--resume",
+        "--out",
+        s(&whole),
+    ]);
+    assert_eq!(keys(&whole), keys(&r.single));
+}
+
+#[test]
+fn an_interrupted_merge_can_be_run_again_into_its_folder() {
+    let r = runs();
+    let out = r.dir.join("merge_interrupted");
+    let _ = std::fs::remove_dir_all(&out);
+    let dirs: Vec<&str> = r.shards.iter().map(|d| s(d)).collect();
+    ok(&["merge", dirs[0], dirs[1], dirs[2], "--out", s(&out)]);
+    // Killed after its mark and the log, before the identity and summaries.
+    for f in ["identity.toml", "summary.csv", "summary.md", "run.toml"] {
+        std::fs::remove_file(out.join(f)).unwrap();
+    }
+    ok(&["merge", dirs[0], dirs[1], dirs[2], "--out", s(&out)]);
+    let a = std::fs::read(r.single.join("summary.csv")).unwrap();
+    assert!(a == std::fs::read(out.join("summary.csv")).unwrap());
+    let merged = std::fs::read_to_string(out.join("merged.toml")).unwrap();
+    let t: toml::Value = toml::from_str(&merged).unwrap();
+    assert_eq!(t["shard"].as_array().unwrap().len(), 3, "{merged}");
 }
 
 #[test]
@@ -451,17 +519,32 @@ fn slurm_writes_its_scripts_and_says_how_to_submit_without_sbatch() {
         st.contains("shard 3/4: not started") && st.contains("not merged"),
         "{st}"
     );
-    // A shard that stopped half-way reads as stopped, one finished as done.
+    // A folder of another partition is named as such.
     std::fs::create_dir_all(out.join("shards")).unwrap();
-    let partial = out.join("shards/0");
-    let _ = std::fs::remove_dir_all(&partial);
-    std::fs::create_dir_all(&partial).unwrap();
+    let slot = out.join("shards/0");
+    let _ = std::fs::remove_dir_all(&slot);
+    std::fs::create_dir_all(&slot).unwrap();
     for e in std::fs::read_dir(&r.shards[0]).unwrap() {
         let e = e.unwrap();
-        std::fs::copy(e.path(), partial.join(e.file_name())).unwrap();
+        std::fs::copy(e.path(), slot.join(e.file_name())).unwrap();
     }
     let st = ok(&["slurm", "status", s(&out)]);
-    assert!(st.contains("shard 0/4: done"), "{st}");
+    assert!(st.contains("holds shard 0/3, not this run's shard"), "{st}");
+    // This run's shard 0/4, finished, reads as done; stopped half-way, as stopped.
+    let _ = std::fs::remove_dir_all(&slot);
+    ok(&[
+        "run",
+        s(&exp),
+        "--episodes",
+        "2",
+        "--shard",
+        "0/4",
+        "--out",
+        s(&slot),
+    ]);
+    let st = ok(&["slurm", "status", s(&out)]);
+    assert!(st.contains("shard 0/4: done, 2 pairs"), "{st}");
+    let partial = slot;
     let m = std::fs::read_to_string(partial.join("shard.toml")).unwrap();
     std::fs::write(
         partial.join("shard.toml"),
@@ -470,4 +553,15 @@ fn slurm_writes_its_scripts_and_says_how_to_submit_without_sbatch() {
     .unwrap();
     let st = ok(&["slurm", "status", s(&out)]);
     assert!(st.contains("shard 0/4: stopped"), "{st}");
+    // A task that logged an error and never wrote its manifest failed at start.
+    std::fs::write(out.join("slurm/shard-1.out"), "error: no mapper named x\n").unwrap();
+    let st = ok(&["slurm", "status", s(&out)]);
+    assert!(
+        st.contains("shard 1/4: failed before its first episode")
+            && st.contains("no mapper named x"),
+        "{st}"
+    );
+    // Asking the same folder for another number of shards is refused.
+    let e = refused(&["slurm", s(&exp), "--shards", "3", "--out", s(&out)]);
+    assert!(e.contains("holds a navlab slurm run of 4 shards"), "{e}");
 }

@@ -108,11 +108,14 @@ fn a_four_shard_array_and_its_merge_equal_a_local_run() {
     assert_eq!(ids.len(), 2, "job ids in {printed:?}");
     let merge_id = ids[1];
     let deadline = Instant::now() + Duration::from_secs(600);
+    let mut unknown = 0;
     loop {
         let state = job_state(&conf, merge_id);
         match state.as_str() {
             "COMPLETED" => break,
             "PENDING" | "RUNNING" | "CONFIGURING" | "COMPLETING" => {}
+            // A moment when scontrol cannot answer is not an ending.
+            "UNKNOWN" if unknown < 10 => unknown += 1,
             other => panic!(
                 "merge job {merge_id} ended {other}; logs in {}",
                 out.join("slurm").display()

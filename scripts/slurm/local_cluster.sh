@@ -141,7 +141,7 @@ stop() {
             local pid
             pid=$(cat "$DIR/$d.pid")
             for _ in $(seq 50); do kill -0 "$pid" 2>/dev/null || break; sleep 0.1; done
-            kill -9 "$pid" 2>/dev/null || true
+            ! kill -0 "$pid" 2>/dev/null || kill -9 "$pid" 2>/dev/null || true
             rm -f "$DIR/$d.pid"
         fi
     done

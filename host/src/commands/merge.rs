@@ -12,7 +12,6 @@
 //! interrupted while writing: resume it first).
 
 use std::collections::{BTreeMap, HashMap};
-use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
 use anyhow::{bail, Context, Result};
@@ -43,6 +42,19 @@ pub struct MergeArgs {
     pub bootstrap: usize,
 }
 
+/// What `merged.toml` holds.
+#[derive(serde::Serialize)]
+struct MergedFrom {
+    shard: Vec<MergedShard>,
+}
+
+#[derive(serde::Serialize)]
+struct MergedShard {
+    shard: String,
+    dir: String,
+    records: usize,
+}
+
 /// One shard folder, read and checked on its own.
 struct ShardDir {
     dir: PathBuf,
@@ -50,6 +62,21 @@ struct ShardDir {
     identity: RunIdentity,
     records: Vec<EpisodeRecord>,
     run_toml: Option<String>,
+}
+
+/// The command that finishes the shard in `dir`: the same shard, `--episodes`
+/// and seed, so that the resume is accepted.
+fn resume_hint(dir: &Path, m: &ShardManifest, id: &RunIdentity) -> String {
+    format!(
+        "navlab run {} --shard {}{} --seed {} --resume --out {}",
+        id.experiment.path,
+        m.shard,
+        m.episodes_per_group
+            .map(|n| format!(" --episodes {n}"))
+            .unwrap_or_default(),
+        id.seed,
+        dir.display()
+    )
 }
 
 fn read_shard(dir: &Path) -> Result<ShardDir> {
@@ -75,12 +102,10 @@ fn read_shard(dir: &Path) -> Result<ShardDir> {
     if let Some(line) = recovery.dropped_last_line {
         bail!(
             "{}:{line}: the last line is truncated (shard {} was interrupted while writing \
-             it); resume the shard with `navlab run EXPERIMENT --shard {} --resume --out {}`, \
-             then merge again",
+             it); resume the shard with `{}`, then merge again",
             path.display(),
             manifest.shard,
-            manifest.shard,
-            dir.display()
+            resume_hint(dir, &manifest, &identity)
         );
     }
     if let Some(d) = recovery.duplicates.first() {
@@ -167,6 +192,16 @@ fn check_shards(shards: &[ShardDir]) -> Result<Vec<EpisodeRecord>> {
             missing.join(", ")
         );
     }
+    let total: usize = shards.iter().map(|s| s.manifest.pairs.len()).sum();
+    let expected = first.identity.baselines.len() * first.manifest.episodes;
+    if total != expected {
+        bail!(
+            "the shards own {total} pairs between them, but the run has {expected} ({} \
+             baselines x {} episodes): their manifests do not partition one run",
+            first.identity.baselines.len(),
+            first.manifest.episodes
+        );
+    }
     // Pairs: each recorded once, by its owner, and every owned pair recorded.
     let mut owner: HashMap<(String, String), usize> = HashMap::new();
     for s in shards {
@@ -227,19 +262,19 @@ fn check_shards(shards: &[ShardDir]) -> Result<Vec<EpisodeRecord>> {
                 .collect::<Vec<_>>()
                 .join(", ");
             gaps.push(format!(
-                "shard {} ({}): {} of {} pair(s) missing: {shown}{}",
+                "shard {} ({}): {} of {} pair(s) missing: {shown}{}; finish it with `{}`",
                 s.manifest.shard,
                 s.dir.display(),
                 absent.len(),
                 s.manifest.pairs.len(),
-                if absent.len() > 5 { ", …" } else { "" }
+                if absent.len() > 5 { ", …" } else { "" },
+                resume_hint(&s.dir, &s.manifest, &s.identity)
             ));
         }
     }
     if !gaps.is_empty() {
         bail!(
-            "the run is incomplete; finish each shard with `navlab run EXPERIMENT --shard I/N \
-             --resume --out DIR`, then merge again:\n  - {}",
+            "the run is incomplete; finish these shards, then merge again:\n  - {}",
             gaps.join("\n  - ")
         );
     }
@@ -257,9 +292,10 @@ pub fn merge(a: &MergeArgs) -> Result<()> {
     let _lock = OutDirLock::acquire(&a.out, &format!("navlab merge --out {}", a.out.display()))?;
     // A merge again (a requeued merge job) may replace an earlier merge of the
     // same run; anything else in --out is someone's results.
+    let merged_before = a.out.join(MERGED_FILE).is_file();
     if let Some(existing) = RunIdentity::load(&a.out)? {
         let differences = existing.diff(&first.identity);
-        if !differences.is_empty() || !a.out.join(MERGED_FILE).is_file() {
+        if !differences.is_empty() || !merged_before {
             bail!(
                 "{} already holds {}; merge into another --out",
                 a.out.display(),
@@ -270,12 +306,35 @@ pub fn merge(a: &MergeArgs) -> Result<()> {
                 }
             );
         }
-    } else if a.out.join(RECORDS_FILE).is_file() {
+    } else if a.out.join(RECORDS_FILE).is_file() && !merged_before {
         bail!(
             "{} already holds {RECORDS_FILE} without an {IDENTITY_FILE}; merge into another --out",
             a.out.display()
         );
     }
+    // The merge's mark goes first: a merge interrupted after it can be run again
+    // into the same folder (the check above), one interrupted before it left
+    // nothing behind.
+    let mut by_index: Vec<&ShardDir> = shards.iter().collect();
+    by_index.sort_by_key(|s| s.manifest.shard.index);
+    let list = MergedFrom {
+        shard: by_index
+            .iter()
+            .map(|s| MergedShard {
+                shard: s.manifest.shard.to_string(),
+                dir: crate::runtime::identity::absolute(&s.dir)
+                    .display()
+                    .to_string(),
+                records: s.records.len(),
+            })
+            .collect(),
+    };
+    let text = format!(
+        "# The shard folders this run was merged from.\n{}",
+        toml::to_string(&list)?
+    );
+    std::fs::write(a.out.join(MERGED_FILE), text)
+        .with_context(|| format!("cannot write {}", a.out.join(MERGED_FILE).display()))?;
     write_records_sorted(&a.out, &records)?;
     first.identity.save(&a.out)?;
     if let Some(t) = &first.run_toml {
@@ -300,22 +359,6 @@ pub fn merge(a: &MergeArgs) -> Result<()> {
     );
     write_summary_csv(&a.out.join("summary.csv"), &report)?;
     write_summary_md(&a.out.join("summary.md"), &report, &header)?;
-    let mut list = String::from("# The shard folders this run was merged from.\n");
-    let mut by_index: Vec<&ShardDir> = shards.iter().collect();
-    by_index.sort_by_key(|s| s.manifest.shard.index);
-    for s in by_index {
-        let _ = writeln!(
-            list,
-            "[[shard]]\nshard = \"{}\"\ndir = {:?}\nrecords = {}\n",
-            s.manifest.shard,
-            crate::runtime::identity::absolute(&s.dir)
-                .display()
-                .to_string(),
-            s.records.len()
-        );
-    }
-    std::fs::write(a.out.join(MERGED_FILE), list)
-        .with_context(|| format!("cannot write {}", a.out.join(MERGED_FILE).display()))?;
     eprintln!(
         "merged {} shards ({} records) into {}/episodes.jsonl, summary.csv, summary.md, run.toml, \
          {IDENTITY_FILE}, {MERGED_FILE}",

@@ -182,6 +182,7 @@ pub fn run_with(root: &Path, a: &RunArgs, opts: RunOptions) -> Result<()> {
             .pairs
             .iter()
             .all(|p| recorded.contains(&(p.baseline.clone(), p.episode.clone())));
+        m.errored = all.iter().filter(|r| r.error.is_some()).count();
         m.save(&a.out)?;
     }
     let wanted: HashSet<String> = prep.episodes.iter().map(|e| e.id.clone()).collect();
@@ -274,6 +275,7 @@ fn shard_manifest(prep: &Prepared) -> Option<ShardManifest> {
         episodes: prep.episodes.len(),
         episodes_per_group: prep.opts.episodes_per_group,
         finished: false,
+        errored: 0,
         pairs: prep
             .tasks()
             .into_iter()

@@ -19,7 +19,7 @@ use serde::{Deserialize, Serialize};
 use crate::eval::lock::OutDirLock;
 use crate::eval::{read_records, RECORDS_FILE};
 use crate::runtime::identity::absolute;
-use crate::runtime::shard::ShardManifest;
+use crate::runtime::shard::{Shard, ShardManifest};
 
 use super::merge::MERGED_FILE;
 
@@ -139,6 +139,32 @@ fn write(scenes: &Path, a: &WriteArgs, plugin_dirs: &[PathBuf]) -> Result<()> {
     if !experiment.is_file() {
         bail!("{}: no such experiment script", experiment.display());
     }
+    // Slurm expands `%` in --output paths and reads `\\` as an escape in
+    // directives: such a folder would log somewhere else.
+    if let Some(c) = out
+        .display()
+        .to_string()
+        .chars()
+        .find(|c| "%\\\n".contains(*c))
+    {
+        bail!(
+            "--out {}: Slurm would misread a {c:?} in its log paths; choose a folder without it",
+            out.display()
+        );
+    }
+    if let Ok(text) = std::fs::read_to_string(out.join("slurm").join(SLURM_FILE)) {
+        if let Ok(before) = toml::from_str::<SlurmRun>(&text) {
+            if before.shards != shards {
+                bail!(
+                    "{} holds a navlab slurm run of {} shards; its shard folders cannot be \
+                     resumed as {shards} shards: choose another --out (or --shards {})",
+                    out.display(),
+                    before.shards,
+                    before.shards
+                );
+            }
+        }
+    }
     std::fs::create_dir_all(out.join("slurm"))
         .with_context(|| format!("cannot create {}", out.join("slurm").display()))?;
     let out = absolute(out);
@@ -148,9 +174,19 @@ fn write(scenes: &Path, a: &WriteArgs, plugin_dirs: &[PathBuf]) -> Result<()> {
         Some(p) => absolute(p),
         None => std::env::current_exe().context("cannot find this navlab binary's path")?,
     };
-    let name = experiment
+    // A job name Slurm's directive parser takes whole.
+    let name: String = experiment
         .file_stem()
-        .map_or("run".into(), |s| s.to_string_lossy().to_string());
+        .map_or("run".into(), |s| s.to_string_lossy().to_string())
+        .chars()
+        .map(|c| {
+            if c.is_ascii_alphanumeric() || c == '-' || c == '_' {
+                c
+            } else {
+                '_'
+            }
+        })
+        .collect();
     let slurm_dir = out.join("slurm");
     let shard_dir = |i: &str| out.join("shards").join(i);
 
@@ -288,12 +324,19 @@ fn write(scenes: &Path, a: &WriteArgs, plugin_dirs: &[PathBuf]) -> Result<()> {
     let array_p = slurm_dir.join("array.sbatch").display().to_string();
     let merge_p = slurm_dir.join("merge.sbatch").display().to_string();
     let array_id = sbatch(&["--parsable", &array_p])?;
+    let dependency = format!("--dependency=afterok:{array_id}");
     let merge_id = sbatch(&[
         "--parsable",
-        &format!("--dependency=afterok:{array_id}"),
+        &dependency,
         "--kill-on-invalid-dep=yes",
         &merge_p,
-    ])?;
+    ])
+    .with_context(|| {
+        format!(
+            "the shard array is queued as job {array_id}, but its merge job is not; submit \
+                 it with `sbatch {dependency} --kill-on-invalid-dep=yes {merge_p}`"
+        )
+    })?;
     std::fs::write(
         slurm_dir.join("jobs.toml"),
         format!("array = \"{array_id}\"\nmerge = \"{merge_id}\"\n"),
@@ -314,17 +357,32 @@ pub enum ShardState {
         of: usize,
         holder: String,
     },
-    /// Every pair recorded and the run ended.
-    Done { of: usize },
+    /// Every pair recorded and the run ended; `errored` of them errored.
+    Done { of: usize, errored: usize },
+    /// The task wrote its log but no `shard.toml`: it failed before its first
+    /// episode (a plugin, model or scene missing on the node, say).
+    FailedAtStart,
+    /// The folder holds another shard (of an earlier run with other --shards).
+    Other { holds: String },
     /// Not running and not finished: failed, cancelled, preempted or out of time.
     Stopped { done: usize, of: usize },
 }
 
-/// The state of the shard in `dir`.
-pub fn shard_state(dir: &Path) -> Result<ShardState> {
+/// The state of shard `expected` in `dir`, whose Slurm task logs to `log`.
+pub fn shard_state(dir: &Path, expected: Shard, log: &Path) -> Result<ShardState> {
     let Some(m) = ShardManifest::load(dir)? else {
-        return Ok(ShardState::NotStarted);
+        let logged = std::fs::metadata(log).is_ok_and(|m| m.len() > 0);
+        return Ok(if logged && OutDirLock::holder(dir)?.is_none() {
+            ShardState::FailedAtStart
+        } else {
+            ShardState::NotStarted
+        });
     };
+    if m.shard != expected {
+        return Ok(ShardState::Other {
+            holds: m.shard.to_string(),
+        });
+    }
     let of = m.pairs.len();
     let records = dir.join(RECORDS_FILE);
     let done = if records.is_file() {
@@ -334,7 +392,10 @@ pub fn shard_state(dir: &Path) -> Result<ShardState> {
     };
     Ok(match OutDirLock::holder(dir)? {
         Some(holder) => ShardState::Running { done, of, holder },
-        None if m.finished => ShardState::Done { of },
+        None if m.finished => ShardState::Done {
+            of,
+            errored: m.errored,
+        },
         None => ShardState::Stopped { done, of },
     })
 }
@@ -351,8 +412,25 @@ fn status(dir: &Path) -> Result<()> {
     let run: SlurmRun = toml::from_str(&text)
         .map_err(|e| anyhow::anyhow!("{}: not a navlab slurm run: {e}", path.display()))?;
     let mut counts = [0usize; 4];
+    let last_line = |log: &Path| {
+        std::fs::read_to_string(log)
+            .ok()
+            .and_then(|t| {
+                t.lines()
+                    .rev()
+                    .find(|l| !l.trim().is_empty())
+                    .map(str::to_string)
+            })
+            .map(|l| format!("; last line of {}: {l}", log.display()))
+            .unwrap_or_default()
+    };
     for (i, d) in run.shard_dirs.iter().enumerate() {
-        let state = shard_state(Path::new(d))?;
+        let log = dir.join("slurm").join(format!("shard-{i}.out"));
+        let expected = Shard {
+            index: i,
+            count: run.shards,
+        };
+        let state = shard_state(Path::new(d), expected, &log)?;
         let line = match &state {
             ShardState::NotStarted => {
                 counts[0] += 1;
@@ -362,24 +440,35 @@ fn status(dir: &Path) -> Result<()> {
                 counts[1] += 1;
                 format!("running, {done} of {of} pairs ({holder})")
             }
-            ShardState::Done { of } => {
+            ShardState::Done { of, errored: 0 } => {
                 counts[2] += 1;
                 format!("done, {of} pairs")
             }
+            ShardState::Done { of, errored } => {
+                counts[2] += 1;
+                format!(
+                    "done, {of} pairs, {errored} errored (without --allow-errors the task \
+                     failed and the merge job was cancelled; `navlab merge` by hand counts them \
+                     as failures)"
+                )
+            }
             ShardState::Stopped { done, of } => {
                 counts[3] += 1;
-                let log = dir.join("slurm").join(format!("shard-{i}.out"));
-                let last = std::fs::read_to_string(&log)
-                    .ok()
-                    .and_then(|t| {
-                        t.lines()
-                            .rev()
-                            .find(|l| !l.trim().is_empty())
-                            .map(str::to_string)
-                    })
-                    .map(|l| format!("; last line of {}: {l}", log.display()))
-                    .unwrap_or_default();
-                format!("stopped (failed, cancelled or preempted), {done} of {of} pairs{last}")
+                format!(
+                    "stopped (failed, cancelled or preempted), {done} of {of} pairs{}",
+                    last_line(&log)
+                )
+            }
+            ShardState::FailedAtStart => {
+                counts[3] += 1;
+                format!("failed before its first episode{}", last_line(&log))
+            }
+            ShardState::Other { holds } => {
+                counts[3] += 1;
+                format!(
+                    "{d} holds shard {holds}, not this run's shard (an earlier run with other \
+                     --shards?)"
+                )
             }
         };
         println!("shard {i}/{}: {line}", run.shards);

@@ -137,7 +137,7 @@ impl fmt::Display for Recovery {
         for d in &self.duplicates {
             writeln!(
                 f,
-                "line {}: repeats baseline {:?}, episode {:?} of line {}; kept line {}",
+                "line {}: repeats baseline {:?}, episode {:?} of line {}; kept line {} (the repeat is left out when the run rewrites the log at its end)",
                 d.line, d.baseline, d.episode, d.first_line, d.first_line
             )?;
         }

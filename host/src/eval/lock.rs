@@ -49,8 +49,9 @@ pub struct OutDirLock {
 }
 
 impl OutDirLock {
-    /// Creates `dir` if needed and locks it, or says who holds it. Never waits:
-    /// a second run on one folder is a mistake to report, not a queue.
+    /// Creates `dir` if needed and locks it, or says who holds it. Waits at most
+    /// a second (see below): a second run on one folder is a mistake to report,
+    /// not a queue.
     pub fn acquire(dir: &Path, command: &str) -> Result<OutDirLock, LockError> {
         std::fs::create_dir_all(dir).map_err(|source| LockError::Io {
             path: dir.to_path_buf(),
@@ -74,7 +75,18 @@ impl OutDirLock {
             .truncate(false)
             .open(&path)
             .map_err(io("open the lock file"))?;
-        match file.try_lock() {
+        // A status probe ([`OutDirLock::holder`]) holds a shared lock for an
+        // instant; a run starting then must not mistake it for a holder, so a
+        // lock found taken is tried again for a second before it counts as held.
+        let mut attempt = file.try_lock();
+        for _ in 0..10 {
+            if !matches!(attempt, Err(std::fs::TryLockError::WouldBlock)) {
+                break;
+            }
+            std::thread::sleep(std::time::Duration::from_millis(100));
+            attempt = file.try_lock();
+        }
+        match attempt {
             Ok(()) => {}
             Err(std::fs::TryLockError::WouldBlock) => {
                 let mut note = String::new();
@@ -112,7 +124,7 @@ impl OutDirLock {
     /// Who holds `dir`'s lock right now, or `None` when no process does (or the
     /// folder has no lock file). For status reports: it takes a *shared* lock for
     /// an instant and never creates or writes the file, so it does not disturb a
-    /// run; a run starting in that same instant would report the folder in use.
+    /// run; a run starting in that same instant tries again (see `acquire`).
     pub fn holder(dir: &Path) -> Result<Option<String>, LockError> {
         let path = dir.join(LOCK_FILE);
         let mut file = match File::open(&path) {

@@ -87,6 +87,10 @@ pub struct ShardManifest {
     pub episodes_per_group: Option<usize>,
     /// Set when the shard's run ended with every pair recorded.
     pub finished: bool,
+    /// Of the recorded pairs, how many errored (a shard run without
+    /// `--allow-errors` exits with status 3 when there are any).
+    #[serde(default)]
+    pub errored: usize,
     /// The pairs this shard owns, in the order it runs them.
     pub pairs: Vec<Pair>,
 }
@@ -144,12 +148,17 @@ impl ShardManifest {
                 })
             }
         };
-        toml::from_str(&text)
-            .map(Some)
-            .map_err(|e| ShardError::Parse {
-                path,
-                message: e.to_string().trim_end().to_string(),
-            })
+        let m: ShardManifest = toml::from_str(&text).map_err(|e| ShardError::Parse {
+            path: path.clone(),
+            message: e.to_string().trim_end().to_string(),
+        })?;
+        // The same rule as `--shard`, for a file edited by hand.
+        let spec = format!("{}/{}", m.shard.index, m.shard.count);
+        spec.parse::<Shard>().map_err(|message| ShardError::Parse {
+            path,
+            message: format!("[shard]: {message}"),
+        })?;
+        Ok(Some(m))
     }
 
     /// Writes `dir/shard.toml` atomically (temporary file, then rename).
@@ -236,6 +245,7 @@ mod tests {
             episodes: 4,
             episodes_per_group: Some(2),
             finished: false,
+            errored: 0,
             pairs: vec![Pair {
                 baseline: "a".into(),
                 episode: "x".into(),
@@ -259,6 +269,12 @@ mod tests {
         std::fs::write(dir.join(SHARD_FILE), "shard = 3").unwrap();
         let e = ShardManifest::load(&dir).unwrap_err().to_string();
         assert!(e.contains("shard.toml: not a shard manifest"), "{e}");
+        let text = toml::to_string(&m)
+            .unwrap()
+            .replace("count = 3", "count = 1");
+        std::fs::write(dir.join(SHARD_FILE), text).unwrap();
+        let e = ShardManifest::load(&dir).unwrap_err().to_string();
+        assert!(e.contains("[shard]") && e.contains("does not exist"), "{e}");
         std::fs::remove_dir_all(&dir).unwrap();
     }
 }
