@@ -255,6 +255,23 @@ fn shards_of_other_runs_are_refused_naming_the_part_that_differs() {
     .unwrap();
     let e = merge_refused(&[&r.shards[0], &rebuilt, &r.shards[2]]);
     assert!(e.contains("baseline `nslam` mapper library file"), "{e}");
+    // An edited experiment script (a real run of a copy with another baseline
+    // name would differ in more parts; the hash alone is the point here).
+    let exp_hash = {
+        let t: toml::Value = toml::from_str(&identity).unwrap();
+        t["experiment"]["sha256"].as_str().unwrap().to_string()
+    };
+    let edited = copy(&r.shards[1], "shard1_edited");
+    std::fs::write(
+        edited.join("identity.toml"),
+        identity.replace(&exp_hash, &"1".repeat(64)),
+    )
+    .unwrap();
+    let e = merge_refused(&[&r.shards[0], &edited, &r.shards[2]]);
+    assert!(
+        e.contains("experiment script:") && e.contains("small.rhai"),
+        "{e}"
+    );
 
     // Another --episodes: a real run of shard 2/3 with 1 episode per group.
     let fewer = r.dir.join("shard2_fewer");
