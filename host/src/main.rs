@@ -18,6 +18,11 @@ struct Cli {
     /// NAVLAB_PLUGIN_PATH and the binary's folder (repeatable).
     #[arg(long = "plugin-dir", value_name = "DIR", global = true)]
     plugin_dirs: Vec<PathBuf>,
+    /// A folder of goal-policy scripts, searched first for a baseline's
+    /// `goal_policy` name, before $NAVLAB_SCRIPTS_PATH, the experiment's own
+    /// goal_policies/ and the shipped ones (repeatable).
+    #[arg(long = "scripts", value_name = "DIR", global = true)]
+    script_dirs: Vec<PathBuf>,
     #[command(subcommand)]
     command: Command,
 }
@@ -52,6 +57,13 @@ enum Command {
     /// Slurm job arrays: write (and submit) one shard per array task plus a merge
     /// job, or say how far the shards of such a run got.
     Slurm(commands::slurm::SlurmArgs),
+    /// The goal policies a `goal_policy` name can refer to, in search order, with
+    /// the first line of each script.
+    Policies {
+        /// Also search the goal_policies/ folder of this experiment.
+        #[arg(long)]
+        experiment: Option<PathBuf>,
+    },
     /// Run one episode of one baseline and draw its maps and trajectory.
     Episode(commands::episode::EpisodeArgs),
     /// Plugin components: list what loads (and what does not, and why), or check
@@ -147,10 +159,17 @@ fn main() -> ExitCode {
                 PriorCommand::Fit(args) => commands::prior::fit_command(&root()?, &args),
             },
             Command::Dataset(args) => commands::dataset::dataset(&root()?, &args),
-            Command::Run(args) => commands::run::run(&root()?, &args, &cli.plugin_dirs),
+            Command::Run(args) => {
+                commands::run::run(&root()?, &args, &cli.plugin_dirs, &cli.script_dirs)
+            }
+            Command::Policies { experiment } => {
+                commands::policies::list(experiment.as_deref(), &cli.script_dirs)
+            }
             Command::Merge(args) => commands::merge::merge(&args),
             Command::Slurm(args) => commands::slurm::slurm(&root, &args, &cli.plugin_dirs),
-            Command::Episode(args) => commands::episode::episode(&root()?, &args, &cli.plugin_dirs),
+            Command::Episode(args) => {
+                commands::episode::episode(&root()?, &args, &cli.plugin_dirs, &cli.script_dirs)
+            }
         }
     })();
     match result {

@@ -66,7 +66,8 @@ fn a_relative_experiment_path_finds_the_policies_beside_it() {
         e.starts_with(
             "./missing.rhai: baselines[0].goal_policy: no script nowhere.rhai in goal_policies or "
         ) && e.contains(&beside.display().to_string())
-            && e.contains("known goal policies: detected_or_frontier"),
+            && e.contains("known goal policies: ")
+            && e.contains("detected_or_frontier"),
         "{e}"
     );
 

@@ -447,9 +447,10 @@ fn typical_mistakes_name_the_field() {
     ] {
         let text = base("").replace("\"detected_or_frontier\"", &format!("{bad:?}"));
         let e = ExperimentSpec::parse(Path::new(NAME), &text, &scripts()).unwrap_err();
+        // With a `/` it is a path (relative to the experiment), which is not there.
         assert!(
             e.message.contains("baselines[0].goal_policy")
-                && e.message.contains("must be the name of a script"),
+                && (e.message.contains("taken as a path") || e.message.contains("neither")),
             "{e}"
         );
     }

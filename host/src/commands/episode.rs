@@ -26,10 +26,16 @@ pub struct EpisodeArgs {
     pub seed: Option<u64>,
 }
 
-pub fn episode(root: &Path, a: &EpisodeArgs, plugin_dirs: &[PathBuf]) -> Result<()> {
+pub fn episode(
+    root: &Path,
+    a: &EpisodeArgs,
+    plugin_dirs: &[PathBuf],
+    script_dirs: &[PathBuf],
+) -> Result<()> {
     let opts = RunOptions {
         seed: a.seed,
         plugin_dirs: plugin_dirs.to_vec(),
+        script_dirs: script_dirs.to_vec(),
         ..RunOptions::default()
     };
     let prep = prepare(root, &a.experiment, opts)?;

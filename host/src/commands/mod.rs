@@ -6,6 +6,7 @@ pub mod episode;
 pub mod episodes;
 pub mod merge;
 pub mod plugins;
+pub mod policies;
 pub mod prior;
 pub mod render;
 pub mod run;

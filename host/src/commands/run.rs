@@ -104,13 +104,19 @@ pub enum ResumeError {
     NoIdentity { dir: PathBuf, records: usize },
 }
 
-pub fn run(root: &Path, a: &RunArgs, plugin_dirs: &[PathBuf]) -> Result<()> {
+pub fn run(
+    root: &Path,
+    a: &RunArgs,
+    plugin_dirs: &[PathBuf],
+    script_dirs: &[PathBuf],
+) -> Result<()> {
     let opts = RunOptions {
         episodes_per_group: a.episodes,
         jobs: a.jobs.unwrap_or_else(available_cores),
         seed: a.seed,
         plugin_dirs: plugin_dirs.to_vec(),
         shard: a.shard,
+        script_dirs: script_dirs.to_vec(),
         ..RunOptions::default()
     };
     run_with(root, a, opts)
@@ -398,6 +404,13 @@ fn run_toml(prep: &crate::runtime::run::Prepared, a: &RunArgs) -> Result<String>
             "goal_policy".into(),
             Value::String(absolute(&b.goal_policy).display().to_string()),
         );
+        // Which file exactly: an edited copy of a policy leaves a trace.
+        if let Ok(bytes) = std::fs::read(&b.goal_policy) {
+            m.insert(
+                "goal_policy_sha256".into(),
+                Value::String(crate::runtime::identity::sha256_hex(&bytes)),
+            );
+        }
         m.insert("decide_every".into(), Value::Integer(b.decide_every as i64));
         // Which detector this baseline perceived with, and its rates in full.
         if let Some((det, source)) = prep.detectors.get(bl.len()) {

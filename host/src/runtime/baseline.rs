@@ -9,7 +9,7 @@
 //!     baselines: [
 //!         #{ name: "Neural SLAM + FBE",
 //!            mapper: "semantic_mapper", exploration: "frontier", planner: "fmm_planner",
-//!            goal_policy: "detected_or_frontier",      // scripts/goal_policies/<name>.rhai
+//!            goal_policy: "detected_or_frontier",      // a name or a path: see policy_path
 //!            decide_every: 25,                          // optional
 //!            approach_radius: 1.0,                      // optional, metres (go_to)
 //!            params: #{ semantic_mapper: #{ class_votes: 5 } },   // optional, per component
@@ -31,6 +31,7 @@ use std::path::{Path, PathBuf};
 
 use rhai::{Dynamic, Map};
 
+use super::policy_path::{self, PolicyDir};
 use crate::script::error::function_spans;
 pub use crate::script::goal_policy::{check_approach_radius, DEFAULT_APPROACH_RADIUS};
 use crate::script::sandbox::{self, Limits};
@@ -89,14 +90,33 @@ impl ExperimentSpec {
     /// components (`./baselines.rhai`, run from `scripts/experiments`) still finds
     /// the policies beside the experiments.
     pub fn load(path: &Path, scripts_root: &Path) -> Result<Self, ScriptError> {
+        Self::load_with(path, scripts_root, &[])
+    }
+
+    /// [`load`](Self::load) with `--scripts` folders searched first (see
+    /// [`super::policy_path`] for the whole search path).
+    pub fn load_with(
+        path: &Path,
+        scripts_root: &Path,
+        extra_dirs: &[PathBuf],
+    ) -> Result<Self, ScriptError> {
         let text = std::fs::read_to_string(path)
             .map_err(|e| err(path, format!("cannot read the experiment script: {e}")))?;
-        Self::parse(path, &text, scripts_root)
+        Self::parse_with(path, &text, scripts_root, extra_dirs)
     }
 
     /// Evaluates the text of an experiment script; `path` names it in errors and
     /// places its goal policies (see [`ExperimentSpec::load`]).
     pub fn parse(path: &Path, text: &str, scripts_root: &Path) -> Result<Self, ScriptError> {
+        Self::parse_with(path, text, scripts_root, &[])
+    }
+
+    fn parse_with(
+        path: &Path,
+        text: &str,
+        scripts_root: &Path,
+        extra_dirs: &[PathBuf],
+    ) -> Result<Self, ScriptError> {
         let limits = Limits::default();
         let engine = sandbox::engine(limits);
         let value: Dynamic = engine.eval(text).map_err(|e| {
@@ -117,11 +137,11 @@ impl ExperimentSpec {
                 format!("the script's value is a {type_name}; an experiment script must evaluate to a map #{{ episodes: .., baselines: [..] }}"),
             )
         })?;
-        let dirs = policy_dirs(path, scripts_root);
+        let dirs = policy_path::search_path(extra_dirs, Some(path), Some(scripts_root));
         Self::from_map(path, &dirs, map)
     }
 
-    fn from_map(path: &Path, policy_dirs: &[PathBuf], mut m: Map) -> Result<Self, ScriptError> {
+    fn from_map(path: &Path, policy_dirs: &[PolicyDir], mut m: Map) -> Result<Self, ScriptError> {
         let f = Fields {
             path,
             ctx: String::new(),
@@ -205,7 +225,7 @@ impl ExperimentSpec {
 
 fn baseline(
     path: &Path,
-    policy_dirs: &[PathBuf],
+    policy_dirs: &[PolicyDir],
     ctx: &str,
     mut m: Map,
 ) -> Result<BaselineSpec, ScriptError> {
@@ -309,78 +329,15 @@ fn baseline(
     })
 }
 
-/// The folders searched for goal policies, in order: `<scripts_root>/goal_policies`,
-/// then `goal_policies/` in the grandparent of the experiment's canonical path
-/// (the same folder, unless `scripts_root` came from a path like `./x.rhai`).
-fn policy_dirs(experiment: &Path, scripts_root: &Path) -> Vec<PathBuf> {
-    let mut dirs = vec![scripts_root.join("goal_policies")];
-    let beside = std::fs::canonicalize(experiment)
-        .ok()
-        .and_then(|p| Some(p.parent()?.parent()?.join("goal_policies")));
-    if let Some(b) = beside {
-        let same = |d: &PathBuf| std::fs::canonicalize(d).is_ok_and(|c| c == b) || *d == b;
-        if !dirs.iter().any(same) {
-            dirs.push(b);
-        }
-    }
-    dirs
-}
-
-/// `<dir>/<name>.rhai` in the first of `dirs` that has it.
+/// `goal_policy` resolved (see [`super::policy_path`]), the error placed in the
+/// experiment script.
 fn find_policy(
     path: &Path,
-    dirs: &[PathBuf],
+    dirs: &[PolicyDir],
     ctx: &str,
-    name: &str,
+    value: &str,
 ) -> Result<PathBuf, ScriptError> {
-    // A name, not a path: a policy outside goal_policies/ is not one the
-    // experiment's folder layout vouches for.
-    if name.is_empty() || name.starts_with('.') || name.contains(['/', '\\', '\0']) {
-        return Err(err(
-            path,
-            format!(
-                "{ctx}.goal_policy `{name}` must be the name of a script in goal_policies/ (no folders, no extension)"
-            ),
-        ));
-    }
-    let file = format!("{name}.rhai");
-    if let Some(p) = dirs.iter().map(|d| d.join(&file)).find(|p| p.is_file()) {
-        return Ok(p);
-    }
-    let searched: Vec<String> = dirs.iter().map(|d| d.display().to_string()).collect();
-    Err(err(
-        path,
-        format!(
-            "{ctx}.goal_policy: no script {file} in {} ({})",
-            searched.join(" or "),
-            known_policies(dirs)
-        ),
-    ))
-}
-
-fn known_policies(dirs: &[PathBuf]) -> String {
-    let mut v: Vec<String> = dirs
-        .iter()
-        .filter_map(|d| std::fs::read_dir(d).ok())
-        .flat_map(|d| {
-            d.filter_map(|e| e.ok())
-                .filter_map(|e| {
-                    let p = e.path();
-                    if p.extension()? != "rhai" {
-                        return None;
-                    }
-                    Some(p.file_stem()?.to_string_lossy().to_string())
-                })
-                .collect::<Vec<_>>()
-        })
-        .collect();
-    v.sort();
-    v.dedup();
-    if v.is_empty() {
-        "no goal policies found there".into()
-    } else {
-        format!("known goal policies: {}", v.join(", "))
-    }
+    policy_path::find(path, dirs, value).map_err(|e| err(path, format!("{ctx}.goal_policy: {e}")))
 }
 
 fn err(path: &Path, message: impl Into<String>) -> ScriptError {

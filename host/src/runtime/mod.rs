@@ -6,6 +6,7 @@
 //! * [`ffi_bridge`] — simulator data as plugin-API values (borrowed, no copy).
 //! * [`episode`] — one episode: simulator + components + goal script.
 //! * [`identity`] — [`identity::RunIdentity`], what makes two runs the same run.
+//! * [`policy_path`] — where a baseline's goal policy is found (`--scripts`, …).
 //! * [`run`] — a whole run across cores, resumable.
 //! * [`shard`] — a run's pairs split over processes or machines, `shard.toml`.
 
@@ -14,5 +15,6 @@ pub mod contract;
 pub mod episode;
 pub mod ffi_bridge;
 pub mod identity;
+pub mod policy_path;
 pub mod run;
 pub mod shard;

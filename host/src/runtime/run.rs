@@ -42,6 +42,9 @@ pub struct RunOptions {
     pub agent: AgentConfig,
     /// Run only this shard's pairs (see [`super::shard`]); all when `None`.
     pub shard: Option<Shard>,
+    /// `--scripts` folders, searched first for goal policies
+    /// ([`super::policy_path`]).
+    pub script_dirs: Vec<PathBuf>,
 }
 
 /// The whole episode set on one worker with the experiment's seed, the
@@ -56,6 +59,7 @@ impl Default for RunOptions {
             camera: CameraConfig::default(),
             agent: AgentConfig::default(),
             shard: None,
+            script_dirs: vec![],
         }
     }
 }
@@ -186,7 +190,7 @@ pub fn prepare(scenes_root: &Path, experiment: &Path, opts: RunOptions) -> Resul
         .map(Path::to_path_buf)
         .unwrap_or_else(|| PathBuf::from("scripts"));
     opts.validate()?;
-    let exp = ExperimentSpec::load(experiment, &scripts_root)?;
+    let exp = ExperimentSpec::load_with(experiment, &scripts_root, &opts.script_dirs)?;
     let lib = SceneLibrary::open(scenes_root)?;
     let set_path = scenes_root
         .join("episodes")
