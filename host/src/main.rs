@@ -166,7 +166,9 @@ fn main() -> ExitCode {
                 commands::policies::list(experiment.as_deref(), &cli.script_dirs)
             }
             Command::Merge(args) => commands::merge::merge(&args),
-            Command::Slurm(args) => commands::slurm::slurm(&root, &args, &cli.plugin_dirs),
+            Command::Slurm(args) => {
+                commands::slurm::slurm(&root, &args, &cli.plugin_dirs, &cli.script_dirs)
+            }
             Command::Episode(args) => {
                 commands::episode::episode(&root()?, &args, &cli.plugin_dirs, &cli.script_dirs)
             }

@@ -99,10 +99,11 @@ pub fn slurm(
     root: &dyn Fn() -> Result<PathBuf>,
     a: &SlurmArgs,
     plugin_dirs: &[PathBuf],
+    script_dirs: &[PathBuf],
 ) -> Result<()> {
     match &a.command {
         Some(SlurmCommand::Status { dir }) => status(dir),
-        None => write(&root()?, &a.write, plugin_dirs),
+        None => write(&root()?, &a.write, plugin_dirs, script_dirs),
     }
 }
 
@@ -122,7 +123,12 @@ fn path_arg(p: &Path) -> String {
     sh(&p.display().to_string())
 }
 
-fn write(scenes: &Path, a: &WriteArgs, plugin_dirs: &[PathBuf]) -> Result<()> {
+fn write(
+    scenes: &Path,
+    a: &WriteArgs,
+    plugin_dirs: &[PathBuf],
+    script_dirs: &[PathBuf],
+) -> Result<()> {
     let (experiment, shards, out) = match (&a.experiment, a.shards, &a.out) {
         (Some(e), Some(n), Some(o)) => (e, n, o),
         _ => bail!("navlab slurm needs EXPERIMENT, --shards N and --out DIR"),
@@ -193,6 +199,9 @@ fn write(scenes: &Path, a: &WriteArgs, plugin_dirs: &[PathBuf]) -> Result<()> {
     let mut global = format!("{} --scenes {}", path_arg(&navlab), path_arg(&scenes));
     for d in plugin_dirs {
         global.push_str(&format!(" --plugin-dir {}", path_arg(&absolute(d))));
+    }
+    for d in script_dirs {
+        global.push_str(&format!(" --scripts {}", path_arg(&absolute(d))));
     }
     let mut run_flags = String::new();
     if let Some(n) = a.episodes {
