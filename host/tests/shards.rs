@@ -15,10 +15,23 @@ fn small() -> PathBuf {
     root().join("tests/fixtures/scripts/experiments/small.rhai")
 }
 
+/// The folder of this test binary, where `cargo test` leaves the plugin
+/// libraries (a fresh `cargo test` never copies them beside the `navlab` binary,
+/// which is where the binary looks by default).
+fn plugins() -> PathBuf {
+    std::env::current_exe()
+        .unwrap()
+        .parent()
+        .unwrap()
+        .to_path_buf()
+}
+
 fn navlab(args: &[&str]) -> Output {
     Command::new(env!("CARGO_BIN_EXE_navlab"))
         .arg("--scenes")
         .arg(root().join("scenes"))
+        .arg("--plugin-dir")
+        .arg(plugins())
         .args(args)
         .output()
         .expect("start navlab")
@@ -44,6 +57,24 @@ fn s(p: &Path) -> &str {
     p.to_str().unwrap()
 }
 
+/// `navlab run small.rhai FLAGS --out OUT`, which must succeed.
+fn run_small(out: &Path, flags: &[&str]) -> String {
+    let exp = small();
+    let mut args = vec!["run", s(&exp)];
+    args.extend_from_slice(flags);
+    args.extend(["--out", s(out)]);
+    ok(&args)
+}
+
+/// The same, which must be refused; its stderr.
+fn refused_small(out: &Path, flags: &[&str]) -> String {
+    let exp = small();
+    let mut args = vec!["run", s(&exp)];
+    args.extend_from_slice(flags);
+    args.extend(["--out", s(out)]);
+    refused(&args)
+}
+
 /// One single run and its three shards of `small.rhai --episodes 2` (2 baselines
 /// × 4 episodes), run once for all tests of this file.
 struct Runs {
@@ -58,32 +89,11 @@ fn runs() -> &'static Runs {
         let dir = std::env::temp_dir().join(format!("navlab_shards_{}", std::process::id()));
         let _ = std::fs::remove_dir_all(&dir);
         let single = dir.join("single");
-        let exp = small();
-        ok(&[
-            "run",
-            s(&exp),
-            "--episodes",
-            "2",
-            "--jobs",
-            "2",
-            "--out",
-            s(&single),
-        ]);
+        run_small(&single, &["--episodes", "2", "--jobs", "2"]);
         let shards: Vec<PathBuf> = (0..3).map(|i| dir.join(format!("shard{i}"))).collect();
         for (i, d) in shards.iter().enumerate() {
             let spec = format!("{i}/3");
-            ok(&[
-                "run",
-                s(&exp),
-                "--episodes",
-                "2",
-                "--jobs",
-                "1",
-                "--shard",
-                &spec,
-                "--out",
-                s(d),
-            ]);
+            run_small(d, &["--episodes", "2", "--jobs", "1", "--shard", &spec]);
         }
         Runs {
             dir,
@@ -219,19 +229,10 @@ fn shards_of_other_runs_are_refused_naming_the_part_that_differs() {
     let r = runs();
     // Another seed: a real run of shard 1/3.
     let seeded = r.dir.join("shard1_seed");
-    let exp = small();
-    ok(&[
-        "run",
-        s(&exp),
-        "--episodes",
-        "2",
-        "--shard",
-        "1/3",
-        "--seed",
-        "9",
-        "--out",
-        s(&seeded),
-    ]);
+    run_small(
+        &seeded,
+        &["--episodes", "2", "--shard", "1/3", "--seed", "9"],
+    );
     let e = merge_refused(&[&r.shards[0], &seeded, &r.shards[2]]);
     assert!(
         e.contains("shards of different runs") && e.contains("seed: `3` vs `9`"),
@@ -275,16 +276,7 @@ fn shards_of_other_runs_are_refused_naming_the_part_that_differs() {
 
     // Another --episodes: a real run of shard 2/3 with 1 episode per group.
     let fewer = r.dir.join("shard2_fewer");
-    ok(&[
-        "run",
-        s(&exp),
-        "--episodes",
-        "1",
-        "--shard",
-        "2/3",
-        "--out",
-        s(&fewer),
-    ]);
+    run_small(&fewer, &["--episodes", "1", "--shard", "2/3"]);
     let e = merge_refused(&[&r.shards[0], &r.shards[1], &fewer]);
     assert!(
         e.contains("--episodes 2") && e.contains("--episodes 1"),
@@ -293,16 +285,7 @@ fn shards_of_other_runs_are_refused_naming_the_part_that_differs() {
 
     // Another shard count.
     let halves = r.dir.join("half1");
-    ok(&[
-        "run",
-        s(&exp),
-        "--episodes",
-        "2",
-        "--shard",
-        "1/2",
-        "--out",
-        s(&halves),
-    ]);
+    run_small(&halves, &["--episodes", "2", "--shard", "1/2"]);
     let e = merge_refused(&[&r.shards[0], &halves]);
     assert!(
         e.contains("is shard 0/3 but") && e.contains("is shard 1/2"),
@@ -381,75 +364,28 @@ fn damaged_or_incomplete_shard_logs_are_refused_and_nothing_is_written() {
 #[test]
 fn a_shard_folder_resumes_only_as_the_same_shard() {
     let r = runs();
-    let exp = small();
     let d = copy(&r.shards[0], "shard0_resume");
     // Finished: resuming runs nothing and keeps the records.
-    ok(&[
-        "run",
-        s(&exp),
-        "--episodes",
-        "2",
-        "--shard",
-        "0/3",
-        "--resume",
-        "--out",
-        s(&d),
-    ]);
+    run_small(&d, &["--episodes", "2", "--shard", "0/3", "--resume"]);
     assert_eq!(keys(&d), keys(&r.shards[0]));
-    let e = refused(&[
-        "run",
-        s(&exp),
-        "--episodes",
-        "2",
-        "--shard",
-        "1/3",
-        "--resume",
-        "--out",
-        s(&d),
-    ]);
+    let e = refused_small(&d, &["--episodes", "2", "--shard", "1/3", "--resume"]);
     assert!(
         e.contains("holds shard 0/3") && e.contains("this command is shard 1/3"),
         "{e}"
     );
-    let e = refused(&[
-        "run",
-        s(&exp),
-        "--episodes",
-        "2",
-        "--resume",
-        "--out",
-        s(&d),
-    ]);
+    let e = refused_small(&d, &["--episodes", "2", "--resume"]);
     assert!(e.contains("holds shard 0/3 of a run"), "{e}");
-    let e = refused(&["run", s(&exp), "--shard", "3/3", "--out", s(&d)]);
+    let e = refused_small(&d, &["--shard", "3/3"]);
     assert!(e.contains("shard 3 of 3 does not exist"), "{e}");
-    let e = refused(&["run", s(&exp), "--shard", "0/0", "--out", s(&d)]);
+    let e = refused_small(&d, &["--shard", "0/0"]);
     assert!(e.contains("at least 1 shard"), "{e}");
     // A shard cannot continue an unsharded run's records.
     let whole = copy(&r.single, "single_resume");
-    let e = refused(&[
-        "run",
-        s(&exp),
-        "--episodes",
-        "2",
-        "--shard",
-        "0/3",
-        "--resume",
-        "--out",
-        s(&whole),
-    ]);
+    let e = refused_small(&whole, &["--episodes", "2", "--shard", "0/3", "--resume"]);
     assert!(e.contains("records of a run without --shard"), "{e}");
     // A resume that selects fewer episodes keeps the others' records through the
     // rewrite of the log at the end.
-    ok(&[
-        "run",
-        s(&exp),
-        "--episodes",
-        "1",
-        "--resume",
-        "--out",
-        s(&whole),
-    ]);
+    run_small(&whole, &["--episodes", "1", "--resume"]);
     assert_eq!(keys(&whole), keys(&r.single));
 }
 
@@ -549,16 +485,7 @@ fn slurm_writes_its_scripts_and_says_how_to_submit_without_sbatch() {
     assert!(st.contains("holds shard 0/3, not this run's shard"), "{st}");
     // This run's shard 0/4, finished, reads as done; stopped half-way, as stopped.
     let _ = std::fs::remove_dir_all(&slot);
-    ok(&[
-        "run",
-        s(&exp),
-        "--episodes",
-        "2",
-        "--shard",
-        "0/4",
-        "--out",
-        s(&slot),
-    ]);
+    run_small(&slot, &["--episodes", "2", "--shard", "0/4"]);
     let st = ok(&["slurm", "status", s(&out)]);
     assert!(st.contains("shard 0/4: done, 2 pairs"), "{st}");
     let partial = slot;

@@ -14,9 +14,22 @@ fn root() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("..")
 }
 
+/// The folder of this test binary, where `cargo test` leaves the plugin
+/// libraries (a fresh `cargo test` never copies them beside the `navlab` binary,
+/// which is where the binary looks by default).
+fn plugins() -> PathBuf {
+    std::env::current_exe()
+        .unwrap()
+        .parent()
+        .unwrap()
+        .to_path_buf()
+}
+
 fn navlab() -> Command {
     let mut c = Command::new(env!("CARGO_BIN_EXE_navlab"));
     c.arg("--scenes").arg(root().join("scenes"));
+    // Written into the sbatch scripts too, as an absolute path.
+    c.arg("--plugin-dir").arg(plugins());
     c
 }
 
