@@ -17,13 +17,12 @@ fn small() -> PathBuf {
 
 /// The folder of this test binary, where `cargo test` leaves the plugin
 /// libraries (a fresh `cargo test` never copies them beside the `navlab` binary,
-/// which is where the binary looks by default).
+/// which is where the binary looks by default): the registry's own first folder.
 fn plugins() -> PathBuf {
-    std::env::current_exe()
-        .unwrap()
-        .parent()
-        .unwrap()
-        .to_path_buf()
+    navlab::plugins::registry::binary_folders()
+        .into_iter()
+        .next()
+        .expect("the test binary's folder")
 }
 
 fn navlab(args: &[&str]) -> Output {
@@ -126,6 +125,20 @@ fn copy(from: &Path, name: &str) -> PathBuf {
         let e = e.unwrap();
         std::fs::copy(e.path(), to.join(e.file_name())).unwrap();
     }
+    to
+}
+
+/// A copy of the shard `from` whose identity has the hash `sha256` replaced by 64
+/// `digit`s: the same shard, as if a file it hashed had changed.
+fn with_identity_edited(from: &Path, name: &str, sha256: &str, digit: &str) -> PathBuf {
+    let to = copy(from, name);
+    let identity = std::fs::read_to_string(to.join("identity.toml")).unwrap();
+    assert!(identity.contains(sha256), "{sha256} not in the identity");
+    std::fs::write(
+        to.join("identity.toml"),
+        identity.replace(sha256, &digit.repeat(64)),
+    )
+    .unwrap();
     to
 }
 
@@ -248,12 +261,7 @@ fn shards_of_other_runs_are_refused_naming_the_part_that_differs() {
             .unwrap()
             .to_string()
     };
-    let rebuilt = copy(&r.shards[1], "shard1_rebuilt");
-    std::fs::write(
-        rebuilt.join("identity.toml"),
-        identity.replace(&lib_hash, &"0".repeat(64)),
-    )
-    .unwrap();
+    let rebuilt = with_identity_edited(&r.shards[1], "shard1_rebuilt", &lib_hash, "0");
     let e = merge_refused(&[&r.shards[0], &rebuilt, &r.shards[2]]);
     assert!(e.contains("baseline `nslam` mapper library file"), "{e}");
     // An edited experiment script (a real run of a copy with another baseline
@@ -262,12 +270,7 @@ fn shards_of_other_runs_are_refused_naming_the_part_that_differs() {
         let t: toml::Value = toml::from_str(&identity).unwrap();
         t["experiment"]["sha256"].as_str().unwrap().to_string()
     };
-    let edited = copy(&r.shards[1], "shard1_edited");
-    std::fs::write(
-        edited.join("identity.toml"),
-        identity.replace(&exp_hash, &"1".repeat(64)),
-    )
-    .unwrap();
+    let edited = with_identity_edited(&r.shards[1], "shard1_edited", &exp_hash, "1");
     let e = merge_refused(&[&r.shards[0], &edited, &r.shards[2]]);
     assert!(
         e.contains("experiment script:") && e.contains("small.rhai"),

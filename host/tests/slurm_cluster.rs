@@ -16,13 +16,12 @@ fn root() -> PathBuf {
 
 /// The folder of this test binary, where `cargo test` leaves the plugin
 /// libraries (a fresh `cargo test` never copies them beside the `navlab` binary,
-/// which is where the binary looks by default).
+/// which is where the binary looks by default): the registry's own first folder.
 fn plugins() -> PathBuf {
-    std::env::current_exe()
-        .unwrap()
-        .parent()
-        .unwrap()
-        .to_path_buf()
+    navlab::plugins::registry::binary_folders()
+        .into_iter()
+        .next()
+        .expect("the test binary's folder")
 }
 
 fn navlab() -> Command {
