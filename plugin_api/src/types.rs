@@ -20,6 +20,12 @@ pub struct Pose2 {
 }
 
 /// The camera, as a mapper needs it to project depth.
+///
+/// The camera is **level** (no pitch or roll) at `height_m` above the floor, looking
+/// along the agent's heading; square pixels, principal point at the image centre
+/// ([`CameraInfo::focal`]). Pixel (u, v) with depth d is the point
+/// `forward = d`, `left = −(u + 0.5 − w/2)·d/f`, `up = −(v + 0.5 − h/2)·d/f` from the
+/// camera (image rows grow downward).
 #[repr(C)]
 #[derive(StableAbi, Debug, Clone, Copy, PartialEq)]
 pub struct CameraInfo {
@@ -28,7 +34,11 @@ pub struct CameraInfo {
     pub hfov_deg: f32,
     /// Camera height above the floor, metres.
     pub height_m: f32,
+    /// Nearer surfaces read `min_depth`.
     pub min_depth: f32,
+    /// Farther surfaces read `max_depth`: a pixel at (or within 1 mm of) the far
+    /// clip means "nothing seen within range", not a surface there — a mapper must
+    /// not mark an obstacle at it (it may still mark the ray's free cells explored).
     pub max_depth: f32,
 }
 
@@ -69,9 +79,17 @@ pub struct Detection {
     pub bbox: [u16; 4],
 }
 
-/// One step's sensors. `rgb` is `height × width × 3`, `depth` (metres, clipped to
-/// the camera range) and `labels` (detector class index + 1, 0 = none) are
-/// `height × width`, row-major from the top-left pixel.
+/// One step's sensors. `rgb` is `height × width × 3`, `depth` and `labels` are
+/// `height × width`, all row-major from the top-left pixel.
+///
+/// * `depth` is **z-depth**: metres along the optical axis, not the Euclidean range
+///   (a wall facing the camera reads the same in every pixel), clipped to
+///   [`CameraInfo::min_depth`, `CameraInfo::max_depth`]; the far clip means nothing
+///   was seen within range (see [`CameraInfo::max_depth`]). There is no other
+///   "no return" value.
+/// * `labels` is the simulated detector's per-pixel class: class index + 1, 0 =
+///   none (a detector, not ground truth: it misses, confuses and hallucinates at
+///   the baseline's rates); `detections` are its boxes.
 #[repr(C)]
 #[derive(StableAbi, Debug, Clone, Copy)]
 pub struct Observation<'a> {
@@ -99,6 +117,13 @@ pub const HOUSE_REACH_M: f32 = 40.0;
 /// A mapper's maps, borrowed from the mapper. `obstacle` and `explored` are
 /// `height × width` in [0, 1]; `semantic` is `channels × height × width`: detector
 /// counts or probabilities, by mapper (see its manifest).
+///
+/// **Readers threshold at 0.5**: the planner, the frontier policy, the scripts'
+/// map queries and `plugins check` read a cell as obstacle (explored) when its
+/// value is ≥ 0.5 — a mapper may keep soft values, but 0.49 is free. The map must
+/// contain the agent's cell ([`MapView::cell`] of its pose) for the whole episode,
+/// and `explored` should grow as the agent looks around (`plugins check` asserts
+/// both).
 ///
 /// `bounds` = `[i0, j0, i1, j1]`, half-open (`i0 ≤ i < i1`, `j0 ≤ j < j1`, with
 /// `i1 ≤ width`, `j1 ≤ height`): the window the mapper has written. **Outside it,

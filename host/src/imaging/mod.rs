@@ -3,6 +3,8 @@
 //! Depth is written as 16-bit millimetres and instance ids as 16-bit values, so the
 //! files can be read back exactly; everything else is 8-bit RGB for people.
 
+pub mod episode_map;
+
 use std::path::Path;
 
 use image::{ImageBuffer, Luma, Rgb, RgbImage};
