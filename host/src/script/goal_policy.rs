@@ -151,7 +151,13 @@ impl Memory {
 }
 
 #[derive(Debug, Clone)]
-struct State(Arc<DecisionState>);
+pub(super) struct State(Arc<DecisionState>);
+
+/// `state` as a script sees it (for tests that call script functions directly).
+#[cfg(test)]
+pub(super) fn state_value(s: DecisionState) -> State {
+    State(Arc::new(s))
+}
 
 impl State {
     fn class(&self, name: &str) -> Result<usize, Box<rhai::EvalAltResult>> {

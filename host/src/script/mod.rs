@@ -10,6 +10,8 @@
 //!   one call, the geodesic field, regions.
 //! * [`error`] — [`ScriptError`]: script, line and column of any failure.
 
+#[cfg(test)]
+mod docs_check;
 pub mod error;
 pub mod goal_policy;
 pub mod map_snapshot;

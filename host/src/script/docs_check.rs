@@ -1,0 +1,150 @@
+//! `docs/policies.md` against the code: the names a script can use (read from
+//! [`super::goal_policy::register`]'s source, so a new registration without a doc
+//! line fails here) equal the names of the page's reference tables, and the maps
+//! the page describes have exactly the keys the code builds.
+
+use std::collections::BTreeSet;
+use std::sync::Arc;
+
+use rhai::{Array, Engine, Scope};
+
+use super::goal_policy::{register, DecisionState, Memory, MapSnapshot};
+
+const PAGE: &str = include_str!("../../../docs/policies.md");
+const CODE: &str = include_str!("goal_policy.rs");
+
+/// `state.name` (a property), `state.name(` (a query), `name(` (a decision).
+fn code_names() -> BTreeSet<String> {
+    let body = CODE
+        .split("pub fn register(engine: &mut Engine) {")
+        .nth(1)
+        .expect("goal_policy.rs has `register`")
+        .split("\n}\n")
+        .next()
+        .unwrap();
+    let mut out = BTreeSet::new();
+    for (kind, rest) in body
+        .split(".register_")
+        .skip(1)
+        .filter_map(|s| s.split_once('('))
+    {
+        let rest = rest.trim_start();
+        let Some(name) = rest.strip_prefix('"').and_then(|r| r.split('"').next()) else {
+            continue;
+        };
+        let after = &rest[name.len() + 2..];
+        let method = after.trim_start_matches([',', ' ', '\n']).starts_with("State::")
+            || after
+                .trim_start_matches([',', ' ', '\n'])
+                .starts_with("|s: &mut State");
+        match kind {
+            "get" => out.insert(format!("state.{name}")),
+            "fn" if method => out.insert(format!("state.{name}(")),
+            "fn" => out.insert(format!("{name}(")),
+            _ => false,
+        };
+    }
+    out
+}
+
+/// The first cell of every row of the page's tables that names something.
+fn page_names() -> BTreeSet<String> {
+    PAGE.lines()
+        .filter_map(|l| l.strip_prefix("| `"))
+        .filter_map(|l| l.split('`').next())
+        .map(|n| match n.find('(') {
+            Some(p) => n[..=p].to_string(),
+            None => n.to_string(),
+        })
+        .collect()
+}
+
+/// The keys the page lists for one kind of map: ``- kind: `#{a, b}` ``.
+fn page_keys(kind: &str) -> BTreeSet<String> {
+    let line = PAGE
+        .lines()
+        .find(|l| l.starts_with(&format!("- {kind}: `#{{")))
+        .unwrap_or_else(|| panic!("docs/policies.md lists no keys for {kind}"));
+    let inner = line.split("#{").nth(1).unwrap().split('}').next().unwrap();
+    inner.split(',').map(|k| k.trim().to_string()).collect()
+}
+
+fn state() -> DecisionState {
+    let names: Vec<String> = ["chair", "mug"].iter().map(|s| s.to_string()).collect();
+    let mut sem = vec![0f32; 2 * 100];
+    sem[100 + 55] = 0.9;
+    DecisionState {
+        goal: "mug".into(),
+        goal_class: 1,
+        step: 25,
+        pose: [0.0, 0.0, 0.0],
+        reason: "periodic".into(),
+        current: "explore".into(),
+        explored_fraction: 0.3,
+        explored_m2: 7.5,
+        frontiers: vec![([1.0, 2.0], 12, 3.5)],
+        detections: vec![(1, 0.9, 40, 3)],
+        class_names: Arc::new(names),
+        map: Arc::new(MapSnapshot::owned(10, 10, 0.5, [-2.5, -2.5], 2, sem)),
+        params: rhai::Map::new(),
+        memory: Memory::default(),
+        hfov_deg: 79.0,
+    }
+}
+
+/// The keys of the map `expr` (a rhai expression over `s`) evaluates to.
+fn code_keys(expr: &str) -> BTreeSet<String> {
+    let mut engine = Engine::new();
+    register(&mut engine);
+    let ast = engine
+        .compile(format!("fn keys(s) {{ {expr}.keys() }}"))
+        .unwrap();
+    let keys: Array = engine
+        .call_fn(&mut Scope::new(), &ast, "keys", (super::goal_policy::state_value(state()),))
+        .unwrap();
+    keys.into_iter().map(|k| k.to_string()).collect()
+}
+
+#[test]
+fn every_registered_name_is_documented_and_every_documented_name_exists() {
+    let (code, page) = (code_names(), page_names());
+    assert!(code.len() > 25, "the parser found too few names: {code:?}");
+    let undocumented: Vec<_> = code.difference(&page).collect();
+    let unknown: Vec<_> = page.difference(&code).collect();
+    assert!(
+        undocumented.is_empty() && unknown.is_empty(),
+        "docs/policies.md and goal_policy::register disagree: not documented {undocumented:?}; \
+         documented but not registered {unknown:?}"
+    );
+}
+
+#[test]
+fn the_documented_maps_have_the_keys_the_code_builds() {
+    assert_eq!(page_keys("frontier"), code_keys("s.frontiers[0]"));
+    assert_eq!(page_keys("detection"), code_keys("s.detections[0]"));
+    assert_eq!(page_keys("region"), code_keys("s.regions_of(\"mug\", 0.5)[0]"));
+    let mut belief = page_keys("region");
+    belief.insert("distance".into());
+    assert_eq!(belief, code_keys("s.belief_regions(\"mug\", 0.5, 1.0)[0]"));
+}
+
+#[test]
+fn the_example_on_the_page_compiles_and_decides() {
+    let src = PAGE
+        .split("```rhai\n")
+        .nth(1)
+        .and_then(|s| s.split("```").next())
+        .expect("docs/policies.md has an example");
+    let policy =
+        super::GoalPolicy::compile(std::path::Path::new("docs/policies.md"), src).unwrap();
+    // The fixture's mug channel has one cell at 0.9: the example goes there.
+    let d = policy.decide(state()).unwrap();
+    assert_eq!(
+        d,
+        super::Decision::GoTo {
+            cells: vec![[5, 5]],
+            stop: true,
+            radius: None
+        }
+    );
+}
