@@ -64,6 +64,9 @@ enum Command {
         #[arg(long)]
         experiment: Option<PathBuf>,
     },
+    /// Start a plugin crate (mapper, exploration, planner) or a goal-policy script
+    /// that builds and passes its tests as written.
+    New(commands::new::NewArgs),
     /// Run one episode of one baseline and draw its maps and trajectory.
     Episode(commands::episode::EpisodeArgs),
     /// Plugin components: list what loads (and what does not, and why), or check
@@ -76,6 +79,11 @@ enum Command {
 
 #[derive(Subcommand)]
 enum PluginsCommand {
+    /// One component's role, library and parameters (type, default, doc).
+    Show {
+        /// The component's name (`semantic_mapper`, `frontier`, …).
+        name: String,
+    },
     /// Conformance check of one library: builds each component with default
     /// parameters and runs it through a short episode; exits non-zero on failure.
     Check {
@@ -146,6 +154,9 @@ fn main() -> ExitCode {
             Command::Render(args) => commands::render::render(&root()?, &args),
             Command::Plugins { command } => match command {
                 None => commands::plugins::list(&cli.plugin_dirs),
+                Some(PluginsCommand::Show { name }) => {
+                    commands::plugins::show(&cli.plugin_dirs, &name)
+                }
                 Some(PluginsCommand::Check { path, scene, steps }) => {
                     let opts = navlab::conformance::CheckOptions {
                         scene,
@@ -166,6 +177,7 @@ fn main() -> ExitCode {
                 commands::policies::list(experiment.as_deref(), &cli.script_dirs)
             }
             Command::Merge(args) => commands::merge::merge(&args),
+            Command::New(args) => commands::new::new(&args),
             Command::Slurm(args) => {
                 commands::slurm::slurm(&root, &args, &cli.plugin_dirs, &cli.script_dirs)
             }

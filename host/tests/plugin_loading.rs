@@ -624,6 +624,19 @@ fn check_fails_on_the_erroring_fixture_naming_component_and_step() {
     let f = failure("shifting_mapper");
     assert_eq!(f.stage, Stage::Step(5));
     assert!(f.problems[0].contains("shape changed"), "{f:?}");
+    let f = failure("blind_mapper");
+    assert_eq!(f.stage, Stage::Step(CheckOptions::default().steps - 1));
+    assert!(
+        f.problems[0].contains("the explored area did not grow")
+            && f.problems[0].contains("0 explored cells after the first update"),
+        "{f:?}"
+    );
+    let f = failure("offside_mapper");
+    assert_eq!(f.stage, Stage::Step(0));
+    assert!(
+        f.problems[0].contains("the map does not cover the agent"),
+        "{f:?}"
+    );
     let f = failure("bad_frontiers");
     let all = f.problems.join("\n");
     assert!(
@@ -635,7 +648,7 @@ fn check_fails_on_the_erroring_fixture_naming_component_and_step() {
     for line in text.lines().filter(|l| l.contains("erroring_")) {
         assert!(line.contains("FAIL") && line.contains("step 2"), "{line}");
     }
-    assert!(text.contains("FAIL: 7 of 7 components failed"), "{text}");
+    assert!(text.contains("FAIL: 9 of 9 components failed"), "{text}");
 }
 
 #[test]

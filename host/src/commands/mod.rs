@@ -5,6 +5,7 @@ pub mod dataset;
 pub mod episode;
 pub mod episodes;
 pub mod merge;
+pub mod new;
 pub mod plugins;
 pub mod policies;
 pub mod prior;

@@ -6,6 +6,7 @@
 //!   role, version, library, description), then the components hidden by an
 //!   earlier library of the same role and name, then every library that failed to
 //!   load with its reason. A broken library never hides the others.
+//! * [`show`] — one component's parameters: type, default, doc.
 //! * [`check_command`] — runs [`crate::conformance::check`] and prints its report.
 
 use std::path::{Path, PathBuf};
@@ -13,8 +14,8 @@ use std::path::{Path, PathBuf};
 use anyhow::{bail, Result};
 
 use crate::conformance::{self, CheckOptions};
-use crate::plugins::listing;
 use crate::plugins::registry::{search_dirs, DirSource, Registry};
+use crate::plugins::{component_card, listing};
 
 // ---------------------------------------------------------------------------------
 // navlab plugins
@@ -36,6 +37,46 @@ pub fn list(extra: &[PathBuf]) -> Result<()> {
     println!();
     print!("{}", listing(&reg));
     Ok(())
+}
+
+// ---------------------------------------------------------------------------------
+// navlab plugins show
+
+/// `navlab plugins show NAME`: the component's parameters with their types,
+/// defaults and docs (every role that has a component of that name).
+pub fn show(extra: &[PathBuf], name: &str) -> Result<()> {
+    let reg = Registry::discover(&search_dirs(extra));
+    match component_card(&reg, name) {
+        Some(card) => {
+            print!("{card}");
+            Ok(())
+        }
+        None => {
+            let mut known: Vec<&str> = reg
+                .components
+                .values()
+                .map(|e| e.info.name.as_str())
+                .collect();
+            known.sort();
+            known.dedup();
+            bail!(
+                "no component named `{name}` in the plugin folders; known: {}{}",
+                if known.is_empty() {
+                    "none".to_string()
+                } else {
+                    known.join(", ")
+                },
+                if reg.failures.is_empty() {
+                    String::new()
+                } else {
+                    format!(
+                        " ({} libraries failed to load: `navlab plugins` says why)",
+                        reg.failures.len()
+                    )
+                }
+            )
+        }
+    }
 }
 
 // ---------------------------------------------------------------------------------

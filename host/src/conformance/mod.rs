@@ -12,11 +12,13 @@
 //! * `report` — options, stages, per-component results and their text;
 //! * `setup` — the house, renderer, detector and episode spec of the check;
 //! * `synthetic` — the map given to exploration policies and planners;
-//! * `roles` — one driver per role.
+//! * `roles` — one driver per role;
+//! * `staleness` — whether the library is older than its crate's sources.
 
 mod report;
 mod roles;
 mod setup;
+mod staleness;
 mod synthetic;
 
 use std::collections::HashSet;
@@ -57,6 +59,14 @@ pub fn check(scenes_root: &Path, path: &Path, opts: &CheckOptions) -> Result<Che
         report
             .library_problems
             .push("the manifest lists no components".into());
+    }
+    if let Some((source, _)) = staleness::newer_source(&lib.path, m.name.as_str()) {
+        report.library_problems.push(format!(
+            "stale library: {} was changed after {} was built; rebuild it (`cargo build`) — the \
+             check would judge the old code",
+            source.display(),
+            lib.path.display()
+        ));
     }
     let mut seen = HashSet::new();
     for c in m.components.iter() {

@@ -28,21 +28,54 @@ pub(super) fn check_mapper(
     let mut ep = world.episode(opts.seed);
     let mut dets = Vec::new();
     let mut shape: Option<MapShape> = None;
+    // Explored cells (≥ 0.5, as every reader counts them) after the first and the
+    // last update: looking around and walking must reveal something.
+    let (mut first, mut last) = (None, 0usize);
     for step in 0..opts.steps {
         let stage = Stage::Step(step);
-        {
+        let pose = {
             let sim_obs = ep.observe();
             let obs = ffi_bridge::observation(&sim_obs, &mut dets);
             call(stage, "update", m.update(&obs))?;
-        }
+            obs.pose
+        };
         let view = call(stage, "map", m.map())?;
-        let problems = map_problems(&view, shape.as_ref());
+        let mut problems = map_problems(&view, shape.as_ref());
+        match view.cell(pose.x, pose.y) {
+            None => problems.push(format!(
+                "the map does not cover the agent at ({:.2}, {:.2}) m (episode frame): a {}×{} map \
+                 of {} m cells from ({}, {}) — centre it on the start and make it reach \
+                 HOUSE_REACH_M",
+                pose.x, pose.y, view.width, view.height, view.resolution, view.origin[0], view.origin[1]
+            )),
+            Some(_) => {}
+        }
         if !problems.is_empty() {
             return Err(CheckFailure { stage, problems });
         }
+        let (ri, rj) = view.bounds_ranges();
+        let explored = rj
+            .flat_map(|j| ri.clone().map(move |i| (i, j)))
+            .filter(|&(i, j)| view.explored[view.index(i, j)] >= 0.5)
+            .count();
+        first.get_or_insert(explored);
+        last = explored;
         shape = Some(MapShape::of(&view));
         r.steps_run = step + 1;
         ep.act(SCRIPT[step as usize % SCRIPT.len()]);
+    }
+    if let Some(first) = first {
+        if opts.steps > 1 && last <= first {
+            return Err(fail(
+                Stage::Step(opts.steps - 1),
+                format!(
+                    "the explored area did not grow over {} steps of looking around and walking \
+                     ({first} explored cells after the first update, {last} after the last; a \
+                     cell counts as explored at ≥ 0.5)",
+                    opts.steps
+                ),
+            ));
+        }
     }
     Ok(())
 }

@@ -86,3 +86,69 @@ pub fn listing(reg: &Registry) -> String {
     }
     out
 }
+
+/// One component's card for `navlab plugins show NAME`: role, library, version,
+/// description, and each parameter with its TOML type, default and doc. `None`
+/// when no component has that name (any role).
+pub fn component_card(reg: &Registry, name: &str) -> Option<String> {
+    use fmt::Write;
+    let mut out = String::new();
+    for e in reg
+        .components
+        .values()
+        .filter(|e| e.info.name.as_str() == name)
+    {
+        let lib = &reg.libraries[e.library];
+        let _ = writeln!(
+            out,
+            "{} ({}) — {}\n  library: {} {} ({})",
+            e.info.name,
+            e.info.role.name(),
+            e.info.description,
+            lib.manifest.name,
+            lib.manifest.version,
+            lib.path.display()
+        );
+        if e.info.params.is_empty() {
+            let _ = writeln!(out, "  parameters: none");
+            continue;
+        }
+        let _ = writeln!(
+            out,
+            "  parameters (set in an experiment as `params: #{{ {}: #{{ key: value }} }}`):",
+            e.info.name
+        );
+        let rows: Vec<[String; 3]> = e
+            .info
+            .params
+            .iter()
+            .map(|p| {
+                [
+                    p.name.to_string(),
+                    p.kind.to_string(),
+                    format!("default {}", p.default),
+                ]
+            })
+            .collect();
+        let mut w = [0usize; 3];
+        for r in &rows {
+            for (wi, c) in w.iter_mut().zip(r) {
+                *wi = (*wi).max(c.chars().count());
+            }
+        }
+        for (r, p) in rows.iter().zip(e.info.params.iter()) {
+            let _ = writeln!(
+                out,
+                "    {:<w0$}  {:<w1$}  {:<w2$}  {}",
+                r[0],
+                r[1],
+                r[2],
+                p.doc,
+                w0 = w[0],
+                w1 = w[1],
+                w2 = w[2]
+            );
+        }
+    }
+    (!out.is_empty()).then_some(out)
+}

@@ -11,6 +11,6 @@ mod listing;
 pub mod loader;
 pub mod registry;
 
-pub use listing::listing;
+pub use listing::{component_card, listing};
 pub use loader::{LoadError, LoadedLibrary};
 pub use registry::{Registry, RegistryError};

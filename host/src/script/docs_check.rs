@@ -8,7 +8,7 @@ use std::sync::Arc;
 
 use rhai::{Array, Engine, Scope};
 
-use super::goal_policy::{register, DecisionState, Memory, MapSnapshot};
+use super::goal_policy::{register, DecisionState, MapSnapshot, Memory};
 
 const PAGE: &str = include_str!("../../../docs/policies.md");
 const CODE: &str = include_str!("goal_policy.rs");
@@ -33,7 +33,9 @@ fn code_names() -> BTreeSet<String> {
             continue;
         };
         let after = &rest[name.len() + 2..];
-        let method = after.trim_start_matches([',', ' ', '\n']).starts_with("State::")
+        let method = after
+            .trim_start_matches([',', ' ', '\n'])
+            .starts_with("State::")
             || after
                 .trim_start_matches([',', ' ', '\n'])
                 .starts_with("|s: &mut State");
@@ -100,7 +102,12 @@ fn code_keys(expr: &str) -> BTreeSet<String> {
         .compile(format!("fn keys(s) {{ {expr}.keys() }}"))
         .unwrap();
     let keys: Array = engine
-        .call_fn(&mut Scope::new(), &ast, "keys", (super::goal_policy::state_value(state()),))
+        .call_fn(
+            &mut Scope::new(),
+            &ast,
+            "keys",
+            (super::goal_policy::state_value(state()),),
+        )
         .unwrap();
     keys.into_iter().map(|k| k.to_string()).collect()
 }
@@ -122,7 +129,10 @@ fn every_registered_name_is_documented_and_every_documented_name_exists() {
 fn the_documented_maps_have_the_keys_the_code_builds() {
     assert_eq!(page_keys("frontier"), code_keys("s.frontiers[0]"));
     assert_eq!(page_keys("detection"), code_keys("s.detections[0]"));
-    assert_eq!(page_keys("region"), code_keys("s.regions_of(\"mug\", 0.5)[0]"));
+    assert_eq!(
+        page_keys("region"),
+        code_keys("s.regions_of(\"mug\", 0.5)[0]")
+    );
     let mut belief = page_keys("region");
     belief.insert("distance".into());
     assert_eq!(belief, code_keys("s.belief_regions(\"mug\", 0.5, 1.0)[0]"));
@@ -135,8 +145,7 @@ fn the_example_on_the_page_compiles_and_decides() {
         .nth(1)
         .and_then(|s| s.split("```").next())
         .expect("docs/policies.md has an example");
-    let policy =
-        super::GoalPolicy::compile(std::path::Path::new("docs/policies.md"), src).unwrap();
+    let policy = super::GoalPolicy::compile(std::path::Path::new("docs/policies.md"), src).unwrap();
     // The fixture's mug channel has one cell at 0.9: the example goes there.
     let d = policy.decide(state()).unwrap();
     assert_eq!(

@@ -4,7 +4,10 @@
 //! shared library is opened at run time. Which one:
 //!
 //! 1. `$ORT_DYLIB_PATH`, when set (it is an error if that file does not exist);
-//! 2. else the pip package `onnxruntime` of `python3`: `capi/libonnxruntime.so*` in
+//! 2. else the path recorded by `scripts/setup.sh` in the checkout's
+//!    `.navlab/onnxruntime-path` (the library of the project-local `.venv`; it is an
+//!    error if the recorded file has gone) — so a venv never has to be activated;
+//! 3. else the pip package `onnxruntime` of `python3`: `capi/libonnxruntime.so*` in
 //!    the package folder (the 1.32.0 wheel ships `libonnxruntime.so.1.32.0`).
 //!
 //! If neither is there, the error says how to install it ([`INSTALL_HINT`]).
@@ -27,9 +30,16 @@ use ort::session::Session;
 pub const ORT_VERSION: &str = "1.32.0";
 
 /// How to get ONNX Runtime.
-pub const INSTALL_HINT: &str = "install ONNX Runtime with `pip install onnxruntime==1.32.0` \
-     (or `python3 -m pip install onnxruntime==1.32.0`), or set ORT_DYLIB_PATH to the path of \
-     a libonnxruntime shared library";
+pub const INSTALL_HINT: &str = "run `scripts/setup.sh` in the navlab checkout (a project-local \
+     venv; works where the system Python refuses pip, PEP 668), or `pip install \
+     onnxruntime==1.32.0` into the python3 on PATH, or set ORT_DYLIB_PATH to the path of a \
+     libonnxruntime shared library";
+
+/// Where `scripts/setup.sh` records the library it installed (this checkout's
+/// `.navlab/onnxruntime-path`, found from where the plugin was built).
+pub fn record_file() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../../.navlab/onnxruntime-path")
+}
 
 /// The environment variable naming the library explicitly.
 pub const ENV_VAR: &str = "ORT_DYLIB_PATH";
@@ -41,6 +51,32 @@ pub fn find_library(
     env_value: Option<&OsStr>,
     python_package_dir: impl FnOnce() -> Result<PathBuf, String>,
 ) -> Result<PathBuf, String> {
+    find_library_with(env_value, None, python_package_dir)
+}
+
+/// [`find_library`] with the record of `scripts/setup.sh`: its file and contents,
+/// if the file exists.
+pub fn find_library_with(
+    env_value: Option<&OsStr>,
+    record: Option<(&Path, &str)>,
+    python_package_dir: impl FnOnce() -> Result<PathBuf, String>,
+) -> Result<PathBuf, String> {
+    if env_value.filter(|v| !v.is_empty()).is_none() {
+        if let Some((file, text)) = record {
+            let p = PathBuf::from(text.trim());
+            return if !text.trim().is_empty() && p.is_file() {
+                Ok(p)
+            } else {
+                Err(format!(
+                    "ONNX Runtime not found: {} names {:?}, which is not a file (was .venv \
+                     removed?); rerun `scripts/setup.sh`, or delete the record to use python3's \
+                     package, or set {ENV_VAR}",
+                    file.display(),
+                    text.trim()
+                ))
+            };
+        }
+    }
     if let Some(v) = env_value.filter(|v| !v.is_empty()) {
         let p = PathBuf::from(v);
         return if p.is_file() {
@@ -113,7 +149,13 @@ pub fn python_package_dir() -> Result<PathBuf, String> {
 
 /// The ONNX Runtime library of this process (see the module doc).
 pub fn library_path() -> Result<PathBuf, String> {
-    find_library(std::env::var_os(ENV_VAR).as_deref(), python_package_dir)
+    let file = record_file();
+    let text = std::fs::read_to_string(&file).ok();
+    find_library_with(
+        std::env::var_os(ENV_VAR).as_deref(),
+        text.as_deref().map(|t| (file.as_path(), t)),
+        python_package_dir,
+    )
 }
 
 static ENVIRONMENT: OnceLock<Result<Environment, String>> = OnceLock::new();

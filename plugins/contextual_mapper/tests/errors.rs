@@ -10,7 +10,7 @@ use std::path::PathBuf;
 
 use common::*;
 use contextual_mapper::card::ModelCard;
-use contextual_mapper::ort_runtime::{self, find_library};
+use contextual_mapper::ort_runtime::{self, find_library, find_library_with};
 use contextual_mapper::{ContextualMapper, ContextualParams, Model};
 use navlab_plugin_api::{Component, ErrorKind, Mapper, PluginError};
 
@@ -202,6 +202,45 @@ fn a_missing_onnx_runtime_says_how_to_install_it() {
     std::fs::write(dir.join("capi/libonnxruntime.so.1.32.0"), b"").unwrap();
     let p = find_library(None, || Ok(dir.clone())).unwrap();
     assert_eq!(p, dir.join("capi/libonnxruntime.so.1.32.0"));
+}
+
+#[test]
+fn the_library_recorded_by_setup_comes_before_python_and_after_the_variable() {
+    let dir = scratch("recorded");
+    let lib = dir.join("libonnxruntime.so.1.32.0");
+    std::fs::write(&lib, b"").unwrap();
+    let record = dir.join("onnxruntime-path");
+    let text = format!("{}\n", lib.display());
+    let p = find_library_with(None, Some((&record, &text)), || {
+        panic!("python is not asked when setup recorded a library")
+    })
+    .unwrap();
+    assert_eq!(p, lib);
+    // The variable still wins.
+    let other = dir.join("libonnxruntime.so");
+    std::fs::write(&other, b"").unwrap();
+    let p = find_library_with(Some(other.as_os_str()), Some((&record, &text)), || {
+        panic!("not asked")
+    })
+    .unwrap();
+    assert_eq!(p, other);
+    // A record whose library has gone names the record and the fix.
+    let gone = "/no/such/venv/libonnxruntime.so.1.32.0";
+    let e = find_library_with(None, Some((&record, gone)), || panic!("not asked")).unwrap_err();
+    assert!(e.contains("onnxruntime-path") && e.contains(gone) && e.contains("scripts/setup.sh"), "{e}");
+}
+
+/// `.ci/run` sets up ONNX Runtime with `scripts/setup.sh` only: in CI the plugin
+/// must find it through the record, not through some system-wide install.
+#[test]
+fn in_ci_onnx_runtime_comes_from_the_setup_record() {
+    if std::env::var("CI").as_deref() != Ok("true") || std::env::var_os("ORT_DYLIB_PATH").is_some() {
+        return;
+    }
+    let record = ort_runtime::record_file();
+    let text = std::fs::read_to_string(&record)
+        .unwrap_or_else(|e| panic!("{}: {e} (did .ci/run run scripts/setup.sh?)", record.display()));
+    assert_eq!(ort_runtime::library_path().unwrap(), std::path::PathBuf::from(text.trim()));
 }
 
 #[test]

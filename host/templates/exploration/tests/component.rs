@@ -13,7 +13,7 @@ fn the_library_lists_the_policy_and_refuses_bad_parameters() {
     let info = manifest.components.iter().find(|c| c.name.as_str() == "{{name}}").unwrap();
     assert_eq!(info.role, Role::Exploration);
     assert!((module.new_exploration())("{{name}}".into(), "min_size = 1".into()).is_ok());
-    let err = (module.new_exploration())("{{name}}".into(), "min_size = -1".into()).unwrap_err();
+    let err = (module.new_exploration())("{{name}}".into(), "min_size = -1".into()).into_result().err().expect("bad parameters are refused");
     assert!(err.to_string().contains("min_size"), "{err}");
 }
 

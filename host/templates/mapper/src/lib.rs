@@ -2,8 +2,10 @@
 //! around the episode start: a point between `obstacle_min_height` and
 //! `obstacle_max_height` above the floor marks its cell as obstacle, the cells on
 //! the way to it (and to far-clip pixels, which mean "nothing seen within range")
-//! are explored, and a pixel the detector labels with class c marks its cell in
-//! semantic channel c. Replace `update` with your own idea.
+//! are explored, and a cell where at least `class_votes` pixels of one frame carry
+//! the detector's label c is marked in semantic channel c (one stray label — a
+//! detector false positive — is not enough; SemExp votes the same way). Replace
+//! `update` with your own idea.
 
 use navlab_plugin_api::prelude::*;
 
@@ -15,6 +17,7 @@ pub struct {{Name}}Params {
     pub obstacle_min_height: f64,
     pub obstacle_max_height: f64,
     pub pixel_stride: u32,
+    pub class_votes: u32,
 }
 
 impl Default for {{Name}}Params {
@@ -24,6 +27,7 @@ impl Default for {{Name}}Params {
             obstacle_min_height: 0.1,
             obstacle_max_height: 1.5,
             pixel_stride: 2,
+            class_votes: 3,
         }
     }
 }
@@ -35,6 +39,7 @@ impl Params for {{Name}}Params {
         ("obstacle_min_height", "float", "points higher than this above the floor are obstacles, metres"),
         ("obstacle_max_height", "float", "points higher than this (ceiling) are ignored, metres"),
         ("pixel_stride", "integer", "project every n-th pixel of every n-th row"),
+        ("class_votes", "integer", "labelled pixels of one frame a cell needs to join a class channel"),
     ];
     fn check(&self) -> Result<(), String> {
         if !(0.01..=0.5).contains(&self.resolution) {
@@ -63,6 +68,8 @@ pub struct {{Name}} {
     channels: u32,
     /// The written window `[i0, j0, i1, j1)` (see `MapView::bounds`).
     bounds: [u32; 4],
+    /// This frame's labelled pixels per (semantic index), cleared every update.
+    votes: std::collections::HashMap<usize, u32>,
 }
 
 impl Component for {{Name}} {
@@ -79,6 +86,7 @@ impl Component for {{Name}} {
             semantic: Vec::new(),
             channels: 0,
             bounds: [0; 4],
+            votes: Default::default(),
         })
     }
 }
@@ -176,8 +184,13 @@ impl Mapper for {{Name}} {
                 }
                 let label = obs.labels[v * w + u] as usize;
                 if label > 0 && label <= self.channels as usize {
-                    self.semantic[(label - 1) * n + k] = 1.0;
+                    *self.votes.entry((label - 1) * n + k).or_default() += 1;
                 }
+            }
+        }
+        for (idx, count) in self.votes.drain() {
+            if count >= self.params.class_votes {
+                self.semantic[idx] = 1.0;
             }
         }
         Ok(())

@@ -30,7 +30,9 @@ fn the_library_lists_the_mapper_and_refuses_bad_parameters() {
     assert!(info.params.iter().any(|p| p.name.as_str() == "resolution"));
     assert!((module.new_mapper())("{{name}}".into(), "".into()).is_ok());
     let err = (module.new_mapper())("{{name}}".into(), "resolution = \"fine\"".into())
-        .unwrap_err()
+        .into_result()
+        .err()
+        .expect("bad parameters are refused")
         .to_string();
     assert!(err.contains("resolution"), "{err}");
     assert!((module.new_mapper())("{{name}}".into(), "resoltion = 0.1".into()).is_err());

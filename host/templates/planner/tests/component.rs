@@ -13,7 +13,7 @@ fn the_library_lists_the_planner_and_refuses_bad_parameters() {
     let info = manifest.components.iter().find(|c| c.name.as_str() == "{{name}}").unwrap();
     assert_eq!(info.role, Role::Planner);
     assert!((module.new_planner())("{{name}}".into(), "".into()).is_ok());
-    let err = (module.new_planner())("{{name}}".into(), "look_ahead = 0".into()).unwrap_err();
+    let err = (module.new_planner())("{{name}}".into(), "look_ahead = 0".into()).into_result().err().expect("bad parameters are refused");
     assert!(err.to_string().contains("look_ahead"), "{err}");
 }
 

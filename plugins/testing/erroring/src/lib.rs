@@ -13,6 +13,11 @@
 //! * `lying_mapper` — a well-shaped, finite map whose reported `bounds` (the
 //!   written window) leave out cells it has explored: outside the bounds the map
 //!   must be 0.
+//! * `blind_mapper` — a valid, finite map that never explores a cell: it passes
+//!   every per-step rule, but a map that does not grow with what the agent sees
+//!   is no map.
+//! * `offside_mapper` — a valid map that lies 20 m away from the start: it never
+//!   holds the agent.
 //! * `bad_frontiers` — proposes a frontier with a NaN distance and one whose target
 //!   lies outside the map.
 //!
@@ -208,6 +213,57 @@ impl Mapper for LyingMapper {
     }
 }
 
+pub struct BlindMapper(Buffers);
+
+impl Component for BlindMapper {
+    type Params = NoParams;
+    const NAME: &'static str = "blind_mapper";
+    const DESCRIPTION: &'static str = "test fixture: a valid map that never explores";
+    fn new(_: NoParams) -> Result<Self, PluginError> {
+        Ok(BlindMapper(Buffers::new(SIDE, SIDE, 0)))
+    }
+}
+
+impl Mapper for BlindMapper {
+    fn reset(&mut self, episode: &EpisodeInfo) -> Result<(), PluginError> {
+        self.0 = Buffers::new(SIDE, SIDE, episode.classes.len() as u32);
+        Ok(())
+    }
+    fn update(&mut self, _: &Observation<'_>) -> Result<(), PluginError> {
+        Ok(())
+    }
+    fn map(&self) -> MapView<'_> {
+        self.0.view()
+    }
+}
+
+pub struct OffsideMapper(Buffers);
+
+impl Component for OffsideMapper {
+    type Params = NoParams;
+    const NAME: &'static str = "offside_mapper";
+    const DESCRIPTION: &'static str = "test fixture: a map 20 m away from the agent";
+    fn new(_: NoParams) -> Result<Self, PluginError> {
+        Ok(OffsideMapper(Buffers::new(SIDE, SIDE, 0)))
+    }
+}
+
+impl Mapper for OffsideMapper {
+    fn reset(&mut self, episode: &EpisodeInfo) -> Result<(), PluginError> {
+        self.0 = Buffers::new(SIDE, SIDE, episode.classes.len() as u32);
+        Ok(())
+    }
+    fn update(&mut self, _: &Observation<'_>) -> Result<(), PluginError> {
+        Ok(())
+    }
+    fn map(&self) -> MapView<'_> {
+        MapView {
+            origin: [20.0, 20.0],
+            ..self.0.view()
+        }
+    }
+}
+
 pub struct ShiftingMapper {
     narrow: Buffers,
     wide: Buffers,
@@ -319,7 +375,7 @@ impl ExplorationPolicy for BadFrontiers {
 
 export_plugin! {
     description: "Test fixture: components that return errors or malformed maps",
-    mappers: [LyingMapper, ErroringMapper, MalformedMapper, NanMapper, ShiftingMapper],
+    mappers: [LyingMapper, ErroringMapper, MalformedMapper, NanMapper, ShiftingMapper, BlindMapper, OffsideMapper],
     explorations: [BadFrontiers],
     planners: [ErroringPlanner],
 }
