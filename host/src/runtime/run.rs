@@ -399,7 +399,8 @@ impl Prepared {
         let tasks = self.pending(done);
         let total = tasks.len();
         let workers = self.workers(total);
-        let progress = Progress::new(total);
+        let names: Vec<String> = self.exp.baselines.iter().map(|b| b.name.clone()).collect();
+        let progress = Progress::new(total, &names);
         let sink = Mutex::new((sink, None::<anyhow::Error>));
         let pool = rayon::ThreadPoolBuilder::new()
             .num_threads(workers.threads)
@@ -436,16 +437,78 @@ impl Prepared {
     }
 }
 
-/// A progress bar on a terminal, plain lines otherwise.
+/// A progress bar on a terminal, plain lines otherwise; both with the running
+/// success of each baseline.
 struct Progress {
     bar: Option<indicatif::ProgressBar>,
     total: usize,
-    done: std::sync::atomic::AtomicUsize,
     start: Instant,
+    tally: Mutex<Tally>,
+}
+
+/// Episodes finished and successes so far, per baseline (in the experiment's
+/// order).
+#[derive(Debug, Clone, Default, PartialEq)]
+struct Tally {
+    done: usize,
+    baselines: Vec<(String, usize, usize)>,
+}
+
+/// Longest baseline name shown in the progress message.
+const SHORT_NAME: usize = 16;
+
+impl Tally {
+    fn new(names: &[String]) -> Self {
+        Tally {
+            done: 0,
+            baselines: names.iter().map(|n| (n.clone(), 0, 0)).collect(),
+        }
+    }
+
+    fn add(&mut self, rec: &EpisodeRecord) {
+        self.done += 1;
+        let k = match self.baselines.iter().position(|b| b.0 == rec.baseline) {
+            Some(k) => k,
+            None => {
+                self.baselines.push((rec.baseline.clone(), 0, 0));
+                self.baselines.len() - 1
+            }
+        };
+        self.baselines[k].1 += rec.success as usize;
+        self.baselines[k].2 += 1;
+    }
+
+    /// `NSLAM+FBE 12/20 0.60 · Contextual 14/20 0.70`: successes / finished and
+    /// their ratio per baseline with at least one finished episode, long names
+    /// shortened.
+    fn message(&self) -> String {
+        self.baselines
+            .iter()
+            .filter(|b| b.2 > 0)
+            .map(|(name, ok, n)| {
+                format!(
+                    "{} {ok}/{n} {:.2}",
+                    short_name(name, SHORT_NAME),
+                    *ok as f64 / *n as f64
+                )
+            })
+            .collect::<Vec<_>>()
+            .join(" \u{b7} ")
+    }
+}
+
+/// `name` in at most `max` characters: cut, with `~` for what was cut.
+fn short_name(name: &str, max: usize) -> String {
+    if name.chars().count() <= max {
+        name.to_string()
+    } else {
+        let head: String = name.chars().take(max.saturating_sub(1)).collect();
+        format!("{}~", head.trim_end())
+    }
 }
 
 impl Progress {
-    fn new(total: usize) -> Self {
+    fn new(total: usize, baselines: &[String]) -> Self {
         let bar = std::io::stderr().is_terminal().then(|| {
             let b = indicatif::ProgressBar::new(total as u64);
             b.set_style(
@@ -459,23 +522,27 @@ impl Progress {
         Progress {
             bar,
             total,
-            done: 0.into(),
             start: Instant::now(),
+            tally: Mutex::new(Tally::new(baselines)),
         }
     }
 
     fn tick(&self, rec: &EpisodeRecord) {
-        let k = self.done.fetch_add(1, std::sync::atomic::Ordering::SeqCst) + 1;
+        let (k, msg) = {
+            let mut t = self.tally.lock().expect("progress lock");
+            t.add(rec);
+            (t.done, t.message())
+        };
         match &self.bar {
             Some(b) => {
                 b.inc(1);
-                b.set_message(format!("{} {}", rec.baseline, rec.episode));
+                b.set_message(msg);
             }
             None => {
                 let every = (self.total / 20).max(1);
                 if k.is_multiple_of(every) || k == self.total || rec.error.is_some() {
                     eprintln!(
-                        "[{k}/{}] {:.0}s  {} {}: success {} spl {:.2}{}",
+                        "[{k}/{}] {:.0}s  {} {}: success {} spl {:.2}{}  ({msg})",
                         self.total,
                         self.start.elapsed().as_secs_f64(),
                         rec.baseline,
@@ -502,6 +569,49 @@ impl Progress {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_progress_message_shows_each_baseline_s_running_success() {
+        let names = [
+            "NSLAM+FBE".to_string(),
+            "Contextual semantic search".to_string(),
+        ];
+        let mut t = Tally::new(&names);
+        assert_eq!(t.message(), "");
+        let rec = |baseline: &str, success: bool| EpisodeRecord {
+            baseline: baseline.into(),
+            episode: "e".into(),
+            scene: "s".into(),
+            goal: "mug".into(),
+            group: crate::scene::Group::Small,
+            success,
+            spl: 0.0,
+            dts: None,
+            steps: 1,
+            path_length: 0.0,
+            collisions: 0,
+            error: None,
+            seed: 0,
+            outcome: crate::eval::Outcome::Timeout,
+            stop_cause: None,
+            first_in_view: None,
+            first_detected: None,
+            first_mapped: None,
+        };
+        // Only a finished baseline is shown.
+        t.add(&rec("Contextual semantic search", true));
+        assert_eq!(t.message(), "Contextual sema~ 1/1 1.00");
+        for s in [true, false, true, false, false] {
+            t.add(&rec("NSLAM+FBE", s));
+        }
+        t.add(&rec("Contextual semantic search", false));
+        assert_eq!(
+            t.message(),
+            "NSLAM+FBE 2/5 0.40 \u{b7} Contextual sema~ 1/2 0.50"
+        );
+        assert_eq!(t.done, 7);
+        assert_eq!(short_name("Neural SLAM + FBE", 16), "Neural SLAM + F~");
+    }
 
     #[test]
     fn jobs_are_bounded_by_the_work_and_the_cores() {
