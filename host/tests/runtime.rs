@@ -637,4 +637,71 @@ mod run_command {
         assert!(!out.join("map.png").exists());
         assert!(out.join("record.json").is_file());
     }
+
+    #[test]
+    fn navlab_episode_writes_the_map_the_decisions_in_words_and_a_gif_replay() {
+        use image::AnimationDecoder;
+        let out = scratch("episode_gif");
+        let o = navlab()
+            .args([
+                "episode",
+                "tests/fixtures/scripts/experiments/small.rhai",
+                "--baseline",
+                "nslam",
+                "--episode",
+                "train_00_small_000",
+                "--gif",
+            ])
+            .arg("--out")
+            .arg(&out)
+            .output()
+            .unwrap();
+        let stdout = String::from_utf8_lossy(&o.stdout);
+        let stderr = String::from_utf8_lossy(&o.stderr);
+        assert!(o.status.success(), "{stderr}");
+        assert!(
+            stdout.contains("wrote map.png, record.json, decisions.txt, episode.gif to"),
+            "{stdout}"
+        );
+        let rec: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(out.join("record.json")).unwrap())
+                .unwrap();
+        // decisions.txt: one line a decision in words, the outcome last.
+        let log = std::fs::read_to_string(out.join("decisions.txt")).unwrap();
+        let lines: Vec<&str> = log.lines().collect();
+        assert!(lines.len() >= 2, "{log}");
+        assert!(lines.iter().all(|l| l.starts_with("step ")), "{log}");
+        assert!(!log.contains("Some(") && !log.contains('['), "{log}");
+        assert!(
+            log.contains("explore the frontier at (") && log.contains(" m away"),
+            "{log}"
+        );
+        let last = lines.last().unwrap();
+        let outcome = rec["outcome"].as_str().unwrap();
+        let steps = rec["steps"].as_u64().unwrap();
+        assert!(
+            last.starts_with(&format!(
+                "step {steps:>3}: end: {}",
+                outcome.replace('_', " ")
+            )),
+            "{last} for {outcome}"
+        );
+        // map.png: the picture with its legend to the right.
+        let map = image::open(out.join("map.png")).unwrap().to_rgb8();
+        assert!(map.width() > 236 && map.height() > 100);
+        // episode.gif: evenly spaced frames of one size, a few MB at most.
+        let bytes = std::fs::metadata(out.join("episode.gif")).unwrap().len();
+        assert!(bytes < 5_000_000, "{bytes} bytes");
+        let f = std::fs::File::open(out.join("episode.gif")).unwrap();
+        let frames = image::codecs::gif::GifDecoder::new(std::io::BufReader::new(f))
+            .unwrap()
+            .into_frames()
+            .collect_frames()
+            .unwrap();
+        assert!(frames.len() >= 10 && frames.len() <= 61, "{}", frames.len());
+        let size = frames[0].buffer().dimensions();
+        assert!(frames.iter().all(|f| f.buffer().dimensions() == size));
+        // The agent's view, 2× the 160×120 camera, left of the map.
+        assert!(size.0 > 320 && size.1 >= 240, "{size:?}");
+    }
 }

@@ -237,14 +237,24 @@ fn square(img: &mut RgbImage, (x, y): (i64, i64), r: i64, c: [u8; 3]) {
 
 fn hollow_square(img: &mut RgbImage, (x, y): (i64, i64), r: i64, c: [u8; 3]) {
     for k in -r..=r {
-        for (px, py) in [(x + k, y - r), (x + k, y + r), (x - r, y + k), (x + r, y + k)] {
+        for (px, py) in [
+            (x + k, y - r),
+            (x + k, y + r),
+            (x - r, y + k),
+            (x + r, y + k),
+        ] {
             fill_rect(img, px, py, px + 1, py + 1, c);
         }
     }
     // Two pixels thick, inside.
     let r = r - 1;
     for k in -r..=r {
-        for (px, py) in [(x + k, y - r), (x + k, y + r), (x - r, y + k), (x + r, y + k)] {
+        for (px, py) in [
+            (x + k, y - r),
+            (x + k, y + r),
+            (x - r, y + k),
+            (x + r, y + k),
+        ] {
             put(img, px, py, c);
         }
     }
@@ -288,9 +298,11 @@ fn frontier_goal_mark(img: &mut RgbImage, at: (i64, i64)) {
     square(img, at, 3, FRONTIER_GOAL);
 }
 
-fn target_mark(img: &mut RgbImage, at: (i64, i64), scale: f32) {
-    let r = ((scale / 2.0).floor() as i64).max(1);
-    fill_rect(img, at.0 - r, at.1 - r, at.0 + r + 1, at.1 + r + 1, TARGET);
+/// A go_to target cell: a yellow square with a dark edge (the edges of
+/// neighbouring cells' squares are drawn over by the next square).
+fn target_mark(img: &mut RgbImage, at: (i64, i64)) {
+    square(img, at, 3, [90, 70, 0]);
+    square(img, at, 2, TARGET);
 }
 
 /// Whether `p` lies inside the convex polygon `poly` (either orientation).
@@ -311,9 +323,10 @@ fn in_convex(p: (f32, f32), poly: &[(f32, f32)]) -> bool {
 }
 
 /// Everything of the trace up to step `upto` (all of it for `None`) over a map
-/// already drawn in `f`: the true goal instances (footprint filled, with a ring),
-/// the go_to target cells, the last proposal's frontiers, the chosen frontier
-/// goals, the trajectory, the start and the end (or current) pose.
+/// already drawn in `f`: the true goal instances (footprint outline and a ring,
+/// so that the goal channel inside stays visible), the last proposal's frontiers,
+/// the chosen frontier goals, the go_to target cells, the trajectory, the start
+/// and the end (or current) pose.
 fn draw_overlays(img: &mut RgbImage, f: &MapFrame, t: &Trace, upto: Option<u32>) {
     let due = |step: u32| upto.is_none_or(|u| step <= u);
     for g in &t.goal_instances {
@@ -325,27 +338,27 @@ fn draw_overlays(img: &mut RgbImage, f: &MapFrame, t: &Trace, upto: Option<u32>)
                 (x as f32, y as f32)
             })
             .collect();
-        let (x0, x1) = poly.iter().fold((f32::MAX, f32::MIN), |(a, b), p| {
-            (a.min(p.0), b.max(p.0))
-        });
-        let (y0, y1) = poly.iter().fold((f32::MAX, f32::MIN), |(a, b), p| {
-            (a.min(p.1), b.max(p.1))
-        });
-        for y in y0.floor() as i64..=y1.ceil() as i64 {
-            for x in x0.floor() as i64..=x1.ceil() as i64 {
-                if in_convex((x as f32, y as f32), &poly) {
+        let (x0, x1) = poly
+            .iter()
+            .fold((f32::MAX, f32::MIN), |(a, b), p| (a.min(p.0), b.max(p.0)));
+        let (y0, y1) = poly
+            .iter()
+            .fold((f32::MAX, f32::MIN), |(a, b), p| (a.min(p.1), b.max(p.1)));
+        // The footprint's edge: its pixels with a neighbour outside it.
+        for y in y0.floor() as i64 - 1..=y1.ceil() as i64 + 1 {
+            for x in x0.floor() as i64 - 1..=x1.ceil() as i64 + 1 {
+                let inside = |x: i64, y: i64| in_convex((x as f32, y as f32), &poly);
+                if inside(x, y)
+                    && !(inside(x - 1, y)
+                        && inside(x + 1, y)
+                        && inside(x, y - 1)
+                        && inside(x, y + 1))
+                {
                     put(img, x, y, GOAL_INSTANCE);
                 }
             }
         }
         instance_mark(img, f.world_px(g.center));
-    }
-    for (step, d, cells) in &t.goals {
-        if due(*step) && matches!(d, Decision::GoTo { .. }) {
-            for &c in cells {
-                target_mark(img, f.center_px(c), f.scale);
-            }
-        }
     }
     if let Some(n) = t.notes.iter().rev().find(|n| due(n.step)) {
         for p in &n.proposed {
@@ -356,6 +369,13 @@ fn draw_overlays(img: &mut RgbImage, f: &MapFrame, t: &Trace, upto: Option<u32>)
         if due(*step) && matches!(d, Decision::Explore { .. }) {
             for &c in cells {
                 frontier_goal_mark(img, f.center_px(c));
+            }
+        }
+    }
+    for (step, d, cells) in &t.goals {
+        if due(*step) && matches!(d, Decision::GoTo { .. }) {
+            for &c in cells {
+                target_mark(img, f.center_px(c));
             }
         }
     }
@@ -402,7 +422,7 @@ fn legend_mark(img: &mut RgbImage, x: i64, y: i64, m: Mark) {
         }
         Mark::Proposed => hollow_square(img, c, 4, PROPOSED),
         Mark::FrontierGoal => frontier_goal_mark(img, c),
-        Mark::Target => fill_rect(img, x + 3, y, x + 12, y + 9, TARGET),
+        Mark::Target => target_mark(img, c),
     }
 }
 
@@ -568,7 +588,9 @@ pub fn outcome_words(rec: &EpisodeRecord) -> String {
                 Some(StopCause::Nothing) => format!("with no {goal} and no {goal} label there"),
                 None => String::new(),
             };
-            format!("wrong stop: the planner stopped {at}").trim().into()
+            format!("wrong stop: the planner stopped {at}")
+                .trim()
+                .into()
         }
         Outcome::Timeout => "timeout: the step limit came before a stop".into(),
         Outcome::GaveUp => format!("gave up: the policy stopped away from any {goal}"),
@@ -632,7 +654,8 @@ pub fn decision_words(t: &Trace, k: usize, goal: &str) -> String {
                 };
                 let of = note.map_or(0, |n| n.proposed.len());
                 format!(
-                    "explore the frontier at ({:.2}, {:.2}) m, {away} ({} cells; the {} of {of} proposed)",
+                    "explore the frontier at ({:.2}, {:.2}) m ({} cells, the nearest {away}; \
+                     the {} of {of} proposed)",
                     f.centroid[0],
                     f.centroid[1],
                     f.size,
@@ -647,7 +670,9 @@ pub fn decision_words(t: &Trace, k: usize, goal: &str) -> String {
             let ch = note.map(|n| n.goal_channel_cells);
             let which = match ch {
                 Some(c) if c == n && n > 0 => {
-                    format!("the {n} cell{s} of \"{goal}\" in the goal channel (detected or believed)")
+                    format!(
+                        "the {n} cell{s} of \"{goal}\" in the goal channel (detected or believed)"
+                    )
                 }
                 Some(0) => format!("{n} cell{s}, none in the \"{goal}\" goal channel"),
                 Some(c) => format!("{n} cell{s}, {c} of them in the \"{goal}\" goal channel"),
@@ -741,6 +766,13 @@ mod tests {
         for i in 10..70 {
             obstacle[50 * w + i] = 1.0;
         }
+        // The mug's cells in the goal channel.
+        let mut goal_channel = vec![0.0; w * h];
+        for j in 59..61 {
+            for i in 59..61 {
+                goal_channel[j * w + i] = 1.0;
+            }
+        }
         let poses: Vec<api::Pose2> = (0..20)
             .map(|k| api::Pose2 {
                 x: k as f32 * 0.05,
@@ -756,7 +788,7 @@ mod tests {
             frontier: f,
             approach_radius: if f.is_some() { 0.0 } else { 1.0 },
             goal_channel_cells: if f.is_some() { 0 } else { 2 },
-            nearest: f.is_none().then_some([1.025, 1.025]),
+            nearest: f.is_none().then_some([1.325, 1.025]),
         };
         let notes = vec![
             note(0, "start", Some(frontier([60, 30]))),
@@ -770,11 +802,11 @@ mod tests {
                 (
                     10,
                     Decision::GoTo {
-                        cells: vec![[60, 60], [61, 60]],
+                        cells: vec![[66, 60], [67, 60]],
                         stop: true,
                         radius: None,
                     },
-                    vec![[60, 60], [61, 60]],
+                    vec![[66, 60], [67, 60]],
                 ),
             ],
             goal_instances: vec![GoalInstance {
@@ -788,7 +820,7 @@ mod tests {
                 origin: [-2.0, -2.0],
                 obstacle,
                 explored,
-                goal_channel: vec![0.0; w * h],
+                goal_channel,
                 bounds: [10, 10, 70, 70],
             }),
             ..Trace::default()
@@ -807,9 +839,11 @@ mod tests {
         // corner: the instance centre is drawn there, in its colour.
         let m = t.final_map.as_ref().unwrap();
         assert_eq!(f.world_px([1.0, 1.0]), f.cell_px(60.0, 60.0));
-        assert_eq!(px(&img, f.world_px([1.0, 1.0])), GOAL_INSTANCE);
-        // The ring around it: 8 pixels right of the centre.
+        // Its footprint's edge in its colour, the goal channel inside visible, a
+        // ring around it (8 pixels right of the centre).
         let (cx, cy) = f.world_px([1.0, 1.0]);
+        assert_eq!(px(&img, f.world_px([0.95, 1.0])), GOAL_INSTANCE);
+        assert_eq!(px(&img, (cx, cy)), GOAL_BELIEF);
         assert_eq!(px(&img, (cx + 8, cy)), GOAL_INSTANCE);
         // The wall row is black, an explored cell grey, outside the window white.
         assert_eq!(px(&img, f.center_px([30, 50])), OBSTACLE);
@@ -820,7 +854,7 @@ mod tests {
         assert_eq!(m.bounds, [10, 10, 70, 70]);
         // The chosen frontier and the go_to target in their own colours.
         assert_eq!(px(&img, f.center_px([60, 30])), FRONTIER_GOAL);
-        assert_eq!(px(&img, f.center_px([61, 60])), TARGET);
+        assert_eq!(px(&img, f.center_px([67, 60])), TARGET);
         assert_ne!(FRONTIER_GOAL, TARGET);
         // The other proposed frontier: a hollow square around its target.
         let (x, y) = f.center_px([20, 20]);
@@ -890,7 +924,9 @@ mod tests {
         let (img, f) = picture_with_frame(&t, &record(Outcome::Timeout)).unwrap();
         // (5, 1) m is cell 140: beyond the 80-cell map, inside the window.
         assert!(f.win[2] > 140, "{:?}", f.win);
-        assert_eq!(px(&img, f.world_px([5.0, 1.0])), GOAL_INSTANCE);
+        assert_eq!(px(&img, f.world_px([4.9, 1.0])), GOAL_INSTANCE);
+        let (cx, cy) = f.world_px([5.0, 1.0]);
+        assert_eq!(px(&img, (cx - 8, cy)), GOAL_INSTANCE);
     }
 
     #[test]
@@ -905,14 +941,14 @@ mod tests {
         let e = decision_words(&t, 0, "mug");
         assert_eq!(
             e,
-            "explore the frontier at (1.00, -0.50) m, 4.1 m away (12 cells; the 2nd of 2 \
-             proposed); why: the episode's first decision"
+            "explore the frontier at (1.00, -0.50) m (12 cells, the nearest 4.1 m away; \
+             the 2nd of 2 proposed); why: the episode's first decision"
         );
         let g = decision_words(&t, 1, "mug");
         assert!(
             g.starts_with(
                 "go to the 2 cells of \"mug\" in the goal channel (detected or believed), \
-                 the nearest at (1.02, 1.02) m,"
+                 the nearest at (1.33, 1.02) m,"
             ) && g.contains("and stop there (within 1.0 m, line of sight)")
                 && g.ends_with("why: the periodic re-decision"),
             "{g}"

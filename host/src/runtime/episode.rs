@@ -782,13 +782,10 @@ fn note(
             && channel.is_some_and(|ch| ch[map.index(c[0], c[1])] >= 0.5)
     };
     let p = agent.pose;
-    let nearest = cells
-        .iter()
-        .map(|&c| map.center(c))
-        .min_by(|a, b| {
-            let d = |q: &[f32; 2]| (q[0] - p.x).hypot(q[1] - p.y);
-            d(a).total_cmp(&d(b))
-        });
+    let nearest = cells.iter().map(|&c| map.center(c)).min_by(|a, b| {
+        let d = |q: &[f32; 2]| (q[0] - p.x).hypot(q[1] - p.y);
+        d(a).total_cmp(&d(b))
+    });
     DecisionNote {
         step: agent.step,
         reason: why.to_string(),
@@ -988,6 +985,33 @@ on = "nightstand_0"
         d.confusion.rate = 0.0;
         d.false_positives.per_frame = 0.0;
         d
+    }
+
+    #[test]
+    fn snapshots_stay_evenly_spaced_within_their_cap_and_keep_the_last_step() {
+        let snap = |step: u32| Snapshot {
+            step,
+            width: 1,
+            height: 1,
+            rgb: vec![0; 3],
+            map: SnapshotMap::default(),
+        };
+        let mut s = Snapshots::new(10);
+        for step in 0..99 {
+            s.record(step, false, || snap(step));
+        }
+        s.record(98, true, || snap(98));
+        let steps: Vec<u32> = s.frames.iter().map(|f| f.step).collect();
+        // 99 steps, at most 10 kept: every 16th, then the last.
+        assert_eq!(s.every, 16);
+        assert_eq!(steps, [0, 16, 32, 48, 64, 80, 96, 98]);
+        // A last step that was due is not kept twice.
+        let mut s = Snapshots::new(10);
+        for step in 0..5 {
+            s.record(step, false, || snap(step));
+        }
+        s.record(4, true, || snap(4));
+        assert_eq!(s.frames.len(), 5);
     }
 
     #[test]
