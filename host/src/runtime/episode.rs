@@ -201,11 +201,14 @@ impl SnapshotMap {
             for i in i0..i1 {
                 let k = map.index(i, j);
                 let v = channel.map_or(0.0, |c| c[k]).clamp(0.0, 1.0);
-                cells.push(
-                    (map.obstacle[k] >= 0.5) as u8 * Self::OBSTACLE
-                        | (map.explored[k] >= 0.5) as u8 * Self::EXPLORED
-                        | (v * Self::GOAL as f32).round() as u8,
-                );
+                let mut c = (v * Self::GOAL as f32).round() as u8;
+                if map.obstacle[k] >= 0.5 {
+                    c |= Self::OBSTACLE;
+                }
+                if map.explored[k] >= 0.5 {
+                    c |= Self::EXPLORED;
+                }
+                cells.push(c);
             }
         }
         SnapshotMap {
