@@ -171,7 +171,18 @@ fn generated_plugins_build_pass_the_check_and_run_in_an_experiment() {
         "{printed}"
     );
     let records = std::fs::read_to_string(out.join("episodes.jsonl")).unwrap();
-    assert_eq!(records.lines().count(), 2, "{records}");
+    // `--episodes 1`: one episode per goal group, the same for both baselines.
+    let of = |b: &str| {
+        records
+            .lines()
+            .filter(|l| l.contains(&format!("\"baseline\":\"{b}\"")))
+            .count()
+    };
+    assert!(
+        of("mine") >= 1 && of("mine") == of("Neural SLAM + FBE"),
+        "{records}"
+    );
+    assert_eq!(records.lines().count(), 2 * of("mine"), "{records}");
     assert!(
         !records.contains("\"outcome\":\"errored\""),
         "no episode errored: {records}"

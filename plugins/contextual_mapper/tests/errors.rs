@@ -227,20 +227,31 @@ fn the_library_recorded_by_setup_comes_before_python_and_after_the_variable() {
     // A record whose library has gone names the record and the fix.
     let gone = "/no/such/venv/libonnxruntime.so.1.32.0";
     let e = find_library_with(None, Some((&record, gone)), || panic!("not asked")).unwrap_err();
-    assert!(e.contains("onnxruntime-path") && e.contains(gone) && e.contains("scripts/setup.sh"), "{e}");
+    assert!(
+        e.contains("onnxruntime-path") && e.contains(gone) && e.contains("scripts/setup.sh"),
+        "{e}"
+    );
 }
 
 /// `.ci/run` sets up ONNX Runtime with `scripts/setup.sh` only: in CI the plugin
 /// must find it through the record, not through some system-wide install.
 #[test]
 fn in_ci_onnx_runtime_comes_from_the_setup_record() {
-    if std::env::var("CI").as_deref() != Ok("true") || std::env::var_os("ORT_DYLIB_PATH").is_some() {
+    if std::env::var("CI").as_deref() != Ok("true") || std::env::var_os("ORT_DYLIB_PATH").is_some()
+    {
         return;
     }
     let record = ort_runtime::record_file();
-    let text = std::fs::read_to_string(&record)
-        .unwrap_or_else(|e| panic!("{}: {e} (did .ci/run run scripts/setup.sh?)", record.display()));
-    assert_eq!(ort_runtime::library_path().unwrap(), std::path::PathBuf::from(text.trim()));
+    let text = std::fs::read_to_string(&record).unwrap_or_else(|e| {
+        panic!(
+            "{}: {e} (did .ci/run run scripts/setup.sh?)",
+            record.display()
+        )
+    });
+    assert_eq!(
+        ort_runtime::library_path().unwrap(),
+        std::path::PathBuf::from(text.trim())
+    );
 }
 
 #[test]
