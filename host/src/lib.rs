@@ -9,6 +9,7 @@ pub mod eval;
 pub mod imaging;
 pub mod plugins;
 pub mod prior;
+pub mod report;
 pub mod runtime;
 pub mod scene;
 pub mod script;

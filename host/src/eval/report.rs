@@ -77,7 +77,7 @@ impl Report {
             .find(|d| d.baseline == baseline && d.group == group)
     }
 
-    fn method_line(&self) -> String {
+    pub(crate) fn method_line(&self) -> String {
         if self.bootstrap.resamples == 0 {
             "means only (bootstrap off)".to_string()
         } else {
@@ -90,7 +90,7 @@ impl Report {
 }
 
 /// The summary table's rows, header first; `missing` stands for a missing estimate.
-fn summary_rows(report: &Report, missing: &str) -> Vec<Vec<String>> {
+pub(crate) fn summary_rows(report: &Report, missing: &str) -> Vec<Vec<String>> {
     let mut header = cells(&["baseline", "group", "n", "errored"]);
     header.extend(MEASURES.iter().map(|m| m.label().to_string()));
     let mut rows = vec![header];
@@ -99,14 +99,14 @@ fn summary_rows(report: &Report, missing: &str) -> Vec<Vec<String>> {
 }
 
 /// Right-alignment of the summary table's columns (the counts).
-fn summary_align() -> Vec<bool> {
+pub(crate) fn summary_align() -> Vec<bool> {
     let mut right = vec![false, false, true, true];
     right.extend(MEASURES.iter().map(|_| false));
     right
 }
 
 /// The paired block's rows, header first; `cell` writes one difference.
-fn diff_rows(report: &Report, cell: impl Fn(&Option<Estimate>) -> String) -> Vec<Vec<String>> {
+pub(crate) fn diff_rows(report: &Report, cell: impl Fn(&Option<Estimate>) -> String) -> Vec<Vec<String>> {
     let mut header = cells(&["baseline", "group", "pairs"]);
     header.extend(MEASURES.iter().map(|m| format!("Δ{}", m.label())));
     let mut rows = vec![header];
@@ -122,14 +122,14 @@ fn diff_rows(report: &Report, cell: impl Fn(&Option<Estimate>) -> String) -> Vec
     rows
 }
 
-fn diff_align() -> Vec<bool> {
+pub(crate) fn diff_align() -> Vec<bool> {
     let mut right = vec![false, false, true];
     right.extend(MEASURES.iter().map(|_| false));
     right
 }
 
 /// The failure table's rows, header first.
-fn failure_rows(report: &Report) -> Vec<Vec<String>> {
+pub(crate) fn failure_rows(report: &Report) -> Vec<Vec<String>> {
     let mut header = cells(&["baseline", "group", "n"]);
     header.extend(failures::column_labels());
     let mut rows = vec![header];
@@ -141,14 +141,14 @@ fn failure_rows(report: &Report) -> Vec<Vec<String>> {
     rows
 }
 
-fn failure_align() -> Vec<bool> {
+pub(crate) fn failure_align() -> Vec<bool> {
     let mut right = vec![false, false];
     right.extend((0..=failures::column_labels().len()).map(|_| true));
     right
 }
 
 /// The notes of the measures that have one, one per line.
-fn measure_notes() -> String {
+pub(crate) fn measure_notes() -> String {
     MEASURES
         .iter()
         .filter_map(|m| m.note())
@@ -324,7 +324,7 @@ fn estimate_cell(e: &Option<Estimate>, missing: &str) -> String {
     }
 }
 
-fn diff_cell(e: &Option<Estimate>, missing: &str) -> String {
+pub(crate) fn diff_cell(e: &Option<Estimate>, missing: &str) -> String {
     let cell = estimate_cell(e, missing);
     if e.is_some_and(|e| e.excludes_zero()) {
         cell + " *"
