@@ -54,6 +54,9 @@ enum Command {
     /// Join the shard folders of one run (`run --shard I/N`) into what a single
     /// run writes; refuses shards of different runs, duplicates and gaps.
     Merge(commands::merge::MergeArgs),
+    /// DIR/report.html: one self-contained page (tables, charts, episode
+    /// pictures) for the output folder of `navlab run` or `navlab merge`.
+    Report(commands::report::ReportArgs),
     /// Slurm job arrays: write (and submit) one shard per array task plus a merge
     /// job, or say how far the shards of such a run got.
     Slurm(commands::slurm::SlurmArgs),
@@ -166,6 +169,12 @@ fn main() -> ExitCode {
                 commands::policies::list(experiment.as_deref(), &cli.script_dirs)
             }
             Command::Merge(args) => commands::merge::merge(&args),
+            Command::Report(args) => commands::report::report(
+                &args,
+                cli.scenes.as_deref(),
+                &cli.plugin_dirs,
+                &cli.script_dirs,
+            ),
             Command::Slurm(args) => {
                 commands::slurm::slurm(&root, &args, &cli.plugin_dirs, &cli.script_dirs)
             }

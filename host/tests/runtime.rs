@@ -287,6 +287,7 @@ mod run_command {
             allow_errors: false,
             bootstrap: 200,
             shard: None,
+            no_report: true,
         }
     }
 

@@ -9,6 +9,7 @@ pub mod plugins;
 pub mod policies;
 pub mod prior;
 pub mod render;
+pub mod report;
 pub mod run;
 pub mod scenes;
 pub mod slurm;

@@ -1,6 +1,6 @@
 //! `navlab run`: every baseline of an experiment on the same episodes; the table on
 //! stdout and `episodes.jsonl`, `summary.csv`, `summary.md`, `run.toml`,
-//! `identity.toml` in `--out`.
+//! `identity.toml` and (unless `--no-report`) `report.html` in `--out`.
 //!
 //! The output folder is locked for the whole run (`navlab.lock`); `--resume`
 //! continues only the run whose identity is recorded there; a run with errored
@@ -58,6 +58,9 @@ pub struct RunArgs {
     /// them into what one run would have written.
     #[arg(long, value_name = "I/N")]
     pub shard: Option<Shard>,
+    /// Do not write report.html (and re-run no episode for its pictures).
+    #[arg(long)]
+    pub no_report: bool,
 }
 
 /// A run that finished and wrote its results, but in which some episodes ended
@@ -231,6 +234,14 @@ pub fn run_with(root: &Path, a: &RunArgs, opts: RunOptions) -> Result<()> {
         "wrote {}/episodes.jsonl, summary.csv, summary.md, run.toml, {IDENTITY_FILE} ({secs:.0} s)",
         a.out.display()
     );
+    // The page is a view of the results just written: failing to make it loses
+    // nothing, so it is a warning.
+    if !a.no_report {
+        match super::report::after_run(&a.out, &records, &report, &prep) {
+            Ok(written) => super::report::say(&written),
+            Err(e) => eprintln!("warning: could not write the report: {e:#}"),
+        }
+    }
     if !errored.is_empty() && !a.allow_errors {
         return Err(ErroredEpisodes {
             out: a.out.clone(),
