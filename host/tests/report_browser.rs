@@ -87,17 +87,14 @@ fn check_text(dom: &str) -> String {
     rest[open..close].to_string()
 }
 
-/// Console lines that report a problem: errors, CSP refusals, failed loads.
-fn console_errors(stderr: &str) -> Vec<String> {
+/// The page's console messages from Chromium's log (`…:CONSOLE:…] "message",
+/// source: …`). Chromium logs every level as INFO there, and the page itself
+/// writes nothing to the console, so any message is a problem: a script error, a
+/// load the Content-Security-Policy blocked, a failed resource.
+fn console_messages(stderr: &str) -> Vec<String> {
     stderr
         .lines()
-        .filter(|l| l.contains("CONSOLE"))
-        .filter(|l| {
-            l.contains(":ERROR:")
-                || l.contains("Uncaught")
-                || l.contains("Refused")
-                || l.contains("Failed to load")
-        })
+        .filter(|l| l.contains(":CONSOLE"))
         .map(String::from)
         .collect()
 }
@@ -215,8 +212,12 @@ fn report_renders_in_a_real_browser() {
     }
     assert!(dom.contains("<table id=\"paired\">") && dom.contains("<table id=\"failures\">"));
     assert!(dom.matches("<svg").count() >= 2, "the charts are missing");
-    let errors = console_errors(&log);
-    assert!(errors.is_empty(), "console errors:\n{}", errors.join("\n"));
+    let errors = console_messages(&log);
+    assert!(
+        errors.is_empty(),
+        "console messages:\n{}",
+        errors.join("\n")
+    );
 
     // The checks can fail: a page with a broken picture and an external image
     // is caught by both the page's check and the console.
@@ -245,11 +246,14 @@ fn report_renders_in_a_real_browser() {
     );
     let text = check_text(&String::from_utf8_lossy(&o.stdout));
     assert!(
-        text.starts_with(&format!("report check: 2 of {} images did not decode", pictures + 1)),
+        text.starts_with(&format!(
+            "report check: 2 of {} images did not decode",
+            pictures + 1
+        )),
         "{text}"
     );
     assert!(
-        !console_errors(&String::from_utf8_lossy(&o.stderr)).is_empty(),
+        !console_messages(&String::from_utf8_lossy(&o.stderr)).is_empty(),
         "the blocked load left no console error:\n{}",
         String::from_utf8_lossy(&o.stderr)
     );

@@ -48,7 +48,12 @@ pub fn report(
     let prepared = if a.no_thumbnails {
         Err("left out (--no-thumbnails)".to_string())
     } else {
-        rerun::prepare_from(&folder.dir, folder.identity.as_ref(), &folder.records, &flags)
+        rerun::prepare_from(
+            &folder.dir,
+            folder.identity.as_ref(),
+            &folder.records,
+            &flags,
+        )
     };
     let (rerun, notes) = match &prepared {
         Ok((prep, notes)) => {

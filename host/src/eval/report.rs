@@ -106,7 +106,10 @@ pub(crate) fn summary_align() -> Vec<bool> {
 }
 
 /// The paired block's rows, header first; `cell` writes one difference.
-pub(crate) fn diff_rows(report: &Report, cell: impl Fn(&Option<Estimate>) -> String) -> Vec<Vec<String>> {
+pub(crate) fn diff_rows(
+    report: &Report,
+    cell: impl Fn(&Option<Estimate>) -> String,
+) -> Vec<Vec<String>> {
     let mut header = cells(&["baseline", "group", "pairs"]);
     header.extend(MEASURES.iter().map(|m| format!("Δ{}", m.label())));
     let mut rows = vec![header];

@@ -34,9 +34,7 @@ impl ClassSuccess {
                 let per_class = classes
                     .iter()
                     .map(|c| {
-                        let of_class = records
-                            .iter()
-                            .filter(|r| &r.baseline == b && &r.goal == c);
+                        let of_class = records.iter().filter(|r| &r.baseline == b && &r.goal == c);
                         of_class.fold((0, 0), |(s, n), r| (s + usize::from(r.success), n + 1))
                     })
                     .collect();
@@ -150,7 +148,10 @@ mod tests {
         let curves = success_curves(&records(), &names, 10);
         assert_eq!(curves.len(), 2, "a baseline without records has no curve");
         let a = &curves[0];
-        assert_eq!((a.baseline.as_str(), a.episodes, a.within.len()), ("a", 4, 11));
+        assert_eq!(
+            (a.baseline.as_str(), a.episodes, a.within.len()),
+            ("a", 4, 11)
+        );
         // a succeeded at 0, 3 and 7 steps; its 10-step episode failed.
         let expect = |t: usize| match t {
             0..=2 => 0.25,

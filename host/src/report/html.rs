@@ -120,12 +120,7 @@ fn table(id: &str, rows: &[Vec<String>], right: &[bool]) -> String {
 
 fn thumbnail_strip(thumbs: &Result<Vec<Thumbnail>, String>) -> String {
     let thumbs = match thumbs {
-        Err(why) => {
-            return format!(
-                r#"<p class="warn">No thumbnails: {}</p>"#,
-                escape(why)
-            )
-        }
+        Err(why) => return format!(r#"<p class="warn">No thumbnails: {}</p>"#, escape(why)),
         Ok(t) if t.is_empty() => return r#"<p class="note">No episodes to show.</p>"#.into(),
         Ok(t) => t,
     };
@@ -243,10 +238,10 @@ pub fn render(p: &Page) -> String {
          channel red), the trajectory in blue, the goals in green, the start in orange.</p>{}",
         thumbnail_strip(&p.thumbnails)
     );
-    let _ = write!(
+    let _ = writeln!(
         out,
         "<p id=\"report-check\">report check: not run (scripts are off)</p>\
-         <script>{CHECK_SCRIPT}</script></body></html>\n"
+         <script>{CHECK_SCRIPT}</script></body></html>"
     );
     out
 }

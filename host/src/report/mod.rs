@@ -262,7 +262,9 @@ fn facts(folder: &RunFolder, report: &Report) -> Vec<(String, String)> {
     let mut add = |k: &str, v: String| out.push((k.to_string(), v));
     add(
         "experiment",
-        folder.experiment().unwrap_or_else(|| "(not recorded)".into()),
+        folder
+            .experiment()
+            .unwrap_or_else(|| "(not recorded)".into()),
     );
     let episodes = {
         let mut ids: Vec<&str> = folder.records.iter().map(|r| r.episode.as_str()).collect();
@@ -290,7 +292,10 @@ fn facts(folder: &RunFolder, report: &Report) -> Vec<(String, String)> {
         add("merged", format!("from {n} shards by `navlab merge`"));
     }
     if let Some(s) = &folder.shard {
-        add("shard", format!("{s} (this folder holds one shard's pairs only)"));
+        add(
+            "shard",
+            format!("{s} (this folder holds one shard's pairs only)"),
+        );
     }
     let run_date = std::fs::metadata(folder.dir.join(RECORDS_FILE))
         .and_then(|m| m.modified())

@@ -85,7 +85,10 @@ pub fn prepare_from(
     // count per group did not reach them all, take the whole set.
     let selected: std::collections::HashSet<&str> =
         prep.episodes.iter().map(|e| e.id.as_str()).collect();
-    if records.iter().any(|r| !selected.contains(r.episode.as_str())) {
+    if records
+        .iter()
+        .any(|r| !selected.contains(r.episode.as_str()))
+    {
         let whole = RunOptions {
             episodes_per_group: None,
             ..opts
@@ -103,7 +106,10 @@ pub fn prepare_from(
                      difference(s), recorded vs now): {}. The pictures may not show the run's \
                      episodes.",
                     d.len(),
-                    d.iter().map(ToString::to_string).collect::<Vec<_>>().join("; ")
+                    d.iter()
+                        .map(ToString::to_string)
+                        .collect::<Vec<_>>()
+                        .join("; ")
                 )]
             }
         }

@@ -83,7 +83,12 @@ pub fn class_bars(cs: &ClassSuccess) -> String {
     let height = 260.0;
     let plot_h = height - TOP - BOTTOM;
     let mut out = String::new();
-    open(&mut out, width, height, "success rate per goal class and baseline");
+    open(
+        &mut out,
+        width,
+        height,
+        "success rate per goal class and baseline",
+    );
     y_axis(&mut out, width, height, "success rate");
     for (c, class) in cs.classes.iter().enumerate() {
         let x0 = LEFT + group_w * c as f64 + 7.0;
@@ -136,7 +141,12 @@ pub fn success_lines(curves: &[SuccessCurve]) -> String {
     let x = |t: usize| LEFT + plot_w * t as f64 / max_t;
     let y = |f: f64| TOP + plot_h * (1.0 - f);
     let mut out = String::new();
-    open(&mut out, width, height, "success within t steps per baseline");
+    open(
+        &mut out,
+        width,
+        height,
+        "success within t steps per baseline",
+    );
     y_axis(&mut out, width, height, "succeeded within t");
     // x ticks at five even steps of the range.
     for k in 0..=5 {
@@ -213,7 +223,13 @@ mod tests {
         let svg = success_lines(&curves);
         assert_eq!(svg.matches("<polyline").count(), 1);
         // The start, then two corners for each of the two rises.
-        let points = svg.split("points=\"").nth(1).unwrap().split('"').next().unwrap();
+        let points = svg
+            .split("points=\"")
+            .nth(1)
+            .unwrap()
+            .split('"')
+            .next()
+            .unwrap();
         assert_eq!(points.split(' ').count(), 5, "{points}");
         // Inline SVG in HTML needs no namespace: the page names no address.
         assert!(!svg.contains("http"));

@@ -116,7 +116,7 @@ pub fn render(
     std::fs::create_dir_all(&folder)
         .with_context(|| format!("cannot create {}", folder.display()))?;
     clear_old_pictures(&folder)?;
-    let drawn: Vec<(Kind, EpisodeRecord, Result<(Vec<u8>, Vec<String>), String>)> = chosen
+    let drawn: Vec<(Kind, EpisodeRecord, Rerun)> = chosen
         .into_par_iter()
         .map(|(kind, logged)| {
             let result = rerun(prep, &logged);
@@ -169,9 +169,13 @@ fn clear_old_pictures(folder: &Path) -> Result<()> {
     Ok(())
 }
 
+/// A re-run's picture as PNG and the differences of its record from the logged
+/// one, or why there is no picture.
+type Rerun = Result<(Vec<u8>, Vec<String>), String>;
+
 /// One episode again, traced: its picture as PNG and how its record differs
 /// from the logged one.
-fn rerun(prep: &Prepared, logged: &EpisodeRecord) -> Result<(Vec<u8>, Vec<String>), String> {
+fn rerun(prep: &Prepared, logged: &EpisodeRecord) -> Rerun {
     let b = prep
         .exp
         .baselines
@@ -197,11 +201,9 @@ fn rerun(prep: &Prepared, logged: &EpisodeRecord) -> Result<(Vec<u8>, Vec<String
         })?;
     let mut trace = Trace::default();
     let rec = prep.run_one(b, e, Some(&mut trace));
-    let img = episode_map::picture(&trace, &rec).ok_or_else(|| {
-        match &rec.error {
-            Some(err) => format!("no picture: the re-run ended before the mapper's first map ({err})"),
-            None => "no picture: the re-run ended before the mapper's first map".to_string(),
-        }
+    let img = episode_map::picture(&trace, &rec).ok_or_else(|| match &rec.error {
+        Some(err) => format!("no picture: the re-run ended before the mapper's first map ({err})"),
+        None => "no picture: the re-run ended before the mapper's first map".to_string(),
     })?;
     let mut png = Vec::new();
     img.write_to(&mut Cursor::new(&mut png), image::ImageFormat::Png)
@@ -321,9 +323,15 @@ mod tests {
         // (almost surely) another.
         let mut shuffled = records.clone();
         shuffled.reverse();
-        let again: Vec<String> = choose(&shuffled, 7).into_iter().map(|(_, r)| r.episode).collect();
+        let again: Vec<String> = choose(&shuffled, 7)
+            .into_iter()
+            .map(|(_, r)| r.episode)
+            .collect();
         assert_eq!(again, ids);
-        let other: Vec<String> = choose(&records, 8).into_iter().map(|(_, r)| r.episode).collect();
+        let other: Vec<String> = choose(&records, 8)
+            .into_iter()
+            .map(|(_, r)| r.episode)
+            .collect();
         assert_ne!(other[2..6], ids[2..6]);
         // Fewer records than slots: each once.
         assert_eq!(choose(&records[..3], 7).len(), 3);
