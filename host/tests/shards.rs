@@ -56,10 +56,12 @@ fn s(p: &Path) -> &str {
     p.to_str().unwrap()
 }
 
-/// `navlab run small.rhai FLAGS --out OUT`, which must succeed.
+/// `navlab run small.rhai FLAGS --out OUT`, which must succeed. Without the
+/// report: these tests copy run folders file by file, and re-running episodes
+/// for its pictures would only slow them.
 fn run_small(out: &Path, flags: &[&str]) -> String {
     let exp = small();
-    let mut args = vec!["run", s(&exp)];
+    let mut args = vec!["run", s(&exp), "--no-report"];
     args.extend_from_slice(flags);
     args.extend(["--out", s(out)]);
     ok(&args)

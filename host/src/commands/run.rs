@@ -58,7 +58,9 @@ pub struct RunArgs {
     /// them into what one run would have written.
     #[arg(long, value_name = "I/N")]
     pub shard: Option<Shard>,
-    /// Do not write report.html (and re-run no episode for its pictures).
+    /// Do not write report.html (and re-run no episode for its pictures; the
+    /// report adds about as long as its 8 episodes take). A shard never writes
+    /// one: `navlab report` the merged folder.
     #[arg(long)]
     pub no_report: bool,
 }
@@ -235,8 +237,16 @@ pub fn run_with(root: &Path, a: &RunArgs, opts: RunOptions) -> Result<()> {
         a.out.display()
     );
     // The page is a view of the results just written: failing to make it loses
-    // nothing, so it is a warning.
-    if !a.no_report {
+    // nothing, so it is a warning. A shard holds a part of the pairs only, and
+    // its pictures would cost every array task: the merged folder gets the page.
+    if a.shard.is_some() {
+        if !a.no_report {
+            eprintln!(
+                "note: a shard writes no report.html; after `navlab merge`, run \
+                 `navlab report` on the merged folder"
+            );
+        }
+    } else if !a.no_report {
         match super::report::after_run(&a.out, &records, &report, &prep) {
             Ok(written) => super::report::say(&written),
             Err(e) => eprintln!("warning: could not write the report: {e:#}"),
