@@ -161,6 +161,7 @@ fn generated_plugins_build_pass_the_check_and_run_in_an_experiment() {
             s(&exp),
             "--episodes",
             "1",
+            "--no-report",
             "--out",
             s(&out),
         ]),

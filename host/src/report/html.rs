@@ -234,8 +234,9 @@ pub fn render(p: &Page) -> String {
     let _ = write!(
         out,
         "<h2>Episodes</h2><p class=\"note\">The best and the worst episodes and a seeded random \
-         sample, re-run with a trace: the final map (explored grey, obstacles black, goal \
-         channel red), the trajectory in blue, the goals in green, the start in orange.</p>{}",
+         sample, re-run with a trace: each picture is the episode's <code>map.png</code> (the final \
+         map, the trajectory, the goals, the true goal instances, with its legend and the \
+         outcome in the caption; open the saved PNG in <code>report/</code> to read it).</p>{}",
         thumbnail_strip(&p.thumbnails)
     );
     let _ = writeln!(
