@@ -187,7 +187,7 @@ pub fn write_component(
         .files
         .iter()
         .map(|(r, s)| (*r, fill(s, name, &dep)))
-        .chain(extra.into_iter())
+        .chain(extra)
     {
         let path = dir.join(rel);
         if let Some(parent) = path.parent() {

@@ -41,14 +41,13 @@ pub(super) fn check_mapper(
         };
         let view = call(stage, "map", m.map())?;
         let mut problems = map_problems(&view, shape.as_ref());
-        match view.cell(pose.x, pose.y) {
-            None => problems.push(format!(
+        if view.cell(pose.x, pose.y).is_none() {
+            problems.push(format!(
                 "the map does not cover the agent at ({:.2}, {:.2}) m (episode frame): a {}×{} map \
                  of {} m cells from ({}, {}) — centre it on the start and make it reach \
                  HOUSE_REACH_M",
                 pose.x, pose.y, view.width, view.height, view.resolution, view.origin[0], view.origin[1]
-            )),
-            Some(_) => {}
+            ));
         }
         if !problems.is_empty() {
             return Err(CheckFailure { stage, problems });
