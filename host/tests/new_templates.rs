@@ -9,20 +9,11 @@
 //! space (`target/tmp/`), kept between runs, so only the first run compiles
 //! abi_stable and serde for them.
 
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::process::{Command, Output};
 
-fn root() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("..")
-}
-
-/// The folder of this test binary, where `cargo test` leaves the shipped plugins.
-fn plugins() -> PathBuf {
-    navlab::plugins::registry::binary_folders()
-        .into_iter()
-        .next()
-        .expect("the test binary's folder")
-}
+mod common;
+use common::{plugins, root};
 
 fn navlab(args: &[&str]) -> Output {
     Command::new(env!("CARGO_BIN_EXE_navlab"))

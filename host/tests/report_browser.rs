@@ -10,17 +10,8 @@ use std::collections::HashSet;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
-fn root() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("..")
-}
-
-/// See shards.rs: where `cargo test` leaves the plugin libraries.
-fn plugins() -> PathBuf {
-    navlab::plugins::registry::binary_folders()
-        .into_iter()
-        .next()
-        .expect("the test binary's folder")
-}
+mod common;
+use common::{plugins, root};
 
 fn navlab(args: &[&str]) -> Output {
     Command::new(env!("CARGO_BIN_EXE_navlab"))

@@ -7,22 +7,11 @@ use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 use std::sync::OnceLock;
 
-fn root() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("..")
-}
+mod common;
+use common::{plugins, root};
 
 fn small() -> PathBuf {
     root().join("tests/fixtures/scripts/experiments/small.rhai")
-}
-
-/// The folder of this test binary, where `cargo test` leaves the plugin
-/// libraries (a fresh `cargo test` never copies them beside the `navlab` binary,
-/// which is where the binary looks by default): the registry's own first folder.
-fn plugins() -> PathBuf {
-    navlab::plugins::registry::binary_folders()
-        .into_iter()
-        .next()
-        .expect("the test binary's folder")
 }
 
 fn navlab(args: &[&str]) -> Output {

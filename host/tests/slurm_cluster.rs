@@ -10,19 +10,8 @@ use std::path::{Path, PathBuf};
 use std::process::Command;
 use std::time::{Duration, Instant};
 
-fn root() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("..")
-}
-
-/// The folder of this test binary, where `cargo test` leaves the plugin
-/// libraries (a fresh `cargo test` never copies them beside the `navlab` binary,
-/// which is where the binary looks by default): the registry's own first folder.
-fn plugins() -> PathBuf {
-    navlab::plugins::registry::binary_folders()
-        .into_iter()
-        .next()
-        .expect("the test binary's folder")
-}
+mod common;
+use common::{plugins, root};
 
 fn navlab() -> Command {
     let mut c = Command::new(env!("CARGO_BIN_EXE_navlab"));

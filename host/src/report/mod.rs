@@ -321,28 +321,14 @@ fn facts(folder: &RunFolder, report: &Report) -> Vec<(String, String)> {
     out
 }
 
-/// `YYYY-MM-DD HH:MM UTC`. The civil date from days since 1970 follows the
-/// proleptic Gregorian calendar (H. Hinnant's days-to-civil); a clock before
-/// 1970 shows as the epoch.
+/// `YYYY-MM-DD HH:MM UTC`: [`crate::eval::lock::utc_time`] without the seconds; a
+/// clock before 1970 shows as the epoch.
 pub fn utc_minutes(t: SystemTime) -> String {
     let secs = t
         .duration_since(SystemTime::UNIX_EPOCH)
-        .map_or(0, |d| d.as_secs()) as i64;
-    let (days, rem) = (secs.div_euclid(86_400), secs.rem_euclid(86_400));
-    let z = days + 719_468;
-    let era = z.div_euclid(146_097);
-    let doe = z - era * 146_097;
-    let yoe = (doe - doe / 1460 + doe / 36_524 - doe / 146_096) / 365;
-    let doy = doe - (365 * yoe + yoe / 4 - yoe / 100);
-    let mp = (5 * doy + 2) / 153;
-    let day = doy - (153 * mp + 2) / 5 + 1;
-    let month = if mp < 10 { mp + 3 } else { mp - 9 };
-    let year = yoe + era * 400 + i64::from(month <= 2);
-    format!(
-        "{year:04}-{month:02}-{day:02} {:02}:{:02} UTC",
-        rem / 3600,
-        rem % 3600 / 60
-    )
+        .map_or(0, |d| d.as_secs());
+    let full = crate::eval::lock::utc_time(secs); // "YYYY-MM-DD hh:mm:ss UTC"
+    format!("{} UTC", &full[..16])
 }
 
 #[cfg(test)]
