@@ -192,6 +192,7 @@ mod tests {
             first_in_view: firsts[0],
             first_detected: firsts[1],
             first_mapped: firsts[2],
+            rejected_stops: 0,
         }
     }
 

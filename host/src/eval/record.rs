@@ -36,6 +36,14 @@ pub struct EpisodeRecord {
     pub first_in_view: Option<u32>,
     pub first_detected: Option<u32>,
     pub first_mapped: Option<u32>,
+    /// STOPs the verified stop rule refused (looked, goal not seen again); 0 under
+    /// the paper's rule, and not written then (records stay as they were).
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub rejected_stops: u32,
+}
+
+fn is_zero(n: &u32) -> bool {
+    *n == 0
 }
 
 /// How an episode ended.

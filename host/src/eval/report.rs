@@ -477,6 +477,7 @@ mod tests {
                     first_in_view: Some(3),
                     first_detected: None,
                     first_mapped: None,
+                    rejected_stops: 0,
                 });
             }
         }

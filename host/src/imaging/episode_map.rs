@@ -622,6 +622,7 @@ pub fn reason_words(reason: &str) -> String {
         "reached" => "the previous goal was reached".into(),
         "unreachable" => "the planner could not reach the previous goal".into(),
         "faced" => "the look_at point is in view".into(),
+        "unverified" => "the stop rule looked and did not see the goal again".into(),
         other => other.replace('_', " "),
     }
 }
@@ -739,6 +740,7 @@ mod tests {
             first_in_view: None,
             first_detected: None,
             first_mapped: None,
+            rejected_stops: 0,
         }
     }
 

@@ -287,6 +287,7 @@ mod tests {
             first_in_view: None,
             first_detected: None,
             first_mapped: None,
+            rejected_stops: 0,
         };
         let names = ["<script>alert(1)</script>", "b&b"].map(String::from);
         let records = vec![rec(&names[0], true), rec(&names[1], false)];

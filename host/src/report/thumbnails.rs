@@ -294,6 +294,7 @@ mod tests {
             first_in_view: None,
             first_detected: None,
             first_mapped: None,
+            rejected_stops: 0,
         }
     }
 

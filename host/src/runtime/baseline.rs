@@ -12,6 +12,7 @@
 //!            goal_policy: "detected_or_frontier",      // a name or a path: see policy_path
 //!            decide_every: 25,                          // optional
 //!            approach_radius: 1.0,                      // optional, metres (go_to)
+//!            stop_rule: "verified",                     // optional, "paper" (default)
 //!            params: #{ semantic_mapper: #{ class_votes: 5 } },   // optional, per component
 //!            goal_params: #{ threshold: 0.5 },         // optional, seen as state.params
 //!            detector: "perfect" },                     // optional, see below
@@ -24,6 +25,9 @@
 //! string ending in `.toml`, that file; a map, keys laid over `detector.toml`
 //! (`detector: #{ false_positives: #{ per_frame: 0.0 } }`).
 //!
+//! `stop_rule` decides what a planner's STOP does (`runtime::stop_rule`): `"paper"`,
+//! stop at once; `"verified"`, re-detect the goal at the claimed cells first.
+//!
 //! Scripts may compute the map (loops, functions) — ablations are usually a loop
 //! over variants. Unknown fields are errors that name the script and the field.
 
@@ -32,6 +36,7 @@ use std::path::{Path, PathBuf};
 use rhai::{Dynamic, Map};
 
 use super::policy_path::{self, PolicyDir};
+use super::stop_rule::StopRule;
 use crate::script::error::function_spans;
 pub use crate::script::goal_policy::{check_approach_radius, DEFAULT_APPROACH_RADIUS};
 use crate::script::sandbox::{self, Limits};
@@ -57,6 +62,8 @@ pub struct BaselineSpec {
     /// (`api::Goal::approach_radius`), unless the script's `go_to` names its own.
     pub approach_radius: f32,
     pub detector: DetectorSpec,
+    /// What a planner's STOP does (`runtime::stop_rule`).
+    pub stop_rule: StopRule,
 }
 
 /// Which simulated detector a baseline perceives with (resolved against the scenes
@@ -253,6 +260,23 @@ fn baseline(
             check_approach_radius(r).map_err(|e| err(path, format!("{ctx}.approach_radius {e}")))?
         }
     };
+    let stop_rule = match m.remove("stop_rule") {
+        None => StopRule::Paper,
+        Some(r) => r
+            .clone()
+            .into_string()
+            .ok()
+            .and_then(|s| StopRule::parse(&s))
+            .ok_or_else(|| {
+                err(
+                    path,
+                    format!(
+                        "{ctx}.stop_rule must be one of {}, got {r}",
+                        StopRule::NAMES.map(|n| format!("\"{n}\"")).join(", ")
+                    ),
+                )
+            })?,
+    };
     let mut params = match m.remove("params") {
         None => Map::new(),
         Some(p) => p.try_cast::<Map>().ok_or_else(|| {
@@ -326,6 +350,7 @@ fn baseline(
         decide_every: decide_every as u32,
         detector,
         approach_radius,
+        stop_rule,
     })
 }
 
@@ -477,6 +502,20 @@ mod tests {
             "#{{ episodes: \"test\", baselines: [#{{ name: \"a\", mapper: \"semantic_mapper\", exploration: \"frontier\", planner: \"fmm_planner\", goal_policy: \"detected_or_frontier\"{extra} }}] }}"
         );
         ExperimentSpec::parse(Path::new("x.rhai"), &text, &scripts)
+    }
+
+    #[test]
+    fn stop_rule_defaults_to_the_papers_and_names_the_choices() {
+        assert_eq!(parse("").unwrap().baselines[0].stop_rule, StopRule::Paper);
+        assert_eq!(
+            parse(", stop_rule: \"verified\"").unwrap().baselines[0].stop_rule,
+            StopRule::Verified
+        );
+        let e = parse(", stop_rule: \"strict\"").unwrap_err().to_string();
+        assert!(
+            e.contains("baselines[0].stop_rule must be one of \"paper\", \"verified\", got strict"),
+            "{e}"
+        );
     }
 
     #[test]

@@ -17,10 +17,12 @@ use navlab_plugin_api::{ExplorationBox, MapperBox, PlannerBox};
 use super::baseline::BaselineSpec;
 use super::contract::{frontier_problems, sampled_value_problems, structure_problems, MapShape};
 use super::ffi_bridge;
+use super::stop_rule::{Claim, FrameView, RejectedCells, StopRule, Verdict};
 use crate::episodes::EpisodeSpec;
 use crate::eval::{EpisodeError, EpisodeRecord, ErrorKind, Outcome, StopCause};
 use crate::plugins::Registry;
 use crate::scene::{ClassId, ClassTable};
+use crate::script::map_snapshot::Masked;
 use crate::script::{Decision, DecisionState, GoalPolicy, MapSnapshot, Memory};
 use crate::sim::agent::AgentConfig;
 use crate::sim::detector::Detector;
@@ -339,12 +341,13 @@ pub fn run(
         inp.seed,
     );
     let mut stopped = None;
+    let mut rejected_stops = 0;
     let mut error = match comps {
         None => Some(EpisodeError::new(
             ErrorKind::Plugin,
             "components could not be built",
         )),
-        Some(c) => match drive(inp, c, &mut sim, trace) {
+        Some(c) => match drive(inp, c, &mut sim, trace, &mut rejected_stops) {
             Ok(s) => {
                 stopped = s;
                 None
@@ -388,6 +391,7 @@ pub fn run(
         first_in_view: seen.in_view,
         first_detected: seen.detected,
         first_mapped: seen.mapped,
+        rejected_stops,
     };
     (rec, error.is_some())
 }
@@ -447,7 +451,7 @@ struct Current {
 /// Which way to turn to face `target` from `pose`, or `None` if it is faced: its
 /// bearing is within `max(hfov / 4, turn / 2)` (see `script::goal_policy`, look_at),
 /// or it lies within `near` metres.
-fn face_turn(
+pub(super) fn face_turn(
     pose: &api::Pose2,
     target: [f32; 2],
     hfov_deg: f32,
@@ -475,11 +479,28 @@ fn face_turn(
     }
 }
 
+/// The frame of the simulator's last observation, as the stop rule reads it.
+fn frame_view<'a>(sim: &'a SimEpisode<'_>, inp: &'a EpisodeInputs<'_>) -> FrameView<'a> {
+    let (frame, dets) = sim.last_view();
+    FrameView {
+        width: frame.width,
+        height: frame.height,
+        labels: &dets.labels,
+        depth: &frame.depth,
+        detections: &dets.detections,
+        goal: inp.goal,
+        camera: inp.ctx.renderer.camera(),
+    }
+}
+
+/// Steps the episode to its end. `rejected_stops` counts the STOPs the verified
+/// stop rule refused (kept when an error ends the episode).
 fn drive(
     inp: &EpisodeInputs<'_>,
     c: &mut Components,
     sim: &mut SimEpisode<'_>,
     mut trace: Option<&mut Trace>,
+    rejected_stops: &mut u32,
 ) -> Result<Option<StopSource>, EpisodeError> {
     let info = ffi_bridge::episode_info(
         inp.classes,
@@ -499,6 +520,11 @@ fn drive(
     let mut shape: Option<MapShape> = None;
     let mut dets: Vec<api::Detection> = Vec::new();
     let mut stopped = None;
+    // The verified stop rule's look in progress, and what it rejected so far.
+    let mut claim: Option<Claim> = None;
+    let mut rejected = RejectedCells::default();
+    let mut masked: Option<Masked> = None;
+    let turn_deg = inp.agent.turn_deg as f32;
     if let Some(t) = trace.as_deref_mut() {
         t.goal_instances = goal_instances(&inp.ctx.scene, inp.goal, inp.spec.start());
     }
@@ -561,7 +587,36 @@ fn drive(
         };
         let mut action = None;
         let mut source = StopSource::Policy;
+        // A look of the verified stop rule goes on before anything else is decided.
+        if let Some(cl) = claim.as_mut() {
+            match cl.look(
+                &frame_view(sim, inp),
+                &agent.pose,
+                turn_deg,
+                map.resolution / 2.0,
+            ) {
+                Verdict::Stop => {
+                    action = Some(api::Action::Stop);
+                    source = StopSource::Planner;
+                    claim = None;
+                    reason = None;
+                }
+                Verdict::Turn(a) => {
+                    action = Some(a);
+                    reason = None;
+                }
+                Verdict::Rejected => {
+                    reject(&map, inp, claim.take(), &mut rejected, &mut masked);
+                    *rejected_stops += 1;
+                    current = None;
+                    reason = Some("unverified");
+                }
+            }
+        }
         for _attempt in 0..3 {
+            if action.is_some() {
+                break;
+            }
             if let Some(why) = reason.take() {
                 let frontiers = ok(c.exploration.propose(&map, &agent), "exploration propose")?;
                 let problems = frontier_problems(&map, &frontiers);
@@ -578,6 +633,7 @@ fn drive(
                     map.bounds,
                     map.semantic.as_slice(),
                     map.obstacle.as_slice(),
+                    masked.clone(),
                     |snap| {
                         let state = decision_state(
                             inp,
@@ -707,6 +763,42 @@ fn drive(
             }
             let cur = &*cur;
             let plan = ok(c.planner.plan(&map, &agent, &cur.goal), "planner plan")?;
+            // The planner's STOP: on arrival at a stop goal, or its own.
+            let planner_stop = match plan.status {
+                api::PlanStatus::Planning if plan.action == api::Action::Stop => true,
+                api::PlanStatus::Reached => cur.goal.stop_on_arrival,
+                _ => false,
+            };
+            if planner_stop && inp.baseline.stop_rule == StopRule::Verified {
+                let cells: &[[u32; 2]] = if cur.goal.stop_on_arrival {
+                    &cur.goal.cells
+                } else {
+                    &[]
+                };
+                let mut cl = Claim::new(&map, cells, &agent.pose);
+                match cl.look(
+                    &frame_view(sim, inp),
+                    &agent.pose,
+                    turn_deg,
+                    map.resolution / 2.0,
+                ) {
+                    Verdict::Stop => {
+                        action = Some(api::Action::Stop);
+                        source = StopSource::Planner;
+                    }
+                    Verdict::Turn(a) => {
+                        action = Some(a);
+                        claim = Some(cl);
+                    }
+                    Verdict::Rejected => {
+                        reject(&map, inp, Some(cl), &mut rejected, &mut masked);
+                        *rejected_stops += 1;
+                        reason = Some("unverified");
+                        continue;
+                    }
+                }
+                break;
+            }
             match plan.status {
                 api::PlanStatus::Planning => {
                     action = Some(plan.action);
@@ -750,6 +842,24 @@ fn drive(
         t.final_map = Some(FinalMap::of(&map, inp.goal));
     }
     Ok(stopped)
+}
+
+/// A rejected claim's cells masked from the goal channel the script reads from now on.
+fn reject(
+    map: &api::MapView<'_>,
+    inp: &EpisodeInputs<'_>,
+    claim: Option<Claim>,
+    rejected: &mut RejectedCells,
+    masked: &mut Option<Masked>,
+) {
+    let Some(target) = claim.and_then(|c| c.target) else {
+        return;
+    };
+    rejected.reject(map, target);
+    *masked = Some(Masked {
+        channel: inp.goal.index(),
+        cells: Arc::new(rejected.cells.clone()),
+    });
 }
 
 /// The snapshot of a step: its frame and the map cropped to the written window.

@@ -26,6 +26,7 @@ use navlab_plugin_api::Role;
 
 use super::baseline::{to_toml, ComponentSpec};
 use super::run::Prepared;
+use super::stop_rule::StopRule;
 use crate::sim::agent::AgentConfig;
 use crate::sim::camera::CameraConfig;
 
@@ -113,6 +114,10 @@ pub struct BaselineIdentity {
     /// existed.
     #[serde(default)]
     pub approach_radius: f32,
+    /// The stop rule: empty for the paper's (so identities written before the
+    /// rule existed stay the same), else its name (`runtime::stop_rule`).
+    #[serde(default, skip_serializing_if = "String::is_empty")]
+    pub stop_rule: String,
 }
 
 /// Everything besides the code that decides a run's records.
@@ -255,6 +260,10 @@ impl RunIdentity {
                 detector: toml::to_string(&det.config)
                     .map_err(|e| IdentityError::Encode(e.to_string()))?,
                 approach_radius: b.approach_radius,
+                stop_rule: match b.stop_rule {
+                    StopRule::Paper => String::new(),
+                    r => r.name().into(),
+                },
             });
         }
         Ok(RunIdentity {
@@ -474,6 +483,14 @@ fn baselines_diff(out: &mut Vec<Difference>, a: &[BaselineIdentity], b: &[Baseli
             x.approach_radius.to_string(),
             y.approach_radius.to_string(),
         );
+        let rule = |r: &str| {
+            if r.is_empty() {
+                "paper".to_string()
+            } else {
+                r.to_string()
+            }
+        };
+        push("stop_rule", rule(&x.stop_rule), rule(&y.stop_rule));
     }
 }
 
@@ -561,6 +578,7 @@ mod tests {
                 decide_every: 25,
                 detector: "p_max = 0.97\n".into(),
                 approach_radius: 1.0,
+                stop_rule: String::new(),
             }],
         }
     }

@@ -8,6 +8,7 @@
 //! * [`identity`] — [`identity::RunIdentity`], what makes two runs the same run.
 //! * [`policy_path`] — where a baseline's goal policy is found (`--scripts`, …).
 //! * [`run`] — a whole run across cores, resumable.
+//! * [`stop_rule`] — what a planner's STOP does: the paper's rule or a verified one.
 //! * [`shard`] — a run's pairs split over processes or machines, `shard.toml`.
 
 pub mod baseline;
@@ -18,3 +19,4 @@ pub mod identity;
 pub mod policy_path;
 pub mod run;
 pub mod shard;
+pub mod stop_rule;

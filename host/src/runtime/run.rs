@@ -597,6 +597,7 @@ mod tests {
             first_in_view: None,
             first_detected: None,
             first_mapped: None,
+            rejected_stops: 0,
         };
         // Only a finished baseline is shown.
         t.add(&rec("Contextual semantic search", true));

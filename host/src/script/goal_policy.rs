@@ -25,7 +25,8 @@
 //!
 //! `state` offers: `goal` (class name), `goal_class`, `step`, `x`, `y`, `yaw`
 //! (episode frame), `reason` ("start", "periodic", "reached", "unreachable",
-//! "faced"), `current` (the kind of the current goal: "none", "go_to", "explore",
+//! "faced", "unverified": the verified stop rule refused the last STOP, see
+//! `runtime::stop_rule`), `current` (the kind of the current goal: "none", "go_to", "explore",
 //! "look_at"), `hfov` (the camera's horizontal field of view, degrees),
 //! `explored_fraction` (of all map cells: it depends on the map size), `explored_m2`
 //! (explored area, m²), `frontiers` (array of `#{index, x, y, size, distance}`, nearest
@@ -776,14 +777,35 @@ mod tests {
     #[test]
     fn a_lent_map_is_readable_only_while_lent() {
         let sem = vec![0.0, 0.7, 0.0, 0.0];
-        let kept = MapSnapshot::scoped(2, 2, 1.0, [0.0, 0.0], 1, [0, 0, 2, 2], &sem, &[], |m| {
-            assert_eq!(m.channel(0).unwrap().as_slice(), &[(1, 0.7)]);
-            assert_eq!(m.value(0, 1).unwrap(), 0.7);
-            let fresh =
-                MapSnapshot::scoped(2, 2, 1.0, [0.0, 0.0], 1, [0, 0, 2, 2], &sem, &[], |m| m);
-            assert!(fresh.channel(0).is_err());
-            m
-        });
+        let kept = MapSnapshot::scoped(
+            2,
+            2,
+            1.0,
+            [0.0, 0.0],
+            1,
+            [0, 0, 2, 2],
+            &sem,
+            &[],
+            None,
+            |m| {
+                assert_eq!(m.channel(0).unwrap().as_slice(), &[(1, 0.7)]);
+                assert_eq!(m.value(0, 1).unwrap(), 0.7);
+                let fresh = MapSnapshot::scoped(
+                    2,
+                    2,
+                    1.0,
+                    [0.0, 0.0],
+                    1,
+                    [0, 0, 2, 2],
+                    &sem,
+                    &[],
+                    None,
+                    |m| m,
+                );
+                assert!(fresh.channel(0).is_err());
+                m
+            },
+        );
         // Cached channels stay readable; nothing else is.
         assert!(kept.channel(0).is_ok());
         assert!(kept.channel(1).is_err());

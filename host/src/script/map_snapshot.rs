@@ -32,6 +32,24 @@ pub struct MapSnapshot {
     /// The geodesic field from the agent's cell, marched at the first query that
     /// needs it (see [`MapSnapshot::reach`]).
     reach: Mutex<Option<([u32; 2], Arc<Reach>)>>,
+    /// Cells of one channel that read as 0 (row-major, ascending): where the
+    /// verified stop rule looked for the goal and did not see it
+    /// (`runtime::stop_rule`).
+    masked: Option<Masked>,
+}
+
+/// A channel and the cells of it that read as 0.
+#[derive(Debug, Clone)]
+pub struct Masked {
+    pub channel: usize,
+    /// Row-major cell indices, ascending.
+    pub cells: Arc<Vec<u32>>,
+}
+
+impl Masked {
+    fn hides(&self, c: usize, k: u32) -> bool {
+        c == self.channel && self.cells.binary_search(&k).is_ok()
+    }
 }
 
 /// Most blocks the `belief_regions` distance field marches: a larger window is
@@ -86,6 +104,7 @@ impl MapSnapshot {
         bounds: [u32; 4],
         semantic: &[f32],
         obstacle: &[f32],
+        masked: Option<Masked>,
         f: impl FnOnce(Arc<MapSnapshot>) -> R,
     ) -> R {
         let snap = Arc::new(MapSnapshot {
@@ -107,6 +126,7 @@ impl MapSnapshot {
             )))),
             cache: Mutex::new(vec![None; channels]),
             reach: Mutex::new(None),
+            masked,
         });
         // Ends the loan however `f` ends, panics included.
         struct EndLoan<'a>(&'a MapSnapshot);
@@ -141,7 +161,14 @@ impl MapSnapshot {
             source: Source::Owned(semantic, Vec::new()),
             cache: Mutex::new(vec![None; channels]),
             reach: Mutex::new(None),
+            masked: None,
         }
+    }
+
+    /// An owned snapshot whose channel `masked.channel` reads 0 at `masked.cells`.
+    pub fn with_masked(mut self, masked: Masked) -> Self {
+        self.masked = Some(masked);
+        self
     }
 
     /// An owned snapshot with an obstacle channel (`height × width`, ≥ 0.5 is an
@@ -299,6 +326,7 @@ impl MapSnapshot {
         let outside = [0usize, n.saturating_sub(1)]
             .into_iter()
             .find(|&k| n > 0 && !self.in_bounds(k as u32));
+        let masked = self.masked.as_ref().filter(|m| m.channel == c);
         let (sparse, bg) = self.with_data(|data| {
             let mut out = Vec::new();
             let Some(ch) = data.get(c * n..(c + 1) * n) else {
@@ -319,6 +347,9 @@ impl MapSnapshot {
                         }
                     }
                 }
+            }
+            if let Some(m) = masked {
+                out.retain(|e| !m.hides(c, e.0));
             }
             (out, outside.map(|k| ch[k]))
         })?;
@@ -343,13 +374,21 @@ impl MapSnapshot {
             .collect();
         if let Some(bg) = bg.filter(|&b| b > 0.0 && b as f64 >= threshold) {
             let n = self.width * self.height;
-            cells.extend((0..n).filter(|&k| !self.in_bounds(k)).map(|k| (k, bg)));
+            let hidden = |k: u32| self.masked.as_ref().is_some_and(|m| m.hides(c, k));
+            cells.extend(
+                (0..n)
+                    .filter(|&k| !self.in_bounds(k) && !hidden(k))
+                    .map(|k| (k, bg)),
+            );
             cells.sort_unstable_by_key(|e| e.0);
         }
         Ok(cells)
     }
 
     pub(super) fn value(&self, c: usize, k: u32) -> Result<f32, String> {
+        if self.masked.as_ref().is_some_and(|m| m.hides(c, k)) && c < self.channels {
+            return Ok(0.0);
+        }
         if !self.in_bounds(k) {
             return Ok(self.background(c)?.unwrap_or(0.0));
         }

@@ -202,6 +202,11 @@ impl<'s> SimEpisode<'s> {
         }
     }
 
+    /// The last observation's frame and detections (see [`SimEpisode::observe`]).
+    pub fn last_view(&self) -> (&Frame, &Detections) {
+        (&self.frame, &self.detections)
+    }
+
     /// Applies an action; returns whether it collided. Actions after the end are
     /// ignored.
     pub fn act(&mut self, action: Action) -> bool {
