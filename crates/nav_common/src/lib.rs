@@ -17,11 +17,14 @@
 //!   ([`prior::CommonsensePrior`]): `navlab prior fit` writes it, the
 //!   `commonsense_mapper` reads it.
 //! * [`morph`] — disc dilation, bounding boxes and windows on grids.
+//! * [`dilation`] — obstacle dilation updated from the cells that changed
+//!   ([`dilation::IncrementalDilation`]), for the planner and the frontier policy.
 //! * [`reach`] — the geodesic path length from the agent to within view of goal
 //!   cells ([`reach::Reach`]), for goal policies that weigh places by distance.
 
 pub mod approach;
 pub mod belief;
+pub mod dilation;
 pub mod egocentric;
 pub mod fmm;
 pub mod frontier;

@@ -23,6 +23,30 @@ pub struct ReportArgs {
     /// Leave the episode pictures out (no episode is re-run).
     #[arg(long)]
     pub no_thumbnails: bool,
+    /// The baseline the paired differences are taken against (default: the
+    /// run's first), e.g. to compare two rows of one run with each other.
+    #[arg(long, value_name = "BASELINE")]
+    pub reference: Option<String>,
+    /// Also print the tables as Markdown on stdout (as summary.md has them).
+    #[arg(long)]
+    pub markdown: bool,
+}
+
+/// `baselines` with `reference` first, the others in their order; an unknown
+/// name is an error that lists the run's baselines.
+pub fn with_reference(baselines: Vec<String>, reference: Option<&str>) -> Result<Vec<String>> {
+    let Some(r) = reference else {
+        return Ok(baselines);
+    };
+    if !baselines.iter().any(|b| b == r) {
+        anyhow::bail!(
+            "--reference `{r}` is not a baseline of this run; its baselines: {}",
+            baselines.join(", ")
+        );
+    }
+    let mut out = vec![r.to_string()];
+    out.extend(baselines.into_iter().filter(|b| b != r));
+    Ok(out)
 }
 
 /// The command: reads the folder, re-runs a few episodes with the setup recorded
@@ -34,12 +58,11 @@ pub fn report(
     script_dirs: &[PathBuf],
 ) -> Result<()> {
     let folder = RunFolder::open(&a.dir)?;
-    let report = Report::build(
-        &folder.records,
-        &folder.baselines(),
-        a.bootstrap,
-        folder.seed(),
-    );
+    let baselines = with_reference(folder.baselines(), a.reference.as_deref())?;
+    let report = Report::build(&folder.records, &baselines, a.bootstrap, folder.seed());
+    if a.markdown {
+        println!("{}", crate::eval::report::summary_md(&report, ""));
+    }
     let flags = rerun::Flags {
         scenes: scenes.map(Path::to_path_buf),
         plugin_dirs: plugin_dirs.to_vec(),
@@ -102,4 +125,24 @@ pub fn say(w: &Written) {
             .join(report::thumbnails::THUMBNAIL_DIR)
             .display()
     );
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_reference_goes_first_and_an_unknown_one_lists_the_baselines() {
+        let b = vec!["a".to_string(), "b".into(), "c".into()];
+        assert_eq!(with_reference(b.clone(), None).unwrap(), b);
+        assert_eq!(
+            with_reference(b.clone(), Some("c")).unwrap(),
+            ["c", "a", "b"]
+        );
+        let e = with_reference(b, Some("d")).unwrap_err().to_string();
+        assert!(
+            e.contains("`d` is not a baseline of this run; its baselines: a, b, c"),
+            "{e}"
+        );
+    }
 }

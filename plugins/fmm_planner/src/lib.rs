@@ -25,8 +25,9 @@
 //! * A blocked forward step marks the cells just ahead as obstacles in the planner's
 //!   own collision layer for the rest of the episode.
 
+use nav_common::dilation::IncrementalDilation;
 use nav_common::fmm::Fmm;
-use nav_common::morph::{dilate_into, disc_offsets, grow_window};
+use nav_common::morph::grow_window;
 use navlab_plugin_api::{
     export_plugin, Action, AgentState, Component, EpisodeInfo, Goal, MapView, Params, Plan,
     PlanStatus, Planner, PluginError,
@@ -113,7 +114,9 @@ pub struct FmmPlanner {
     params: PlannerParams,
     turn: f32,
     fmm: Fmm,
-    offsets: Vec<(i32, i32)>,
+    /// Obstacles and collision marks grown by `obstacle_dilation`, updated from
+    /// the cells that changed since the last call; `raw`/`blocked` are its window.
+    dilation: IncrementalDilation,
     /// Collision marks of this episode, map-sized.
     collisions: Vec<bool>,
     /// The cells set in `collisions` this episode (cleared at reset).
@@ -229,7 +232,7 @@ impl Component for FmmPlanner {
         "fast-marching planner over the dilated obstacle map (SemExp)";
     fn new(params: PlannerParams) -> Result<Self, PluginError> {
         Ok(FmmPlanner {
-            offsets: disc_offsets(params.obstacle_dilation as i32),
+            dilation: IncrementalDilation::new(params.obstacle_dilation),
             params,
             turn: 30f32.to_radians(),
             fmm: Fmm::new(),
@@ -260,6 +263,7 @@ impl Planner for FmmPlanner {
             }
         }
         self.marked.clear();
+        self.dilation.clear();
         self.stuck = 0;
         self.cache.valid = false;
         Ok(())
@@ -350,26 +354,14 @@ impl Planner for FmmPlanner {
         // ww × wh cells, so that a step costs what the agent has seen, not the map.
         let (i0, j0) = (win[0], win[1]);
         let (ww, wh) = (win[2] - win[0], win[3] - win[1]);
-        let nl = ww * wh;
         let local = |i: usize, j: usize| (j - j0) * ww + (i - i0);
-        // Obstacles (map + collision marks), dilated.
-        self.raw.clear();
-        self.raw.resize(nl, false);
-        for j in win[1]..win[3] {
-            for i in win[0]..win[2] {
-                let k = j * w + i;
-                self.raw[local(i, j)] = obstacle[k] >= 0.5 || self.collisions[k];
-            }
-        }
-        self.blocked.clear();
-        self.blocked.resize(nl, false);
-        dilate_into(
-            &self.raw,
-            ww,
-            [0, 0, ww, wh],
-            &self.offsets,
-            &mut self.blocked,
-        );
+        // Obstacles (map + collision marks), dilated: the mapper's obstacles lie
+        // in its bounds, the marks near the agent's path, both inside the window.
+        let collisions = &self.collisions;
+        self.dilation
+            .update(w, h, known, |k| obstacle[k] >= 0.5 || collisions[k]);
+        self.dilation
+            .window_into(win, &mut self.raw, &mut self.blocked);
         self.passable.clear();
         self.passable.extend(self.blocked.iter().map(|&b| !b));
         // The agent's own disc is passable unless an obstacle is really there.
@@ -596,6 +588,9 @@ impl FmmPlanner {
                 if !self.collisions[k] {
                     self.collisions[k] = true;
                     self.marked.push(k as u32);
+                    // A mark outside the bounds is not scanned by the update.
+                    let (w, h) = (map.width as usize, map.height as usize);
+                    self.dilation.set(w, h, k, true);
                 }
             }
         }

@@ -12,9 +12,9 @@
 //! later region whose target lies within `blacklist_radius` of a rejected one is
 //! not proposed again.
 
+use nav_common::dilation::IncrementalDilation;
 use nav_common::fmm::{Fmm, Order};
 use nav_common::frontier::FrontierExtractor;
-use nav_common::morph::{dilate_into, disc_offsets};
 use navlab_plugin_api::abi_stable::std_types::RVec;
 use navlab_plugin_api::{
     export_plugin, AgentState, Component, EpisodeInfo, ExplorationPolicy, Frontier, MapView,
@@ -103,13 +103,15 @@ pub struct FrontierExploration {
     extractor: FrontierExtractor,
     fmm: Fmm,
     passable: Vec<bool>,
+    /// The map's obstacles grown by the body, updated from the cells that
+    /// changed since the last proposal; `raw`/`blocked` are its window.
+    dilation: IncrementalDilation,
     blocked: Vec<bool>,
     raw: Vec<bool>,
     blocked_f: Vec<f32>,
     /// The window's explored values.
     lexp: Vec<f32>,
     region_of: Vec<u32>,
-    offsets: Vec<(i32, i32)>,
     blacklist: Vec<[f32; 2]>,
     /// Origin and resolution of the last map proposed on.
     last_geom: [f32; 3],
@@ -122,7 +124,7 @@ impl Component for FrontierExploration {
         "frontier-based exploration (Yamauchi 1997), nearest frontier first";
     fn new(params: FrontierParams) -> Result<Self, PluginError> {
         Ok(FrontierExploration {
-            offsets: disc_offsets(params.obstacle_dilation as i32),
+            dilation: IncrementalDilation::new(params.obstacle_dilation),
             params,
             extractor: FrontierExtractor::default(),
             // First order: frontier ranking needs no sub-cell accuracy, and it is
@@ -143,6 +145,7 @@ impl Component for FrontierExploration {
 impl ExplorationPolicy for FrontierExploration {
     fn reset(&mut self, _episode: &EpisodeInfo) -> Result<(), PluginError> {
         self.blacklist.clear();
+        self.dilation.clear();
         Ok(())
     }
 
@@ -184,24 +187,29 @@ impl ExplorationPolicy for FrontierExploration {
         let (lw, lh) = (x1 - x0, y1 - y0);
         let ln = lw * lh;
         let global = |l: usize| (y0 + l / lw) * w + x0 + l % lw;
-        self.raw.clear();
+        // Obstacles lie inside the bounds, and the window holds the bounds plus
+        // the dilation radius: its part of the whole-map dilation is what a
+        // dilation of the window alone gives.
+        let obstacle = map.obstacle.as_slice();
+        self.dilation.update(
+            w,
+            h,
+            [
+                cols.start as usize,
+                rows.start as usize,
+                cols.end as usize,
+                rows.end as usize,
+            ],
+            |k| obstacle[k] >= 0.5,
+        );
+        self.dilation
+            .window_into([x0, y0, x1, y1], &mut self.raw, &mut self.blocked);
         self.lexp.clear();
         for j in y0..y1 {
             let row = j * w;
-            self.raw
-                .extend(map.obstacle[row + x0..row + x1].iter().map(|&o| o >= 0.5));
             self.lexp
                 .extend_from_slice(&map.explored[row + x0..row + x1]);
         }
-        self.blocked.clear();
-        self.blocked.resize(ln, false);
-        dilate_into(
-            &self.raw,
-            lw,
-            [0, 0, lw, lh],
-            &self.offsets,
-            &mut self.blocked,
-        );
         let explored = &self.lexp;
         self.passable.clear();
         self.passable

@@ -1,0 +1,256 @@
+//! Obstacle dilation kept up to date incrementally, for the planner and the
+//! frontier policy.
+//!
+//! Both grow the mapper's obstacles by the agent's body (a disc of `radius` cells)
+//! every call. A mapper's update touches a small wedge of the map per frame, so
+//! instead of dilating every obstacle cell again, [`IncrementalDilation`] keeps,
+//! per cell, how many obstacle cells' discs cover it: a cell that becomes an
+//! obstacle adds one to its disc, one that stops being an obstacle takes one away,
+//! and a cell is blocked while its count is above zero. Finding the changed cells
+//! costs one comparison per cell of the mapper's written window (`MapView::bounds`:
+//! outside it nothing is an obstacle, and it only grows), against a disc per
+//! obstacle cell for a fresh dilation. The result is exactly
+//! [`crate::morph::dilate_into`] of the current mask over the whole map.
+
+use crate::morph::disc_offsets;
+
+/// The dilation of an obstacle mask, updated from the cells that changed.
+#[derive(Debug, Clone, Default)]
+pub struct IncrementalDilation {
+    width: usize,
+    height: usize,
+    radius: u32,
+    offsets: Vec<(i32, i32)>,
+    /// The mask as of the last update, map-sized.
+    raw: Vec<bool>,
+    /// Per cell, the obstacle cells of `raw` whose disc covers it.
+    cover: Vec<u32>,
+    /// Cells of `raw` set (so that a reset clears only them).
+    set: usize,
+    /// The union of the windows updated so far: every cell of `raw` set by an
+    /// update lies in it, so a later update scans it too, and a window that
+    /// shrank (which a mapper's bounds never do) still clears what left it.
+    span: Option<[usize; 4]>,
+}
+
+impl IncrementalDilation {
+    /// A dilation by a disc of `radius` cells (`morph::disc_offsets`), empty until
+    /// the first update.
+    pub fn new(radius: u32) -> Self {
+        IncrementalDilation {
+            radius,
+            offsets: disc_offsets(radius as i32),
+            ..Default::default()
+        }
+    }
+
+    pub fn radius(&self) -> u32 {
+        self.radius
+    }
+
+    /// Forgets every obstacle (a new episode), keeping the allocations.
+    pub fn clear(&mut self) {
+        if self.set > 0 {
+            self.raw.fill(false);
+            self.cover.fill(0);
+            self.set = 0;
+        }
+        self.span = None;
+    }
+
+    /// Sizes the maps for a `width × height` grid; a different size starts empty.
+    fn fit(&mut self, width: usize, height: usize) {
+        if self.width != width || self.height != height || self.raw.len() != width * height {
+            self.width = width;
+            self.height = height;
+            self.raw = vec![false; width * height];
+            self.cover = vec![0; width * height];
+            self.set = 0;
+            self.span = None;
+        }
+    }
+
+    /// Brings the dilation up to date with `is_obstacle`, scanning the window
+    /// `[i0, j0, i1, j1)` of a `width × height` grid (the mapper's bounds) and
+    /// every window scanned before (so a window that shrank still clears what
+    /// left it). `is_obstacle` must hold for the whole grid; cells outside the
+    /// scanned windows are taken as unchanged since they were last seen (outside
+    /// a mapper's bounds nothing is an obstacle). Returns how many cells changed.
+    pub fn update(
+        &mut self,
+        width: usize,
+        height: usize,
+        window: [usize; 4],
+        mut is_obstacle: impl FnMut(usize) -> bool,
+    ) -> usize {
+        self.fit(width, height);
+        let (i1, j1) = (window[2].min(width), window[3].min(height));
+        if window[0] >= i1 || window[1] >= j1 {
+            return 0;
+        }
+        let [i0, j0, i1, j1] = match self.span {
+            Some(s) => [
+                s[0].min(window[0]),
+                s[1].min(window[1]),
+                s[2].max(i1),
+                s[3].max(j1),
+            ],
+            None => [window[0], window[1], i1, j1],
+        };
+        self.span = Some([i0, j0, i1, j1]);
+        let mut changed = 0;
+        for j in j0..j1 {
+            for i in i0..i1 {
+                let k = j * width + i;
+                let now = is_obstacle(k);
+                if now != self.raw[k] {
+                    self.set_cell(i, j, now);
+                    changed += 1;
+                }
+            }
+        }
+        changed
+    }
+
+    /// Sets or clears one cell of the mask at once (a collision mark, say); the
+    /// caller's `is_obstacle` must agree at the next update.
+    pub fn set(&mut self, width: usize, height: usize, k: usize, on: bool) {
+        self.fit(width, height);
+        if k < self.raw.len() && self.raw[k] != on {
+            self.set_cell(k % width, k / width, on);
+        }
+    }
+
+    fn set_cell(&mut self, i: usize, j: usize, on: bool) {
+        let w = self.width;
+        self.raw[j * w + i] = on;
+        if on {
+            self.set += 1;
+        } else {
+            self.set -= 1;
+        }
+        for &(di, dj) in &self.offsets {
+            let (ni, nj) = (i as i64 + di as i64, j as i64 + dj as i64);
+            if ni < 0 || nj < 0 || ni >= w as i64 || nj >= self.height as i64 {
+                continue;
+            }
+            let c = &mut self.cover[nj as usize * w + ni as usize];
+            // At most one count per cell of the disc: no overflow, and a cell is
+            // only cleared after it was set, so no underflow.
+            *c = if on { *c + 1 } else { *c - 1 };
+        }
+    }
+
+    /// Whether cell `k` (row-major) lies within the disc of an obstacle cell.
+    #[inline]
+    pub fn blocked(&self, k: usize) -> bool {
+        self.cover.get(k).is_some_and(|&c| c > 0)
+    }
+
+    /// Whether cell `k` is itself an obstacle of the mask.
+    #[inline]
+    pub fn obstacle(&self, k: usize) -> bool {
+        self.raw.get(k).copied().unwrap_or(false)
+    }
+
+    /// Copies the window `[i0, j0, i1, j1)` out as local row-major arrays: the
+    /// mask into `raw` and the dilation into `blocked` (both cleared first).
+    pub fn window_into(&self, window: [usize; 4], raw: &mut Vec<bool>, blocked: &mut Vec<bool>) {
+        let [i0, j0, i1, j1] = window;
+        raw.clear();
+        blocked.clear();
+        if self.raw.is_empty() {
+            let n = (i1 - i0) * (j1 - j0);
+            raw.resize(n, false);
+            blocked.resize(n, false);
+            return;
+        }
+        for j in j0..j1 {
+            let row = j * self.width;
+            raw.extend_from_slice(&self.raw[row + i0..row + i1]);
+            blocked.extend(self.cover[row + i0..row + i1].iter().map(|&c| c > 0));
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::morph::dilate_into;
+    use proptest::prelude::*;
+
+    fn fresh(mask: &[bool], w: usize, h: usize, r: u32) -> Vec<bool> {
+        let mut out = vec![false; w * h];
+        dilate_into(mask, w, [0, 0, w, h], &disc_offsets(r as i32), &mut out);
+        out
+    }
+
+    proptest! {
+        /// After any sequence of edits — cells set and cleared, by window update
+        /// and one by one — the dilation equals a fresh one of the current mask.
+        #[test]
+        fn equals_a_fresh_dilation_after_random_edits(
+            w in 1usize..24,
+            h in 1usize..24,
+            r in 0u32..5,
+            edits in prop::collection::vec(
+                (prop::collection::vec((0usize..576, any::<bool>()), 0..40), any::<bool>()),
+                1..8,
+            ),
+        ) {
+            let mut d = IncrementalDilation::new(r);
+            let mut mask = vec![false; w * h];
+            for (cells, one_by_one) in edits {
+                for (k, on) in cells {
+                    let k = k % (w * h);
+                    mask[k] = on;
+                    if one_by_one {
+                        d.set(w, h, k, on);
+                    }
+                }
+                if !one_by_one {
+                    d.update(w, h, [0, 0, w, h], |k| mask[k]);
+                }
+                let want = fresh(&mask, w, h, r);
+                for k in 0..w * h {
+                    prop_assert_eq!(d.blocked(k), want[k], "cell {}", k);
+                    prop_assert_eq!(d.obstacle(k), mask[k]);
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn a_window_update_sees_only_its_window_and_clear_forgets_everything() {
+        let (w, h) = (12, 10);
+        let mut d = IncrementalDilation::new(2);
+        let mut mask = vec![false; w * h];
+        mask[5 * w + 5] = true;
+        assert_eq!(d.update(w, h, [3, 3, 8, 8], |k| mask[k]), 1);
+        assert_eq!(
+            d.update(w, h, [3, 3, 8, 8], |k| mask[k]),
+            0,
+            "nothing changed"
+        );
+        let want = fresh(&mask, w, h, 2);
+        assert!((0..w * h).all(|k| d.blocked(k) == want[k]));
+        let (mut raw, mut blocked) = (Vec::new(), Vec::new());
+        d.window_into([4, 4, 7, 7], &mut raw, &mut blocked);
+        assert_eq!(raw.iter().filter(|&&b| b).count(), 1);
+        assert!(blocked.iter().all(|&b| b), "the 3×3 around the obstacle");
+        // A window that shrank still clears the obstacle that left it.
+        mask[5 * w + 5] = false;
+        assert_eq!(d.update(w, h, [0, 0, 2, 2], |k| mask[k]), 1);
+        assert!((0..w * h).all(|k| !d.blocked(k)));
+        mask[5 * w + 5] = true;
+        d.set(w, h, 2, true);
+        d.update(w, h, [3, 3, 8, 8], |k| mask[k] || k == 2);
+        assert!(d.obstacle(2) && d.blocked(5 * w + 5));
+        d.clear();
+        assert!((0..w * h).all(|k| !d.blocked(k) && !d.obstacle(k)));
+        // Another map size starts empty.
+        d.update(w, h, [0, 0, w, h], |k| mask[k]);
+        d.update(5, 5, [0, 0, 5, 5], |_| false);
+        assert!((0..25).all(|k| !d.blocked(k)));
+    }
+}
