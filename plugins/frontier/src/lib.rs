@@ -335,3 +335,114 @@ export_plugin! {
     explorations: [FrontierExploration],
     planners: [],
 }
+
+#[cfg(test)]
+mod tests {
+    //! The incremental dilation must not change a proposal: a policy kept across a
+    //! drive proposes exactly what a fresh one proposes on each map.
+    use super::*;
+    use navlab_plugin_api::abi_stable::std_types::RSlice;
+    use navlab_plugin_api::{Action, Pose2};
+
+    /// A 60 × 60 map of 0.1 m cells: explored grows as a disc around the centre,
+    /// with a wall, and clutter that comes and goes (a mapper's votes flip).
+    fn maps() -> Vec<(Vec<f32>, Vec<f32>, [u32; 4])> {
+        let (w, h) = (60usize, 60usize);
+        let mut out = Vec::new();
+        let mut rng = 12345u64;
+        let mut next = move || {
+            rng ^= rng << 13;
+            rng ^= rng >> 7;
+            rng ^= rng << 17;
+            rng
+        };
+        let mut obstacle = vec![0f32; w * h];
+        for step in 0..12usize {
+            let r = 6.0 + 2.0 * step as f32;
+            let mut explored = vec![0f32; w * h];
+            let (mut i0, mut j0, mut i1, mut j1) = (w, h, 0, 0);
+            for j in 0..h {
+                for i in 0..w {
+                    let (di, dj) = (i as f32 - 30.0, j as f32 - 30.0);
+                    if di.hypot(dj) <= r {
+                        explored[j * w + i] = 1.0;
+                        if i == 40 && j > 10 {
+                            obstacle[j * w + i] = 1.0;
+                        }
+                        (i0, j0, i1, j1) = (i0.min(i), j0.min(j), i1.max(i + 1), j1.max(j + 1));
+                    }
+                }
+            }
+            for _ in 0..4 {
+                let k = (next() % (w * h) as u64) as usize;
+                if explored[k] >= 0.5 {
+                    obstacle[k] = if obstacle[k] >= 0.5 { 0.0 } else { 1.0 };
+                }
+            }
+            // A barrier right of the agent, there on even steps only: the field
+            // must go round it, then straight again once it has gone.
+            for j in 22..38 {
+                obstacle[j * w + 34] = if step % 2 == 0 { 1.0 } else { 0.0 };
+            }
+            out.push((
+                obstacle.clone(),
+                explored,
+                [i0 as u32, j0 as u32, i1 as u32, j1 as u32],
+            ));
+        }
+        out
+    }
+
+    fn view<'a>(o: &'a [f32], e: &'a [f32], bounds: [u32; 4]) -> MapView<'a> {
+        MapView {
+            width: 60,
+            height: 60,
+            channels: 0,
+            resolution: 0.1,
+            origin: [-3.0, -3.0],
+            obstacle: RSlice::from_slice(o),
+            explored: RSlice::from_slice(e),
+            semantic: RSlice::from_slice(&[]),
+            bounds,
+        }
+    }
+
+    #[test]
+    fn a_policy_kept_across_a_drive_proposes_what_a_fresh_one_does() {
+        let params = FrontierParams {
+            obstacle_dilation: 2,
+            min_size: 3,
+            ..FrontierParams::default()
+        };
+        let mut kept = FrontierExploration::new(params.clone()).unwrap();
+        let mut proposed = 0;
+        for (step, (o, e, b)) in maps().iter().enumerate() {
+            let map = view(o, e, *b);
+            let agent = AgentState {
+                pose: Pose2 {
+                    x: 0.02 * step as f32,
+                    y: 0.0,
+                    yaw: 0.0,
+                },
+                step: step as u32,
+                collided: false,
+                last_action: Action::MoveForward,
+            };
+            let a = kept.propose(&map, &agent).unwrap();
+            let fresh = FrontierExploration::new(params.clone())
+                .unwrap()
+                .propose(&map, &agent)
+                .unwrap();
+            assert_eq!(a.len(), fresh.len(), "step {step}");
+            for (x, y) in a.iter().zip(fresh.iter()) {
+                assert_eq!(
+                    (x.target, x.size, x.distance, x.centroid),
+                    (y.target, y.size, y.distance, y.centroid),
+                    "step {step}"
+                );
+            }
+            proposed += a.len();
+        }
+        assert!(proposed >= 12, "the drive should see frontiers: {proposed}");
+    }
+}
