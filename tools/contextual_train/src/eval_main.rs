@@ -119,7 +119,7 @@ fn main() -> Result<()> {
     std::fs::write(&md_path, &md).with_context(|| format!("writing {}", md_path.display()))?;
     print!("{md}");
     for (g, group) in ["big", "small"].iter().enumerate() {
-        let series: Vec<(&str, [u8; 3], Vec<(f64, f64)>)> = rows
+        let series: Vec<plot::Series<'_>> = rows
             .iter()
             .enumerate()
             .filter(|(_, r)| r.bins[g].iter().any(|b| b.0 > 0))

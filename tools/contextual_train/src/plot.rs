@@ -143,14 +143,14 @@ pub fn loss_curve(path: &Path, title: &str, series: &[(&str, [u8; 3], Vec<f64>)]
         .with_context(|| format!("writing {}", path.display()))
 }
 
+/// One curve of a reliability diagram: its name, colour and (mean prediction,
+/// observed frequency) points.
+pub type Series<'a> = (&'a str, [u8; 3], Vec<(f64, f64)>);
+
 /// A reliability diagram on log-log axes (10⁻⁵ … 1): per series, points (mean
 /// prediction, observed frequency) joined by lines, and the diagonal of perfect
 /// calibration. An observed frequency of 0 is drawn on the bottom edge.
-pub fn calibration(
-    path: &Path,
-    title: &str,
-    series: &[(&str, [u8; 3], Vec<(f64, f64)>)],
-) -> Result<()> {
+pub fn calibration(path: &Path, title: &str, series: &[Series<'_>]) -> Result<()> {
     const W2: u32 = 640;
     const H2: u32 = 520;
     let mut img = RgbImage::from_pixel(W2, H2, Rgb([255, 255, 255]));
