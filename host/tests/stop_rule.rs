@@ -1,16 +1,14 @@
 //! The verified stop rule end to end (`runtime::stop_rule`): one host rule for
 //! every baseline, whatever its planner, and the paper's rule left as it was.
 
-use std::collections::HashSet;
-use std::path::{Path, PathBuf};
+mod common;
 
+use std::collections::HashSet;
+
+use common::root;
 use navlab::eval::{EpisodeRecord, Outcome, StopCause};
 use navlab::runtime::run::{prepare, RunOptions};
 use navlab::sim::agent::AgentConfig;
-
-fn root() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("..")
-}
 
 /// Runs `baselines` (rhai map literals over the shared Neural SLAM + FBE parts,
 /// `m`) on 3 training episodes per group.

@@ -19,7 +19,6 @@ use crate::morph::disc_offsets;
 pub struct IncrementalDilation {
     width: usize,
     height: usize,
-    radius: u32,
     offsets: Vec<(i32, i32)>,
     /// The mask as of the last update, map-sized.
     raw: Vec<bool>,
@@ -38,14 +37,9 @@ impl IncrementalDilation {
     /// the first update.
     pub fn new(radius: u32) -> Self {
         IncrementalDilation {
-            radius,
             offsets: disc_offsets(radius as i32),
             ..Default::default()
         }
-    }
-
-    pub fn radius(&self) -> u32 {
-        self.radius
     }
 
     /// Forgets every obstacle (a new episode), keeping the allocations.

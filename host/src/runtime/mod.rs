@@ -8,6 +8,7 @@
 //! * [`identity`] — [`identity::RunIdentity`], what makes two runs the same run.
 //! * [`policy_path`] — where a baseline's goal policy is found (`--scripts`, …).
 //! * [`run`] — a whole run across cores, resumable.
+//! * [`trace`] — what a traced episode keeps for pictures and replays.
 //! * [`stop_rule`] — what a planner's STOP does: the paper's rule or a verified one.
 //! * [`shard`] — a run's pairs split over processes or machines, `shard.toml`.
 
@@ -20,3 +21,4 @@ pub mod policy_path;
 pub mod run;
 pub mod shard;
 pub mod stop_rule;
+pub mod trace;

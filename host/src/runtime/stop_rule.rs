@@ -233,14 +233,11 @@ pub fn confirms(frame: &FrameView<'_>, pose: &api::Pose2, cells: &[[f32; 2]], ra
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct RejectedCells {
     pub cells: Vec<u32>,
-    /// The rejected claims' targets, episode frame (for the trace).
-    pub claims: Vec<[f32; 2]>,
 }
 
 impl RejectedCells {
     /// Masks the cells around `target`.
     pub fn reject(&mut self, map: &api::MapView<'_>, target: [f32; 2]) {
-        self.claims.push(target);
         let r = (REJECT_RADIUS / map.resolution).ceil() as i64;
         let Some(c) = map.cell(target[0], target[1]) else {
             return;
@@ -256,10 +253,6 @@ impl RejectedCells {
         }
         self.cells.sort_unstable();
         self.cells.dedup();
-    }
-
-    pub fn is_empty(&self) -> bool {
-        self.cells.is_empty()
     }
 }
 

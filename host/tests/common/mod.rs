@@ -12,6 +12,8 @@ pub fn root() -> PathBuf {
 /// libraries (a fresh `cargo test` never copies them beside the `navlab` binary,
 /// which is where the binary looks by default): the registry's own first folder.
 /// Tests pass it to the binary as `--plugin-dir`.
+// Not every test binary that shares this module runs the binary.
+#[allow(dead_code)]
 pub fn plugins() -> PathBuf {
     navlab::plugins::registry::binary_folders()
         .into_iter()
