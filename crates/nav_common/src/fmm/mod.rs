@@ -46,6 +46,10 @@
 use std::cmp::Reverse;
 use std::collections::BinaryHeap;
 
+mod repair;
+pub use repair::RepairStats;
+use repair::{normalized_seeds, LastSolve};
+
 /// The difference scheme (see the module documentation for the error of each).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum Order {
@@ -91,6 +95,14 @@ pub struct Fmm {
     heap: BinaryHeap<Reverse<u64>>,
     /// Unpadded result, what [`Fmm::solve`] returns.
     out: Vec<f32>,
+    /// What a repair needs to know of the last solve.
+    last: LastSolve,
+    seed_scratch: Vec<(usize, f32)>,
+    /// Padded indices of the accepted cells, in acceptance (= key) order.
+    accepted: Vec<u32>,
+    /// A repair's scratch: cells whose passability changed, cells next to kept ones.
+    changed: Vec<u32>,
+    front: Vec<u32>,
 }
 
 impl Fmm {
@@ -146,12 +158,8 @@ impl Fmm {
         margin: f32,
     ) -> Result<&[f32], FmmError> {
         let mut limit = f32::INFINITY;
-        self.solve_impl(passable, width, height, cell_size, seeds, &mut |k, v| {
-            if k == target {
-                limit = v + margin.max(0.0);
-            }
-            v > limit
-        })
+        let mut stop = stop_near(target, margin, &mut limit);
+        self.solve_impl(passable, width, height, cell_size, seeds, &mut stop)
     }
 
     /// Like [`Fmm::solve`], but calls `stop(index, value)` for every cell as it is
@@ -178,6 +186,27 @@ impl Fmm {
         seeds: &[(usize, f32)],
         stop: &mut dyn FnMut(usize, f32) -> bool,
     ) -> Result<&[f32], FmmError> {
+        self.last.valid = false;
+        if self.start(passable, width, height, cell_size, seeds)? {
+            let h = cell_size as f64;
+            let second = self.order == Order::Second;
+            self.march(width, height, h, second, stop);
+            self.last.valid = true;
+        }
+        Ok(&self.out)
+    }
+
+    /// Checks the input and sets the workspace up for a fresh march: every
+    /// passable cell FAR at infinity, the seeds TRIAL in the heap. Returns whether
+    /// there is anything to march (false for an empty grid, whose result is set).
+    fn start(
+        &mut self,
+        passable: &[bool],
+        width: usize,
+        height: usize,
+        cell_size: f32,
+        seeds: &[(usize, f32)],
+    ) -> Result<bool, FmmError> {
         let n = width
             .checked_mul(height)
             .ok_or(FmmError::TooLarge { width, height })?;
@@ -201,7 +230,7 @@ impl Fmm {
         self.out.clear();
         self.out.resize(n, f32::INFINITY);
         if n == 0 {
-            return Ok(&self.out);
+            return Ok(false);
         }
 
         // Reset the padded buffers: padding and blocked cells BLOCKED, others FAR.
@@ -217,24 +246,37 @@ impl Fmm {
             }
         }
         self.heap.clear();
+        self.accepted.clear();
 
-        for &(k, v) in seeds {
-            if k >= n || !v.is_finite() {
-                continue;
-            }
+        // One seed per cell, its smallest value (what `solve` documents); the
+        // list is also what a later repair compares against.
+        normalized_seeds(seeds, passable, &mut self.last.seeds);
+        for &(k, v) in &self.last.seeds {
             let pk = (k / width + PAD) * pw + (k % width + PAD);
-            if self.state[pk] == BLOCKED {
-                continue;
-            }
-            if v < self.dist[pk] {
-                self.dist[pk] = v;
-                self.state[pk] = TRIAL;
-                self.heap.push(Reverse(key(v, pk)));
-            }
+            self.dist[pk] = v;
+            self.state[pk] = TRIAL;
+            self.heap.push(Reverse(key(v, pk)));
         }
+        self.last.width = width;
+        self.last.height = height;
+        self.last.cell_size = cell_size;
+        self.last.order = self.order;
+        Ok(true)
+    }
 
-        let h = cell_size as f64;
-        let second = self.order == Order::Second;
+    /// Marches from the heap until it is empty or `stop(index, value)` returns
+    /// true for the cell about to be accepted, then writes the unpadded result.
+    /// Returns the number of cells accepted.
+    fn march(
+        &mut self,
+        width: usize,
+        height: usize,
+        h: f64,
+        second: bool,
+        stop: &mut dyn FnMut(usize, f32) -> bool,
+    ) -> usize {
+        let pw = width + 2 * PAD;
+        let mut accepted = 0;
         while let Some(Reverse(item)) = self.heap.pop() {
             let k = (item & 0xffff_ffff) as usize;
             if self.state[k] == KNOWN {
@@ -243,15 +285,20 @@ impl Fmm {
             // Unpadded index of the cell, for the caller's stop rule.
             let (pj, pi) = (k / pw, k % pw);
             if stop((pj - PAD) * width + (pi - PAD), self.dist[k]) {
+                // Back in the heap: a repair resets every cell left there.
+                self.heap.push(Reverse(item));
                 break;
             }
             self.state[k] = KNOWN;
+            self.accepted.push(k as u32);
+            accepted += 1;
             for nk in [k - 1, k + 1, k - pw, k + pw] {
                 let s = self.state[nk];
                 if s == KNOWN || s == BLOCKED {
                     continue;
                 }
-                let t = update(&self.dist, &self.state, nk, pw, h, second);
+                let state = &self.state;
+                let t = update_by(&self.dist, |i| state[i] == KNOWN, nk, pw, h, second);
                 if t < self.dist[nk] {
                     self.dist[nk] = t;
                     self.state[nk] = TRIAL;
@@ -260,16 +307,30 @@ impl Fmm {
             }
         }
 
+        self.out.clear();
+        self.out.resize(width * height, f32::INFINITY);
         for j in 0..height {
             let base = (j + PAD) * pw + PAD;
             self.out[j * width..(j + 1) * width].copy_from_slice(&self.dist[base..base + width]);
         }
-        Ok(&self.out)
+        accepted
     }
 
     /// The result of the last successful [`Fmm::solve`].
     pub fn field(&self) -> &[f32] {
         &self.out
+    }
+}
+
+/// The stop rule of [`Fmm::solve_near`]: once `target` is accepted, stop at the
+/// first cell beyond its value plus `margin`. `limit` holds that bound (infinite
+/// until the target is reached; a repair that kept the target sets it first).
+fn stop_near(target: usize, margin: f32, limit: &mut f32) -> impl FnMut(usize, f32) -> bool + '_ {
+    move |k, v| {
+        if k == target {
+            *limit = v + margin.max(0.0);
+        }
+        v > *limit
     }
 }
 
@@ -299,9 +360,15 @@ fn key(v: f32, idx: usize) -> u64 {
 /// of the discretised equation is `coef · (T − value)²`, or `None` if no accepted
 /// neighbour lies on this axis.
 #[inline]
-fn axis(dist: &[f32], state: &[u8], k: usize, step: usize, second: bool) -> Option<(f64, f64)> {
+fn axis(
+    dist: &[f32],
+    accepted: &impl Fn(usize) -> bool,
+    k: usize,
+    step: usize,
+    second: bool,
+) -> Option<(f64, f64)> {
     let known = |i: usize| {
-        if state[i] == KNOWN {
+        if accepted(i) {
             dist[i] as f64
         } else {
             f64::INFINITY
@@ -327,17 +394,25 @@ fn axis(dist: &[f32], state: &[u8], k: usize, step: usize, second: bool) -> Opti
     Some((1.0, t1))
 }
 
-/// Tentative value of cell `k` from its accepted neighbours.
+/// Tentative value of cell `k` from its neighbours for which `accepted` holds
+/// (the march: the cells accepted so far).
 #[inline]
-fn update(dist: &[f32], state: &[u8], k: usize, pw: usize, h: f64, second: bool) -> f32 {
-    let x = axis(dist, state, k, 1, second);
-    let y = axis(dist, state, k, pw, second);
+fn update_by(
+    dist: &[f32],
+    accepted: impl Fn(usize) -> bool,
+    k: usize,
+    pw: usize,
+    h: f64,
+    second: bool,
+) -> f32 {
+    let x = axis(dist, &accepted, k, 1, second);
+    let y = axis(dist, &accepted, k, pw, second);
     let t = match (x, y) {
         (Some(a), Some(b)) => solve2(a, b, h).unwrap_or_else(|| {
             // The second-order quadratic can lose its root near fronts that meet at
             // a sharp angle; first order (or one axis) is always well defined.
-            let a1 = axis(dist, state, k, 1, false).unwrap_or(a);
-            let b1 = axis(dist, state, k, pw, false).unwrap_or(b);
+            let a1 = axis(dist, &accepted, k, 1, false).unwrap_or(a);
+            let b1 = axis(dist, &accepted, k, pw, false).unwrap_or(b);
             solve2(a1, b1, h).unwrap_or_else(|| solve1(a1, h).min(solve1(b1, h)))
         }),
         (Some(a), None) | (None, Some(a)) => solve1(a, h),

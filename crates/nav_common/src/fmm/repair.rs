@@ -1,0 +1,479 @@
+//! Repairing the last distance field after its grid or seeds changed.
+//!
+//! A planner solves a field to the same goal every step while the map changes a
+//! little: a few cells become obstacles where the camera looks, the seeds of an
+//! approach goal move with a line of sight. [`Fmm::repair_near`] returns exactly
+//! what [`Fmm::solve_near`] would return on the new input — the same bits in every
+//! cell — and marches only the cells at or above the lowest value a change can
+//! reach.
+//!
+//! # Why the kept part is exact
+//!
+//! Fast marching accepts cells in increasing order of the heap key (value, then
+//! padded index), and a cell's value is computed from cells accepted before it.
+//! Take a level `τ`. The accepted cells of value below `τ`, and the order they are
+//! accepted in, are the same for the old and the new input if
+//!
+//! * every cell that became blocked had an old value of at least `τ` (or was never
+//!   accepted),
+//! * every cell that became passable has no accepted 4-neighbour below `τ` (its own
+//!   value is larger than its neighbours'),
+//! * every seed that was added, removed or changed has a new value of at least `τ`
+//!   and sat on a cell whose old value was at least `τ`.
+//!
+//! The repair takes the largest such `τ` (the minimum over the changes), keeps the
+//! accepted cells below it, and rebuilds the heap the fresh march would hold at
+//! that moment: each not-kept cell's tentative value is the minimum of its seed and
+//! of the upwind update computed at each kept neighbour's acceptance, in key order,
+//! from the cells accepted by then — what the fresh march computed, in the same
+//! order, from the same values. From there the march is the fresh one.
+
+use super::{key, stop_near, update_by, Fmm, FmmError, Order, BLOCKED, FAR, KNOWN, PAD, TRIAL};
+use std::cmp::Reverse;
+
+/// What the last solve left in a workspace, for a repair to start from.
+#[derive(Debug, Clone, Default)]
+pub(super) struct LastSolve {
+    pub(super) width: usize,
+    pub(super) height: usize,
+    pub(super) cell_size: f32,
+    pub(super) order: Order,
+    /// The seeds that took part, `(index, value)` sorted by index, one per cell
+    /// (the smallest value given for it).
+    pub(super) seeds: Vec<(usize, f32)>,
+    pub(super) valid: bool,
+}
+
+/// How much of the last field a repair kept.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct RepairStats {
+    /// The last field could not be used (first solve, other grid, cell size or
+    /// scheme): solved afresh.
+    pub fresh: bool,
+    /// The level `τ` below which the last field was kept (infinite when nothing
+    /// changed, the lowest seed value or less when everything did).
+    pub level: f32,
+    /// Cells kept from the last field.
+    pub kept: usize,
+    /// Cells accepted by the march after the repair.
+    pub marched: usize,
+}
+
+/// The seeds as a solve uses them: in range, finite, on passable cells, one per
+/// cell with its smallest value, sorted by index.
+pub(super) fn normalized_seeds(
+    seeds: &[(usize, f32)],
+    passable: &[bool],
+    out: &mut Vec<(usize, f32)>,
+) {
+    out.clear();
+    out.extend(
+        seeds
+            .iter()
+            .copied()
+            .filter(|&(k, v)| k < passable.len() && v.is_finite() && passable[k]),
+    );
+    out.sort_unstable_by(|a, b| a.0.cmp(&b.0).then(a.1.total_cmp(&b.1)));
+    out.dedup_by_key(|s| s.0);
+}
+
+impl Fmm {
+    /// Forgets the last solve: the next [`Fmm::repair_near`] solves afresh (a
+    /// component's reset, so that no state crosses episodes).
+    pub fn forget(&mut self) {
+        self.last.valid = false;
+    }
+
+    /// [`Fmm::solve_near`] on the new input, starting from what the last solve of
+    /// this workspace left (see the module documentation): the result is the one
+    /// `solve_near` returns, bit for bit, in every cell. Solves afresh when the last
+    /// solve was on another grid size, cell size or scheme, or failed.
+    #[allow(clippy::too_many_arguments)] // solve_near's arguments
+    pub fn repair_near(
+        &mut self,
+        passable: &[bool],
+        width: usize,
+        height: usize,
+        cell_size: f32,
+        seeds: &[(usize, f32)],
+        target: usize,
+        margin: f32,
+    ) -> Result<(&[f32], RepairStats), FmmError> {
+        let last = &self.last;
+        let compatible = last.valid
+            && last.width == width
+            && last.height == height
+            && last.cell_size.to_bits() == cell_size.to_bits()
+            && last.order == self.order
+            && passable.len() == width * height;
+        let h = cell_size as f64;
+        let second = self.order == Order::Second;
+        if !compatible {
+            self.last.valid = false;
+            let mut marched = 0;
+            if self.start(passable, width, height, cell_size, seeds)? {
+                let mut limit = f32::INFINITY;
+                let mut stop = stop_near(target, margin, &mut limit);
+                marched = self.march(width, height, h, second, &mut stop);
+                self.last.valid = true;
+            }
+            let stats = RepairStats {
+                fresh: true,
+                level: f32::NEG_INFINITY,
+                kept: 0,
+                marched,
+            };
+            return Ok((&self.out, stats));
+        }
+        let pw = width + 2 * PAD;
+        let pad = |k: usize| (k / width + PAD) * pw + (k % width + PAD);
+        let mut new_seeds = std::mem::take(&mut self.seed_scratch);
+        normalized_seeds(seeds, passable, &mut new_seeds);
+
+        // The cells whose passability changed (one streaming pass; everything
+        // after it costs what the march kept and redoes, not the grid).
+        self.changed.clear();
+        for j in 0..height {
+            let base = (j + PAD) * pw + PAD;
+            let row = &passable[j * width..(j + 1) * width];
+            for (i, (&now, &st)) in row.iter().zip(&self.state[base..base + width]).enumerate() {
+                if now != (st != BLOCKED) {
+                    self.changed.push((base + i) as u32);
+                }
+            }
+        }
+        // The level: the lowest value a change can reach.
+        let known = |s: &[u8], d: &[f32], pk: usize| {
+            if s[pk] == KNOWN {
+                d[pk]
+            } else {
+                f32::INFINITY
+            }
+        };
+        let mut level = f32::INFINITY;
+        for &pk in &self.changed {
+            let pk = pk as usize;
+            if self.state[pk] != BLOCKED {
+                // Newly blocked.
+                level = level.min(known(&self.state, &self.dist, pk));
+            } else {
+                // Newly passable: its value exceeds its accepted neighbours'.
+                for m in [pk - 1, pk + 1, pk - pw, pk + pw] {
+                    level = level.min(known(&self.state, &self.dist, m));
+                }
+            }
+        }
+        {
+            let (old, new) = (&self.last.seeds, &new_seeds);
+            let (mut a, mut b) = (0, 0);
+            let changed = |k: usize, v_new: f32, level: &mut f32| {
+                *level = level.min(v_new).min(known(&self.state, &self.dist, pad(k)));
+            };
+            while a < old.len() || b < new.len() {
+                match (old.get(a), new.get(b)) {
+                    (Some(&(ka, va)), Some(&(kb, vb))) if ka == kb => {
+                        if va.to_bits() != vb.to_bits() {
+                            changed(ka, vb.min(va), &mut level);
+                        }
+                        a += 1;
+                        b += 1;
+                    }
+                    (Some(&(ka, _)), Some(&(kb, vb))) if kb < ka => {
+                        changed(kb, vb, &mut level);
+                        b += 1;
+                    }
+                    (Some(&(ka, _)), _) => {
+                        changed(ka, f32::INFINITY, &mut level);
+                        a += 1;
+                    }
+                    (None, Some(&(kb, vb))) => {
+                        changed(kb, vb, &mut level);
+                        b += 1;
+                    }
+                    (None, None) => unreachable!("the loop runs while one list has seeds"),
+                }
+            }
+        }
+        // With the target kept, the fresh march stops at the first cell above its
+        // value plus the margin: keep no more than that.
+        let mut limit = f32::INFINITY;
+        if target < width * height {
+            let pt = pad(target);
+            if self.state[pt] == KNOWN && self.dist[pt] < level {
+                limit = self.dist[pt] + margin.max(0.0);
+            }
+        }
+
+        // Keep the accepted cells below the level: a prefix of the acceptance
+        // order, which is increasing in value. The rest start over: the cells
+        // accepted later, the ones left in the heap, the ones that changed.
+        let kept = self
+            .accepted
+            .iter()
+            .position(|&pk| {
+                let d = self.dist[pk as usize];
+                !(d < level && d <= limit)
+            })
+            .unwrap_or(self.accepted.len());
+        for &pk in &self.accepted[kept..] {
+            self.dist[pk as usize] = f32::INFINITY;
+            self.state[pk as usize] = FAR;
+        }
+        self.accepted.truncate(kept);
+        for Reverse(item) in self.heap.drain() {
+            let pk = (item & 0xffff_ffff) as usize;
+            if self.state[pk] != KNOWN {
+                self.dist[pk] = f32::INFINITY;
+                self.state[pk] = FAR;
+            }
+        }
+        for &pk in &self.changed {
+            let pk = pk as usize;
+            // Newly blocked cells lie above the level, newly passable ones were
+            // never accepted: neither is kept.
+            self.state[pk] = if self.state[pk] == BLOCKED {
+                FAR
+            } else {
+                BLOCKED
+            };
+            self.dist[pk] = f32::INFINITY;
+        }
+        // The heap the fresh march holds at this point: the seeds, and each cell
+        // next to a kept one with the updates of the kept neighbours' acceptances.
+        for &(k, v) in &new_seeds {
+            let pk = pad(k);
+            if self.state[pk] != KNOWN && v < self.dist[pk] {
+                self.dist[pk] = v;
+                self.state[pk] = TRIAL;
+            }
+        }
+        self.front.clear();
+        for &m in &self.accepted {
+            let m = m as usize;
+            for x in [m - 1, m + 1, m - pw, m + pw] {
+                let s = self.state[x];
+                if s != KNOWN && s != BLOCKED {
+                    self.front.push(x as u32);
+                }
+            }
+        }
+        self.front.sort_unstable();
+        self.front.dedup();
+        for &x in &self.front {
+            let x = x as usize;
+            let mut up = [0u64; 4];
+            let mut n = 0;
+            for m in [x - 1, x + 1, x - pw, x + pw] {
+                if self.state[m] == KNOWN {
+                    up[n] = key(self.dist[m], m);
+                    n += 1;
+                }
+            }
+            up[..n].sort_unstable();
+            let mut t = self.dist[x];
+            for &km in &up[..n] {
+                let (dist, state) = (&self.dist, &self.state);
+                let u = update_by(
+                    dist,
+                    |i| state[i] == KNOWN && key(dist[i], i) <= km,
+                    x,
+                    pw,
+                    h,
+                    second,
+                );
+                if u < t {
+                    t = u;
+                }
+            }
+            if t < f32::INFINITY {
+                self.dist[x] = t;
+                self.state[x] = TRIAL;
+            }
+        }
+        for &x in &self.front {
+            let x = x as usize;
+            if self.state[x] == TRIAL {
+                self.heap.push(Reverse(key(self.dist[x], x)));
+            }
+        }
+        for &(k, _) in &new_seeds {
+            let pk = pad(k);
+            if self.state[pk] == TRIAL {
+                self.heap.push(Reverse(key(self.dist[pk], pk)));
+            }
+        }
+        self.last.seeds.clear();
+        self.last.seeds.extend_from_slice(&new_seeds);
+        self.seed_scratch = new_seeds;
+
+        let marched = self.march(
+            width,
+            height,
+            h,
+            second,
+            &mut stop_near(target, margin, &mut limit),
+        );
+        Ok((
+            &self.out,
+            RepairStats {
+                fresh: false,
+                level,
+                kept,
+                marched,
+            },
+        ))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use proptest::prelude::*;
+
+    /// One edit of a planner's input between two steps.
+    #[derive(Debug, Clone)]
+    enum Edit {
+        /// Toggle a cell's passability.
+        Toggle(usize),
+        /// Block a square of side `s` at a cell (a wall coming into view).
+        Block(usize, usize),
+        /// Add a seed, or change the value of one.
+        Seed(usize, u8),
+        /// Remove the seed with this position in the list.
+        Unseed(usize),
+        /// Move the target (the agent) to a cell.
+        Target(usize),
+    }
+
+    fn edit() -> impl Strategy<Value = Edit> {
+        prop_oneof![
+            4 => (0usize..1024).prop_map(Edit::Toggle),
+            2 => (0usize..1024, 1usize..5).prop_map(|(k, s)| Edit::Block(k, s)),
+            1 => (0usize..1024, 0u8..40).prop_map(|(k, v)| Edit::Seed(k, v)),
+            1 => (0usize..8).prop_map(Edit::Unseed),
+            2 => (0usize..1024).prop_map(Edit::Target),
+        ]
+    }
+
+    fn bits(f: &[f32]) -> Vec<u32> {
+        f.iter().map(|v| v.to_bits()).collect()
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(300))]
+        /// After any sequence of edits — cells blocked and freed, seeds added,
+        /// moved and removed, the target moved — the repaired field equals a fresh
+        /// `solve_near` of the current input in every cell, bit for bit.
+        #[test]
+        fn a_repair_equals_a_fresh_solve_after_random_edits(
+            w in 1usize..32,
+            h in 1usize..32,
+            first_order in any::<bool>(),
+            walls in prop::collection::vec(0usize..1024, 0..200),
+            seed in (0usize..1024, 0u8..10),
+            target in 0usize..1024,
+            margin in 0u8..20,
+            steps in prop::collection::vec(prop::collection::vec(edit(), 0..6), 1..8),
+        ) {
+            let n = w * h;
+            let order = if first_order { Order::First } else { Order::Second };
+            let mut passable = vec![true; n];
+            for k in walls {
+                passable[k % n] = false;
+            }
+            let mut seeds = vec![(seed.0 % n, seed.1 as f32 * 0.05)];
+            let mut target = target % n;
+            let margin = margin as f32 * 0.05;
+            let mut repairing = Fmm::with_order(order);
+            let mut fresh = Fmm::with_order(order);
+            for (s, edits) in steps.iter().enumerate() {
+                for e in edits {
+                    match *e {
+                        Edit::Toggle(k) => passable[k % n] = !passable[k % n],
+                        Edit::Block(k, side) => {
+                            let (i0, j0) = ((k % n) % w, (k % n) / w);
+                            for j in j0..(j0 + side).min(h) {
+                                for i in i0..(i0 + side).min(w) {
+                                    passable[j * w + i] = false;
+                                }
+                            }
+                        }
+                        Edit::Seed(k, v) => seeds.push((k % n, v as f32 * 0.05)),
+                        Edit::Unseed(i) => {
+                            if !seeds.is_empty() {
+                                seeds.remove(i % seeds.len());
+                            }
+                        }
+                        Edit::Target(k) => target = k % n,
+                    }
+                }
+                let want = bits(
+                    fresh.solve_near(&passable, w, h, 0.05, &seeds, target, margin).unwrap(),
+                );
+                let (got, stats) = repairing
+                    .repair_near(&passable, w, h, 0.05, &seeds, target, margin)
+                    .unwrap();
+                prop_assert_eq!(stats.fresh, s == 0);
+                let got = bits(got);
+                for k in 0..n {
+                    prop_assert_eq!(
+                        got[k], want[k],
+                        "step {} cell {} ({}, {}): repaired {} fresh {} (level {})",
+                        s, k, k % w, k / w, f32::from_bits(got[k]), f32::from_bits(want[k]),
+                        stats.level
+                    );
+                }
+            }
+        }
+    }
+
+    /// A wall that comes into view far from the goal keeps the field up to it;
+    /// nothing changed keeps all of it; another grid solves afresh.
+    #[test]
+    fn a_repair_keeps_what_a_change_cannot_reach() {
+        let (w, h) = (80usize, 60usize);
+        let mut passable = vec![true; w * h];
+        let seeds = [(30 * w + 5, 0.0f32)];
+        let target = 30 * w + 70;
+        let mut fmm = Fmm::new();
+        let (_, s0) = fmm
+            .repair_near(&passable, w, h, 0.05, &seeds, target, 0.3)
+            .unwrap();
+        assert!(s0.fresh && s0.kept == 0);
+        let full = s0.marched;
+        let (_, s1) = fmm
+            .repair_near(&passable, w, h, 0.05, &seeds, target, 0.3)
+            .unwrap();
+        assert!(!s1.fresh);
+        assert_eq!(s1.level, f32::INFINITY, "nothing changed");
+        assert_eq!((s1.kept, s1.marched), (full, 0));
+        // A wall between the goal and the target, 2.75 m from the goal.
+        for j in 20..40 {
+            passable[j * w + 60] = false;
+        }
+        let (field, s2) = fmm
+            .repair_near(&passable, w, h, 0.05, &seeds, target, 0.3)
+            .unwrap();
+        let field = field.to_vec();
+        assert!(s2.level > 2.7 && s2.level < 2.8, "level {}", s2.level);
+        assert!(s2.kept > s2.marched, "{s2:?}");
+        let mut fresh = Fmm::new();
+        let want = fresh
+            .solve_near(&passable, w, h, 0.05, &seeds, target, 0.3)
+            .unwrap();
+        assert_eq!(bits(&field), bits(want));
+        // Another grid size: solved afresh.
+        let (_, s3) = fmm
+            .repair_near(
+                &passable[..w * (h - 1)],
+                w,
+                h - 1,
+                0.05,
+                &seeds,
+                target,
+                0.3,
+            )
+            .unwrap();
+        assert!(s3.fresh);
+    }
+}
