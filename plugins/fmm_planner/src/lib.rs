@@ -14,6 +14,9 @@
 //!   the radius; otherwise the goal cells themselves.
 //! * The distance field is solved only in the window spanning the explored area,
 //!   the agent and the goal, plus a margin: nothing outside can shorten a path.
+//!   It is repaired from the last step's (`Fmm::repair_near`: the cells below the
+//!   lowest value the map's changes can reach are kept, the rest marched again),
+//!   which gives exactly the field a fresh solve gives.
 //! * Arrival: the field at the agent is within `stop_distance` (approach goals and
 //!   stop goals) or `arrive_distance` (other goals: frontiers). A stop goal then
 //!   returns STOP, any other `Reached` with no move.
@@ -26,7 +29,7 @@
 //!   own collision layer for the rest of the episode.
 
 use nav_common::dilation::IncrementalDilation;
-use nav_common::fmm::Fmm;
+use nav_common::fmm::{Fmm, RepairStats};
 use nav_common::morph::grow_window;
 use navlab_plugin_api::{
     export_plugin, Action, AgentState, Component, EpisodeInfo, Goal, MapView, Params, Plan,
@@ -45,8 +48,8 @@ pub struct PlannerParams {
     pub arrive_distance: f64,
     /// Extra cells around the planning window.
     pub window_margin: u32,
-    /// Keep the distance field between steps while it is provably unchanged near
-    /// the agent (see `FieldCache`); off, every step solves afresh.
+    /// Repair the last step's distance field (`Fmm::repair_near`: the same field
+    /// as a fresh solve, bit for bit) instead of solving afresh every step.
     pub reuse_field: bool,
 }
 
@@ -87,7 +90,7 @@ impl Params for PlannerParams {
         (
             "reuse_field",
             "bool",
-            "keep the distance field between steps while provably unchanged near the agent",
+            "repair the last step's distance field instead of solving afresh (the same field either way)",
         ),
     ];
     fn check(&self) -> Result<(), String> {
@@ -113,7 +116,11 @@ impl Params for PlannerParams {
 pub struct FmmPlanner {
     params: PlannerParams,
     turn: f32,
+    /// The field to the goal's seeds, repaired from step to step.
     fmm: Fmm,
+    /// The field to an approach goal's fallback seeds (every free cell near it),
+    /// kept apart so that the two do not undo each other's repairs.
+    fmm_fallback: Fmm,
     /// Obstacles and collision marks grown by `obstacle_dilation`, updated from
     /// the cells that changed since the last call; `raw`/`blocked` are its window.
     dilation: IncrementalDilation,
@@ -125,104 +132,17 @@ pub struct FmmPlanner {
     blocked: Vec<bool>,
     passable: Vec<bool>,
     seeds: Vec<(usize, f32)>,
-    /// Window-local approach distances (cells) of the current goal.
+    /// Approach distances (cells) of the current goal over its box
+    /// (`approach_box`), and what they were computed from.
     approach: Vec<f32>,
+    approach_key: Option<ApproachKey>,
     agent_radius: f32,
     forward_step: f32,
     /// Consecutive calls with no clear step closer to the goal.
     stuck: u32,
-    cache: FieldCache,
-}
-
-/// The last distance field, kept while it is provably what a new solve would give
-/// near the agent.
-///
-/// `solve_near` makes the field exact for every cell below `bound`. A fast-marching
-/// value depends only on cells of smaller value, so the field stays exact below a
-/// new bound `b ≤ bound` if no cell whose passability changed since touches the
-/// region below `b`: a newly blocked cell must have had a value above `b`, and a
-/// newly passable one must have no neighbour below `b`. Same goal, seeds and window
-/// are required too (an approach goal's seeds follow lines of sight, which an
-/// obstacle far from the seed can cut). Most steps of a long drive pass that test, and skip the march.
-#[derive(Debug, Default)]
-struct FieldCache {
-    win: [usize; 4],
-    goal: Vec<[u32; 2]>,
-    stop: bool,
-    seeds: Vec<(usize, f32)>,
-    passable: Vec<bool>,
-    field: Vec<f32>,
-    bound: f32,
-    valid: bool,
-}
-
-impl FieldCache {
-    fn reusable(
-        &self,
-        win: [usize; 4],
-        goal: &Goal,
-        seeds: &[(usize, f32)],
-        passable: &[bool],
-        agent: usize,
-        margin: f32,
-    ) -> bool {
-        if !self.valid
-            || self.win != win
-            || self.stop != goal.stop_on_arrival
-            || self.goal.as_slice() != goal.cells.as_slice()
-            || self.seeds.as_slice() != seeds
-            || self.passable.len() != passable.len()
-        {
-            return false;
-        }
-        let b = self.field[agent] + margin;
-        if b.is_nan() || b > self.bound {
-            return false;
-        }
-        let ww = win[2] - win[0];
-        let n = passable.len();
-        for (k, (&now, &before)) in passable.iter().zip(&self.passable).enumerate() {
-            if now == before {
-                continue;
-            }
-            if !now {
-                // Newly blocked: must lie beyond the new bound.
-                if self.field[k] <= b {
-                    return false;
-                }
-            } else {
-                // Newly passable: no neighbour may be inside the new bound.
-                let near = [k.wrapping_sub(1), k + 1, k.wrapping_sub(ww), k + ww];
-                if near.iter().any(|&m| m < n && self.field[m] <= b) {
-                    return false;
-                }
-            }
-        }
-        true
-    }
-
-    fn store(
-        &mut self,
-        win: [usize; 4],
-        goal: &Goal,
-        seeds: &[(usize, f32)],
-        passable: &[bool],
-        field: &[f32],
-        bound: f32,
-    ) {
-        self.win = win;
-        self.goal.clear();
-        self.goal.extend_from_slice(goal.cells.as_slice());
-        self.stop = goal.stop_on_arrival;
-        self.seeds.clear();
-        self.seeds.extend_from_slice(seeds);
-        self.passable.clear();
-        self.passable.extend_from_slice(passable);
-        self.field.clear();
-        self.field.extend_from_slice(field);
-        self.bound = bound;
-        self.valid = true;
-    }
+    /// What the last repair of the goal's field kept (`None` when the last step
+    /// solved afresh by configuration).
+    last_repair: Option<RepairStats>,
 }
 
 impl Component for FmmPlanner {
@@ -236,6 +156,7 @@ impl Component for FmmPlanner {
             params,
             turn: 30f32.to_radians(),
             fmm: Fmm::new(),
+            fmm_fallback: Fmm::new(),
             collisions: Vec::new(),
             marked: Vec::new(),
             raw: Vec::new(),
@@ -243,10 +164,11 @@ impl Component for FmmPlanner {
             passable: Vec::new(),
             seeds: Vec::new(),
             approach: Vec::new(),
+            approach_key: None,
             agent_radius: 0.18,
             forward_step: 0.25,
             stuck: 0,
-            cache: FieldCache::default(),
+            last_repair: None,
         })
     }
 }
@@ -264,8 +186,10 @@ impl Planner for FmmPlanner {
         }
         self.marked.clear();
         self.dilation.clear();
+        self.fmm.forget();
+        self.fmm_fallback.forget();
+        self.approach_key = None;
         self.stuck = 0;
-        self.cache.valid = false;
         Ok(())
     }
 
@@ -388,34 +312,38 @@ impl Planner for FmmPlanner {
         // them can be reached (the only viewpoints sit between the furniture and a
         // wall, or behind chairs the 2-D map cannot see over) — every free cell
         // within the radius, as close as the map allows.
+        let mut fallback = false;
         for sighted in [true, false] {
             if !sighted {
-                if !approach || self.cache.field[a].is_finite() {
+                if !approach || self.fmm.field()[a].is_finite() {
                     break;
                 }
                 self.seeds.clear();
                 self.approach_seeds_unsighted(&goals, goal.approach_radius / res, win, res);
+                fallback = true;
             }
-            if !(self.params.reuse_field
-                && self
-                    .cache
-                    .reusable(win, goal, &self.seeds, &self.passable, a, margin))
-            {
-                let field = self
-                    .fmm
-                    .solve_near(&self.passable, ww, wh, res, &self.seeds, a, margin)
-                    .map_err(|e| PluginError::failed(e.to_string()))?;
-                self.cache.store(
-                    win,
-                    goal,
-                    &self.seeds,
-                    &self.passable,
-                    field,
-                    field[a] + margin,
-                );
+            let fmm = if fallback {
+                &mut self.fmm_fallback
+            } else {
+                &mut self.fmm
+            };
+            let solved = if self.params.reuse_field {
+                fmm.repair_near(&self.passable, ww, wh, res, &self.seeds, a, margin)
+                    .map(|(_, stats)| Some(stats))
+            } else {
+                fmm.solve_near(&self.passable, ww, wh, res, &self.seeds, a, margin)
+                    .map(|_| None)
+            };
+            let stats = solved.map_err(|e| PluginError::failed(e.to_string()))?;
+            if !fallback {
+                self.last_repair = stats;
             }
         }
-        let field = &self.cache.field;
+        let field = if fallback {
+            self.fmm_fallback.field()
+        } else {
+            self.fmm.field()
+        };
         let d_agent = field[a];
         if !d_agent.is_finite() {
             return Ok(Plan {
@@ -535,14 +463,30 @@ impl FmmPlanner {
     ) {
         let (w, res) = (map.width as usize, map.resolution);
         let obstacle = map.obstacle.as_slice();
-        nav_common::approach::approach_distances(
-            goals,
-            radius,
-            win,
-            |i, j| obstacle[j as usize * w + i as usize] >= 0.5,
-            &mut self.approach,
-        );
-        for (k, &d) in self.approach.iter().enumerate() {
+        // Only cells within the radius of a goal cell can be seeds, and the sight
+        // lines between them stay in their box: the distances depend on the goal,
+        // the radius and the obstacles of that box, and are kept while those stay.
+        let bx = approach_box(goals, radius, win);
+        let key = ApproachKey::of(goals, radius, bx, |k| obstacle[k] >= 0.5, w);
+        if self.approach_key.as_ref() != Some(&key) {
+            nav_common::approach::approach_distances(
+                goals,
+                radius,
+                bx,
+                |i, j| obstacle[j as usize * w + i as usize] >= 0.5,
+                &mut self.approach,
+            );
+            self.approach_key = Some(key);
+        }
+        self.push_approach_seeds(bx, win, res);
+    }
+
+    /// Seeds from `self.approach` (distances over the box `bx`, cells): every
+    /// finite one on a cell that is not itself an obstacle, in window order.
+    fn push_approach_seeds(&mut self, bx: [usize; 4], win: [usize; 4], res: f32) {
+        let (bw, ww) = (bx[2] - bx[0], win[2] - win[0]);
+        for (b, &d) in self.approach.iter().enumerate() {
+            let k = (bx[1] + b / bw - win[1]) * ww + (bx[0] + b % bw - win[0]);
             if d.is_finite() && !self.raw[k] {
                 self.passable[k] = true;
                 self.seeds.push((k, d * res));
@@ -559,19 +503,17 @@ impl FmmPlanner {
         win: [usize; 4],
         res: f32,
     ) {
+        let bx = approach_box(goals, radius, win);
         nav_common::approach::approach_distances(
             goals,
             radius,
-            win,
+            bx,
             |_, _| false,
             &mut self.approach,
         );
-        for (k, &d) in self.approach.iter().enumerate() {
-            if d.is_finite() && !self.raw[k] {
-                self.passable[k] = true;
-                self.seeds.push((k, d * res));
-            }
-        }
+        // Not what the sighted seeds' cache holds any more.
+        self.approach_key = None;
+        self.push_approach_seeds(bx, win, res);
     }
 
     fn mark_collision(&mut self, map: &MapView<'_>, agent: &AgentState) {
@@ -593,6 +535,65 @@ impl FmmPlanner {
                     self.dilation.set(w, h, k, true);
                 }
             }
+        }
+    }
+}
+
+/// The box of the cells within `radius` cells of a goal cell, clipped to the
+/// window (empty when no goal cell is in it).
+fn approach_box(goals: &[[u32; 2]], radius: f32, win: [usize; 4]) -> [usize; 4] {
+    let r = if radius.is_finite() && radius > 0.0 {
+        radius.floor() as usize
+    } else {
+        0
+    };
+    let inside = goals.iter().filter(|g| {
+        let (i, j) = (g[0] as usize, g[1] as usize);
+        i >= win[0] && j >= win[1] && i < win[2] && j < win[3]
+    });
+    let mut b = [usize::MAX, usize::MAX, 0, 0];
+    for g in inside {
+        let (i, j) = (g[0] as usize, g[1] as usize);
+        b = [b[0].min(i), b[1].min(j), b[2].max(i + 1), b[3].max(j + 1)];
+    }
+    if b[0] == usize::MAX {
+        return [win[0], win[1], win[0], win[1]];
+    }
+    [
+        b[0].saturating_sub(r).max(win[0]),
+        b[1].saturating_sub(r).max(win[1]),
+        (b[2] + r).min(win[2]),
+        (b[3] + r).min(win[3]),
+    ]
+}
+
+/// What the approach distances of a goal depend on: the goal cells, the radius,
+/// the box and the obstacles in it.
+#[derive(Debug, PartialEq)]
+struct ApproachKey {
+    goals: Vec<[u32; 2]>,
+    radius: u32,
+    bx: [usize; 4],
+    obstacles: Vec<bool>,
+}
+
+impl ApproachKey {
+    fn of(
+        goals: &[[u32; 2]],
+        radius: f32,
+        bx: [usize; 4],
+        obstacle: impl Fn(usize) -> bool,
+        w: usize,
+    ) -> Self {
+        let obstacles = (bx[1]..bx[3])
+            .flat_map(|j| (bx[0]..bx[2]).map(move |i| j * w + i))
+            .map(obstacle)
+            .collect();
+        ApproachKey {
+            goals: goals.to_vec(),
+            radius: radius.to_bits(),
+            bx,
+            obstacles,
         }
     }
 }
@@ -809,22 +810,97 @@ mod tests {
         for _ in 0..steps {
             let plan = p.plan(v, &a, goal).unwrap();
             out.push((plan.action, plan.status));
-            if plan.status != PlanStatus::Planning {
+            if plan.status != PlanStatus::Planning || plan.action == Action::Stop {
                 break;
             }
-            let t = 30f32.to_radians();
-            match plan.action {
-                Action::MoveForward => {
-                    a.pose.x += a.pose.yaw.cos() * 0.25;
-                    a.pose.y += a.pose.yaw.sin() * 0.25;
-                }
-                Action::TurnLeft => a.pose.yaw += t,
-                Action::TurnRight => a.pose.yaw -= t,
-                Action::Stop => break,
-            }
-            a.last_action = plan.action;
+            step_agent(&mut a, plan.action);
         }
         (out, a.pose)
+    }
+
+    /// Moves the agent as the simulator would for an action other than STOP:
+    /// 0.25 m forward or a 30° turn.
+    fn step_agent(a: &mut AgentState, action: Action) {
+        let t = 30f32.to_radians();
+        match action {
+            Action::MoveForward => {
+                a.pose.x += a.pose.yaw.cos() * 0.25;
+                a.pose.y += a.pose.yaw.sin() * 0.25;
+            }
+            Action::TurnLeft => a.pose.yaw += t,
+            Action::TurnRight => a.pose.yaw -= t,
+            Action::Stop => {}
+        }
+        a.last_action = action;
+    }
+
+    /// Obstacles come into view as the agent drives (every wall cell within 1.5 m
+    /// of it is mapped), toward a stop goal on a table and then toward a far cell:
+    /// the planner that repairs its field plans the same actions as one that solves
+    /// afresh, and holds the same field, bit for bit, at every step.
+    #[test]
+    fn a_repaired_field_plans_what_a_fresh_solve_plans() {
+        let world = |i: usize, j: usize| {
+            (i == 40 && (10..70).contains(&j))
+                || (j == 70 && (20..60).contains(&i))
+                || ((75..82).contains(&i) && (55..62).contains(&j))
+        };
+        let goals = [
+            Goal {
+                cells: vec![[78, 58]].into(),
+                stop_on_arrival: true,
+                approach_radius: 1.0,
+            },
+            Goal {
+                cells: vec![[90, 90]].into(),
+                stop_on_arrival: false,
+                approach_radius: 0.0,
+            },
+        ];
+        let mut fresh = FmmPlanner::new(PlannerParams {
+            reuse_field: false,
+            ..PlannerParams::default()
+        })
+        .unwrap();
+        fresh.reset(&info()).unwrap();
+        let mut repaired = planner();
+        let mut a = agent(1.0, 2.0, 0.0);
+        let mut o = vec![0f32; 100 * 100];
+        let e = vec![1f32; 100 * 100];
+        let (mut plans, mut reused, mut kept, mut marched) = (0, 0, 0, 0);
+        for goal in &goals {
+            for _ in 0..120 {
+                let (ci, cj) = (a.pose.x / 0.05, a.pose.y / 0.05);
+                for (k, v) in o.iter_mut().enumerate() {
+                    let (i, j) = (k % 100, k / 100);
+                    let d2 = (i as f32 + 0.5 - ci).powi(2) + (j as f32 + 0.5 - cj).powi(2);
+                    if world(i, j) && d2 <= 30.0 * 30.0 {
+                        *v = 1.0;
+                    }
+                }
+                let want = fresh.plan(&view(&o, &e), &a, goal).unwrap();
+                let got = repaired.plan(&view(&o, &e), &a, goal).unwrap();
+                if let Some(r) = repaired.last_repair {
+                    reused += usize::from(!r.fresh);
+                    kept += r.kept;
+                    marched += r.marched;
+                }
+                assert_eq!((got.action, got.status), (want.action, want.status));
+                let bits = |f: &[f32]| f.iter().map(|v| v.to_bits()).collect::<Vec<_>>();
+                assert_eq!(bits(repaired.fmm.field()), bits(fresh.fmm.field()));
+                plans += 1;
+                if want.status != PlanStatus::Planning || want.action == Action::Stop {
+                    break;
+                }
+                step_agent(&mut a, want.action);
+            }
+        }
+        assert!(plans > 30, "{plans} plans");
+        // The repairs did keep most of the field on most steps.
+        assert!(
+            reused > plans / 2 && kept > marched,
+            "{reused} of {plans} repaired, {kept} cells kept, {marched} marched"
+        );
     }
 
     fn centre(c: [u32; 2]) -> [f32; 2] {
