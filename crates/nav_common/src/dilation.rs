@@ -30,6 +30,8 @@ pub struct IncrementalDilation {
     /// update lies in it, so a later update scans it too, and a window that
     /// shrank (which a mapper's bounds never do) still clears what left it.
     span: Option<[usize; 4]>,
+    /// Scratch: one row of the mask being compared.
+    row: Vec<bool>,
 }
 
 impl IncrementalDilation {
@@ -92,17 +94,26 @@ impl IncrementalDilation {
             None => [window[0], window[1], i1, j1],
         };
         self.span = Some([i0, j0, i1, j1]);
+        // Row by row: the row's mask into a scratch row first (a loop without
+        // branches), then one slice comparison; only a row that differs is walked
+        // cell by cell. Most rows of most updates do not differ.
         let mut changed = 0;
+        let mut row = std::mem::take(&mut self.row);
         for j in j0..j1 {
-            for i in i0..i1 {
-                let k = j * width + i;
-                let now = is_obstacle(k);
-                if now != self.raw[k] {
+            let k0 = j * width;
+            row.clear();
+            row.extend((k0 + i0..k0 + i1).map(&mut is_obstacle));
+            if row[..] == self.raw[k0 + i0..k0 + i1] {
+                continue;
+            }
+            for (i, &now) in (i0..i1).zip(&row) {
+                if now != self.raw[k0 + i] {
                     self.set_cell(i, j, now);
                     changed += 1;
                 }
             }
         }
+        self.row = row;
         changed
     }
 

@@ -67,18 +67,21 @@ impl MapGeom {
     /// Cell index of an episode-frame point, if inside.
     #[inline]
     pub fn index_of(&self, x: f32, y: f32) -> Option<usize> {
+        self.cell_of(x, y)
+            .map(|[i, j]| j as usize * self.width + i as usize)
+    }
+
+    /// The cell of a point, as `index_of` finds it (without dividing an index
+    /// back into column and row: the projector asks for every depth pixel).
+    #[inline]
+    pub fn cell_of(&self, x: f32, y: f32) -> Option<[u32; 2]> {
         let fi = (x - self.origin[0]) / self.res;
         let fj = (y - self.origin[1]) / self.res;
         if fi >= 0.0 && fj >= 0.0 && fi < self.width as f32 && fj < self.height as f32 {
-            Some(fj as usize * self.width + fi as usize)
+            Some([fi as u32, fj as u32])
         } else {
             None
         }
-    }
-
-    pub fn cell_of(&self, x: f32, y: f32) -> Option<[u32; 2]> {
-        self.index_of(x, y)
-            .map(|k| [(k % self.width) as u32, (k / self.width) as u32])
     }
 
     pub fn center(&self, c: [u32; 2]) -> [f32; 2] {
@@ -313,8 +316,8 @@ impl Projector {
             ..
         } = votes;
         self.for_each_point(depth, pose, |_, _, x, y, h| {
-            if let Some(k) = geom.index_of(x, y) {
-                let (i, j) = ((k % geom.width) as u32, (k / geom.width) as u32);
+            if let Some([i, j]) = geom.cell_of(x, y) {
+                let k = j as usize * geom.width + i as usize;
                 if i < win.i0 || i >= win.i1 || j < win.j0 || j >= win.j1 {
                     debug_assert!(false, "point outside the frame window");
                     return;

@@ -89,8 +89,8 @@ impl SemanticVotes {
             if l == 0 || l > c || !rule.label_ok[l] || ht > rule.max_height {
                 return;
             }
-            if let Some(k) = geom.index_of(x, y) {
-                let (i, j) = ((k % geom.width) as u32, (k / geom.width) as u32);
+            if let Some([i, j]) = geom.cell_of(x, y) {
+                let k = j as usize * geom.width + i as usize;
                 if i < win.i0 || i >= win.i1 || j < win.j0 || j >= win.j1 {
                     debug_assert!(false, "point outside the frame window");
                     return;
