@@ -25,6 +25,7 @@ use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use navlab::runtime::run::{prepare, RunOptions};
+use navlab::runtime::stages::{Stage, StageTimes};
 use navlab::sim::agent::AgentConfig;
 
 const PER_GROUP: usize = 12;
@@ -80,11 +81,14 @@ fn main() {
             .iter()
             .position(|b| b.name == baseline)
             .unwrap_or_else(|| panic!("{script}: no baseline `{baseline}`"));
-        let run_pass = || {
+        // Each pass also adds up where the time goes (`runtime::stages`: a clock
+        // read between stages, ~20 ns each, against steps of milliseconds).
+        let mut split = StageTimes::default();
+        let mut run_pass = || {
             let t = Instant::now();
             let (mut steps, mut errors, mut success) = (0u64, 0usize, 0usize);
             for e in &prep.episodes {
-                let r = prep.run_one(b, e, None);
+                let r = prep.run_one_timed(b, e, &mut split);
                 steps += r.steps as u64;
                 errors += r.error.is_some() as usize;
                 success += r.success as usize;
@@ -118,6 +122,33 @@ fn main() {
             rates[0],
             rates[ROUNDS - 1],
             1e3 / rates[ROUNDS / 2],
+        );
+        // The split over all passes (the warm-up excluded), ms per step.
+        let per_step = |s: f64| 1e3 * s / split.steps.max(1) as f64;
+        let total = split.total();
+        for st in Stage::ALL {
+            let v = split.get(st);
+            let per_call = if st == Stage::Host {
+                String::new()
+            } else {
+                format!(
+                    "  {:>7.3} ms per call ({} calls)",
+                    split.ms_per_call(st),
+                    split.calls[st as usize]
+                )
+            };
+            println!(
+                "    {:<30} {:>7.3} ms per step  {:>5.1} %{per_call}",
+                st.name(),
+                per_step(v),
+                100.0 * v / total
+            );
+        }
+        println!(
+            "    {:<30} {:>7.3} ms per step  ({} episodes)",
+            "sum",
+            per_step(total),
+            split.episodes
         );
     }
 }

@@ -222,7 +222,7 @@ fn drive(prep: &Prepared, reg: &Registry, e: &navlab::episodes::EpisodeSpec) -> 
     };
     let mut comps = Components::build(reg, b).expect("the baseline's components");
     let mut trace = Trace::default();
-    let (rec, errored) = episode::run(&inputs, Some(&mut comps), Some(&mut trace));
+    let (rec, errored) = episode::run(&inputs, Some(&mut comps), Some(&mut trace), None);
     assert!(!errored, "{}: {:?}", e.id, rec.error);
     if rec.steps < DRIVE_STEPS {
         eprintln!("{}: ended before {DRIVE_STEPS} steps, next episode", e.id);

@@ -17,6 +17,7 @@ use navlab_plugin_api::{ExplorationBox, MapperBox, PlannerBox};
 use super::baseline::BaselineSpec;
 use super::contract::{frontier_problems, sampled_value_problems, structure_problems, MapShape};
 use super::ffi_bridge;
+use super::stages::{Laps, Stage, StageTimes};
 use super::stop_rule::{Claim, FrameView, RejectedCells, StopRule, Verdict};
 use crate::episodes::EpisodeSpec;
 use crate::eval::{EpisodeError, EpisodeRecord, ErrorKind, Outcome, StopCause};
@@ -99,12 +100,15 @@ fn contract(what: &str, problems: &[String]) -> EpisodeError {
 
 /// Runs one episode. `comps` is `None` when the components could not be built (the
 /// episode is then recorded as errored); after an error the caller should rebuild
-/// them, since a failed component may be in any state.
+/// them, since a failed component may be in any state. With `stages`, the time of
+/// each stage is added to it (`runtime::stages`).
 pub fn run(
     inp: &EpisodeInputs<'_>,
     comps: Option<&mut Components>,
     trace: Option<&mut Trace>,
+    stages: Option<&mut StageTimes>,
 ) -> (EpisodeRecord, bool) {
+    let mut laps = Laps::new(stages.is_some());
     let mut sim = SimEpisode::new(
         &inp.ctx.scene,
         &inp.ctx.renderer,
@@ -121,7 +125,7 @@ pub fn run(
             ErrorKind::Plugin,
             "components could not be built",
         )),
-        Some(c) => match drive(inp, c, &mut sim, trace, &mut rejected_stops) {
+        Some(c) => match drive(inp, c, &mut sim, trace, &mut rejected_stops, &mut laps) {
             Ok(s) => {
                 stopped = s;
                 None
@@ -145,6 +149,12 @@ pub fn run(
         }
     });
     let (outcome, stop_cause) = classify(error.is_some(), stopped, &r, &sim);
+    laps.lap(Stage::Score);
+    if let Some(times) = stages {
+        laps.times.steps = r.steps as u64;
+        laps.times.episodes = 1;
+        times.add(&laps.times);
+    }
     let seen = sim.sightings();
     let rec = EpisodeRecord {
         baseline: inp.baseline.name.clone(),
@@ -283,6 +293,7 @@ fn drive(
     sim: &mut SimEpisode<'_>,
     mut trace: Option<&mut Trace>,
     rejected_stops: &mut u32,
+    laps: &mut Laps,
 ) -> Result<Option<StopSource>, EpisodeError> {
     let info = ffi_bridge::episode_info(
         inp.classes,
@@ -311,8 +322,10 @@ fn drive(
     }
     // The last frame seen, kept only for snapshots: (step, width, height, rgb).
     let mut last_view: Option<(u32, u32, u32, Vec<u8>)> = None;
+    laps.lap(Stage::Setup);
     while !sim.is_done() {
         let obs = sim.observe();
+        laps.lap(Stage::Observe);
         let step = obs.step;
         let pose = ffi_bridge::pose(&obs.gps_compass);
         if trace.as_ref().is_some_and(|t| t.snapshots.is_some()) {
@@ -341,8 +354,10 @@ fn drive(
             }
         }
         let o = ffi_bridge::observation(&obs, &mut dets);
+        laps.lap(Stage::Host);
         ok(c.mapper.update(&o), "mapper update")?;
         let map = ok(c.mapper.map(), "mapper map")?;
+        laps.lap(Stage::Map);
         check_map(&map, &mut shape, inp.class_names.len(), step)?;
         if let (Some(s), Some(v)) = (
             trace.as_deref_mut().and_then(|t| t.snapshots.as_mut()),
@@ -370,7 +385,10 @@ fn drive(
         let mut source = StopSource::Policy;
         // A look of the verified stop rule goes on before anything else is decided.
         if let Some(cl) = claim.as_mut() {
-            match look(cl, sim, inp, &agent.pose, map.resolution) {
+            laps.lap(Stage::Host);
+            let verdict = look(cl, sim, inp, &agent.pose, map.resolution);
+            laps.lap(Stage::Verify);
+            match verdict {
                 Verdict::Stop => {
                     action = Some(api::Action::Stop);
                     source = StopSource::Planner;
@@ -394,7 +412,9 @@ fn drive(
                 break;
             }
             if let Some(why) = reason.take() {
+                laps.lap(Stage::Host);
                 let frontiers = ok(c.exploration.propose(&map, &agent), "exploration propose")?;
+                laps.lap(Stage::Explore);
                 let problems = frontier_problems(&map, &frontiers);
                 if !problems.is_empty() {
                     return Err(contract("exploration propose", &problems));
@@ -426,6 +446,7 @@ fn drive(
                     },
                 )
                 .map_err(|e| EpisodeError::new(ErrorKind::Script, e.to_string()))?;
+                laps.lap(Stage::Decide);
                 let next = match &d {
                     Decision::Stop => None,
                     Decision::LookAround => None,
@@ -538,7 +559,9 @@ fn drive(
                 }
             }
             let cur = &*cur;
+            laps.lap(Stage::Host);
             let plan = ok(c.planner.plan(&map, &agent, &cur.goal), "planner plan")?;
+            laps.lap(Stage::Plan);
             // The planner's STOP: on arrival at a stop goal, or its own.
             let planner_stop = match plan.status {
                 api::PlanStatus::Planning if plan.action == api::Action::Stop => true,
@@ -552,7 +575,9 @@ fn drive(
                     &[]
                 };
                 let mut cl = Claim::new(&map, cells, &agent.pose);
-                match look(&mut cl, sim, inp, &agent.pose, map.resolution) {
+                let verdict = look(&mut cl, sim, inp, &agent.pose, map.resolution);
+                laps.lap(Stage::Verify);
+                match verdict {
                     Verdict::Stop => {
                         action = Some(api::Action::Stop);
                         source = StopSource::Planner;
@@ -603,7 +628,9 @@ fn drive(
         if let Some(t) = trace.as_deref_mut() {
             t.actions.push(action);
         }
+        laps.lap(Stage::Host);
         collided = sim.act(ffi_bridge::to_sim_action(action));
+        laps.lap(Stage::Act);
     }
     if let Some(t) = trace {
         let map = ok(c.mapper.map(), "mapper map")?;

@@ -11,6 +11,7 @@
 //! * [`trace`] — what a traced episode keeps for pictures and replays.
 //! * [`stop_rule`] — what a planner's STOP does: the paper's rule or a verified one.
 //! * [`shard`] — a run's pairs split over processes or machines, `shard.toml`.
+//! * [`stages`] — where an episode's time goes, stage by stage (for the bench).
 
 pub mod baseline;
 pub mod contract;
@@ -20,5 +21,6 @@ pub mod identity;
 pub mod policy_path;
 pub mod run;
 pub mod shard;
+pub mod stages;
 pub mod stop_rule;
 pub mod trace;

@@ -19,6 +19,7 @@ use rayon::prelude::*;
 use super::baseline::{DetectorSpec, ExperimentSpec};
 use super::episode::{self, Components, EpisodeInputs, SceneContext};
 use super::shard::Shard;
+use super::stages::StageTimes;
 use crate::episodes::{EpisodeSet, EpisodeSpec};
 use crate::eval::EpisodeRecord;
 use crate::plugins::{registry, Registry};
@@ -336,7 +337,20 @@ impl Prepared {
         trace: Option<&mut episode::Trace>,
     ) -> EpisodeRecord {
         let mut comps = Components::build(&self.registry, &self.exp.baselines[baseline]).ok();
-        self.run_with(baseline, e, comps.as_mut(), trace).0
+        self.run_with(baseline, e, comps.as_mut(), trace, None).0
+    }
+
+    /// [`Prepared::run_one`], adding the time of each stage of the episode to
+    /// `stages` (the whole-episode bench's split of a step).
+    pub fn run_one_timed(
+        &self,
+        baseline: usize,
+        e: &EpisodeSpec,
+        stages: &mut StageTimes,
+    ) -> EpisodeRecord {
+        let mut comps = Components::build(&self.registry, &self.exp.baselines[baseline]).ok();
+        self.run_with(baseline, e, comps.as_mut(), None, Some(stages))
+            .0
     }
 
     fn run_with(
@@ -345,6 +359,7 @@ impl Prepared {
         e: &EpisodeSpec,
         comps: Option<&mut Components>,
         trace: Option<&mut episode::Trace>,
+        stages: Option<&mut StageTimes>,
     ) -> (EpisodeRecord, bool) {
         let inputs = EpisodeInputs {
             ctx: &self.contexts[&e.scene],
@@ -358,7 +373,7 @@ impl Prepared {
             policy: &self.policies[baseline],
             seed: episode_seed(self.seed, &e.id),
         };
-        episode::run(&inputs, comps, trace)
+        episode::run(&inputs, comps, trace, stages)
     }
 
     /// The (baseline index, episode) tasks of this run (of its shard, when
@@ -413,7 +428,7 @@ impl Prepared {
                     let slot = comps.entry(b).or_insert_with(|| {
                         Components::build(&self.registry, &self.exp.baselines[b]).ok()
                     });
-                    let (rec, errored) = self.run_with(b, e, slot.as_mut(), None);
+                    let (rec, errored) = self.run_with(b, e, slot.as_mut(), None, None);
                     if errored {
                         // A failed component may be in any state: start afresh.
                         *slot = Components::build(&self.registry, &self.exp.baselines[b]).ok();
