@@ -14,7 +14,10 @@
 //!
 //! Each case runs [`PER_GROUP`] episodes per goal group (big, small), round-robin
 //! over the houses; one warm-up episode, then [`ROUNDS`] timed passes over all of
-//! them. Reported: total steps / wall time per pass, median and range over passes.
+//! them, the components kept from episode to episode as a run's worker keeps
+//! them. Reported: total steps / wall time per pass, median and range over
+//! passes; then the split of a step by stage over all passes (`runtime::stages`):
+//! ms per step, share, and ms per call of each stage.
 //!
 //! Not a criterion bench (one sample is tens of seconds). Build the plugin libraries
 //! first (`cargo build --release`), then `cargo bench -p navlab --bench episodes
@@ -83,12 +86,15 @@ fn main() {
             .unwrap_or_else(|| panic!("{script}: no baseline `{baseline}`"));
         // Each pass also adds up where the time goes (`runtime::stages`: a clock
         // read between stages, ~20 ns each, against steps of milliseconds).
+        // The components are kept from episode to episode, as a run's worker keeps
+        // them (reset per episode), so map-sized buffers are not allocated anew.
         let mut split = StageTimes::default();
+        let mut comps = None;
         let mut run_pass = || {
             let t = Instant::now();
             let (mut steps, mut errors, mut success) = (0u64, 0usize, 0usize);
             for e in &prep.episodes {
-                let r = prep.run_one_timed(b, e, &mut split);
+                let r = prep.run_one_timed(b, e, &mut comps, &mut split);
                 steps += r.steps as u64;
                 errors += r.error.is_some() as usize;
                 success += r.success as usize;

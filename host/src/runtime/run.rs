@@ -340,17 +340,26 @@ impl Prepared {
         self.run_with(baseline, e, comps.as_mut(), trace, None).0
     }
 
-    /// [`Prepared::run_one`], adding the time of each stage of the episode to
-    /// `stages` (the whole-episode bench's split of a step).
+    /// One episode as a worker of [`Prepared::run_all`] runs it — with the
+    /// components kept in `comps` from the worker's last episode of this baseline
+    /// (built when `None`, rebuilt after an error) — adding the time of each stage
+    /// to `stages` (the whole-episode bench's split of a step).
     pub fn run_one_timed(
         &self,
         baseline: usize,
         e: &EpisodeSpec,
+        comps: &mut Option<Components>,
         stages: &mut StageTimes,
     ) -> EpisodeRecord {
-        let mut comps = Components::build(&self.registry, &self.exp.baselines[baseline]).ok();
-        self.run_with(baseline, e, comps.as_mut(), None, Some(stages))
-            .0
+        let build = || Components::build(&self.registry, &self.exp.baselines[baseline]).ok();
+        if comps.is_none() {
+            *comps = build();
+        }
+        let (rec, errored) = self.run_with(baseline, e, comps.as_mut(), None, Some(stages));
+        if errored {
+            *comps = build();
+        }
+        rec
     }
 
     fn run_with(
