@@ -135,7 +135,7 @@ pub struct FmmPlanner {
     /// Approach distances (cells) of the current goal over its box
     /// (`approach_box`), and what they were computed from.
     approach: Vec<f32>,
-    approach_key: Option<ApproachKey>,
+    approach_key: ApproachKey,
     agent_radius: f32,
     forward_step: f32,
     /// Consecutive calls with no clear step closer to the goal.
@@ -164,7 +164,7 @@ impl Component for FmmPlanner {
             passable: Vec::new(),
             seeds: Vec::new(),
             approach: Vec::new(),
-            approach_key: None,
+            approach_key: ApproachKey::default(),
             agent_radius: 0.18,
             forward_step: 0.25,
             stuck: 0,
@@ -188,7 +188,7 @@ impl Planner for FmmPlanner {
         self.dilation.clear();
         self.fmm.forget();
         self.fmm_fallback.forget();
-        self.approach_key = None;
+        self.approach_key.valid = false;
         self.stuck = 0;
         Ok(())
     }
@@ -467,8 +467,10 @@ impl FmmPlanner {
         // lines between them stay in their box: the distances depend on the goal,
         // the radius and the obstacles of that box, and are kept while those stay.
         let bx = approach_box(goals, radius, win);
-        let key = ApproachKey::of(goals, radius, bx, |k| obstacle[k] >= 0.5, w);
-        if self.approach_key.as_ref() != Some(&key) {
+        if !self
+            .approach_key
+            .holds(goals, radius, bx, |k| obstacle[k] >= 0.5, w)
+        {
             nav_common::approach::approach_distances(
                 goals,
                 radius,
@@ -476,7 +478,6 @@ impl FmmPlanner {
                 |i, j| obstacle[j as usize * w + i as usize] >= 0.5,
                 &mut self.approach,
             );
-            self.approach_key = Some(key);
         }
         self.push_approach_seeds(bx, win, res);
     }
@@ -512,7 +513,7 @@ impl FmmPlanner {
             &mut self.approach,
         );
         // Not what the sighted seeds' cache holds any more.
-        self.approach_key = None;
+        self.approach_key.valid = false;
         self.push_approach_seeds(bx, win, res);
     }
 
@@ -569,8 +570,9 @@ fn approach_box(goals: &[[u32; 2]], radius: f32, win: [usize; 4]) -> [usize; 4] 
 
 /// What the approach distances of a goal depend on: the goal cells, the radius,
 /// the box and the obstacles in it.
-#[derive(Debug, PartialEq)]
+#[derive(Debug, Default)]
 struct ApproachKey {
+    valid: bool,
     goals: Vec<[u32; 2]>,
     radius: u32,
     bx: [usize; 4],
@@ -578,23 +580,37 @@ struct ApproachKey {
 }
 
 impl ApproachKey {
-    fn of(
+    /// Whether the key already holds these inputs; if not, it is rewritten to
+    /// them in place (a plan call compares, it does not allocate).
+    fn holds(
+        &mut self,
         goals: &[[u32; 2]],
         radius: f32,
         bx: [usize; 4],
         obstacle: impl Fn(usize) -> bool,
         w: usize,
-    ) -> Self {
-        let obstacles = (bx[1]..bx[3])
-            .flat_map(|j| (bx[0]..bx[2]).map(move |i| j * w + i))
-            .map(obstacle)
-            .collect();
-        ApproachKey {
-            goals: goals.to_vec(),
-            radius: radius.to_bits(),
-            bx,
-            obstacles,
+    ) -> bool {
+        let cells = (bx[1]..bx[3]).flat_map(|j| (bx[0]..bx[2]).map(move |i| j * w + i));
+        if self.valid
+            && self.radius == radius.to_bits()
+            && self.bx == bx
+            && self.goals == goals
+            && self
+                .obstacles
+                .iter()
+                .copied()
+                .eq(cells.clone().map(&obstacle))
+        {
+            return true;
         }
+        self.valid = true;
+        self.goals.clear();
+        self.goals.extend_from_slice(goals);
+        self.radius = radius.to_bits();
+        self.bx = bx;
+        self.obstacles.clear();
+        self.obstacles.extend(cells.map(&obstacle));
+        false
     }
 }
 

@@ -51,7 +51,8 @@ pub struct RepairStats {
     /// scheme): solved afresh.
     pub fresh: bool,
     /// The level `τ` below which the last field was kept (infinite when nothing
-    /// changed, the lowest seed value or less when everything did).
+    /// changed, the lowest seed value or less when everything did; minus
+    /// infinity when solved afresh).
     pub level: f32,
     /// Cells kept from the last field.
     pub kept: usize,
