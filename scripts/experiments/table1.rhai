@@ -9,6 +9,10 @@
 // alone gives). Both belief rows use the belief_search goal policy, which weighs
 // belief regions against frontiers by belief mass per metre of path. Neural SLAM + FBE comes first: it is the
 // reference of the paired differences.
+// The belief rows keep the settings the recorded figures (README, RESULTS.md) were
+// measured with (frontier_value 10, belief_search's default); the settings chosen
+// on the validation houses with the verified stop rule (val_tuning.rhai) are in
+// table1_verified.rhai, until this table is rerun with them.
 // Run: navlab run scripts/experiments/table1.rhai --out out/table1
 
 let fbe = #{ exploration: "frontier", planner: "fmm_planner" };
