@@ -426,6 +426,54 @@ fn on_a_detector_only_map_it_is_detected_or_frontier() {
     }
 }
 
+/// The retry rule (`retry_after`), the same in both policies: target cells the
+/// planner has just found unreachable are set aside for the frontiers for
+/// `retry_after` steps and then tried again; with no frontier left they are tried
+/// at once; without the parameter (the default) they are tried again at once.
+#[test]
+fn unreachable_targets_are_set_aside_for_retry_after_steps() {
+    let fbe = GoalPolicy::load(&script("detected_or_frontier.rhai")).unwrap();
+    let detected = ["..........", "..##......", "..#X......", ".........."];
+    let fr = vec![([0.6, 0.2], 12, 3.5)];
+    let target = Decision::GoTo {
+        cells: vec![[3, 2]],
+        stop: true,
+        radius: None,
+    };
+    let explore = Decision::Explore { frontier: 0 };
+    for p in [&fbe, &policy()] {
+        for retry in [None, Some(30)] {
+            let mem = Memory::default();
+            let call = |step: i64, reason: &str, frontiers: &[([f32; 2], u32, f32)]| {
+                let mut st = state(map(&detected), [0, 0], frontiers.to_vec());
+                st.step = step;
+                st.reason = reason.into();
+                st.memory = mem.clone();
+                if let Some(r) = retry {
+                    st.params =
+                        rhai::Map::from_iter([("retry_after".into(), rhai::Dynamic::from_int(r))]);
+                }
+                p.decide(st).unwrap()
+            };
+            assert_eq!(call(100, "periodic", &fr), target);
+            if retry.is_none() {
+                assert_eq!(call(110, "unreachable", &fr), target);
+                continue;
+            }
+            assert_eq!(call(110, "unreachable", &fr), explore);
+            assert_eq!(call(125, "reached", &fr), explore);
+            assert_eq!(call(126, "reached", &[]), target, "no frontier: at once");
+            assert_eq!(call(139, "periodic", &fr), explore, "still set aside");
+            assert_eq!(call(140, "periodic", &fr), target, "30 steps on");
+            // Unreachable again: set aside from then; an explore goal found
+            // unreachable does not move the window.
+            assert_eq!(call(141, "unreachable", &fr), explore);
+            assert_eq!(call(160, "unreachable", &fr), explore);
+            assert_eq!(call(171, "periodic", &fr), target);
+        }
+    }
+}
+
 const EXPERIMENT: &str = r#"
 let nslam = #{ mapper: "semantic_mapper", exploration: "frontier", planner: "fmm_planner" };
 #{

@@ -49,6 +49,9 @@
 //                   not searched again (1.0)
 //   last_threshold  the threshold of the last search, when no frontier is left
 //                   (0.02)
+//   retry_after     steps for which confirmed cells the planner found unreachable
+//                   are set aside for the frontiers and regions (0: never; the
+//                   same rule as detected_or_frontier.rhai's) (0)
 
 // A number parameter as a float (an experiment may write 1 for 1.0).
 fn param(p, key, fallback) {
@@ -106,6 +109,19 @@ fn go_to_region(state, r, view_radius) {
     go_to(r.cells, false, view_radius)
 }
 
+// Whether the confirmed cells are set aside: the planner found them unreachable
+// less than `retry_after` steps ago (detected_or_frontier.rhai's rule).
+fn set_aside(state, retry_after) {
+    if retry_after <= 0 {
+        return false;
+    }
+    if state.reason == "unreachable" && state.recall("goal_kind") == "target" {
+        state.remember("unreachable_at", state.step);
+    }
+    let at = state.recall("unreachable_at");
+    at != () && state.step - at < retry_after
+}
+
 fn decide(state) {
     let p = state.params;
     let threshold = param(p, "threshold", 0.3);
@@ -116,6 +132,8 @@ fn decide(state) {
     let view_radius = param(p, "view_radius", 1.0);
     let revisit_radius = param(p, "revisit_radius", 1.0);
     let last_threshold = param(p, "last_threshold", 0.02);
+    let retry_after = param(p, "retry_after", 0).to_int();
+    let aside = set_aside(state, retry_after);
 
     let searched = state.recall("searched");
     if searched == () {
@@ -140,12 +158,15 @@ fn decide(state) {
     }
     state.remember("searched", searched);
 
-    // (a) The detector has seen the target: the only goal that stops.
+    // (a) The detector has seen the target: the only goal that stops (unless the
+    // planner just found it unreachable: then (b) first, and back to it at the end).
     let confirmed = state.cells_of(state.goal, seen);
-    if confirmed.len() > 0 {
+    if confirmed.len() > 0 && !aside {
         state.remember("target", ());
+        state.remember("goal_kind", "target");
         return go_to(confirmed, true);
     }
+    state.remember("goal_kind", ());
     if face {
         state.remember("phase", "face");
         return look_at(target[0], target[1]);
@@ -182,8 +203,9 @@ fn decide(state) {
         return go_to_region(state, best, view_radius);
     }
 
-    // (d) No frontier left: the remaining regions at the last threshold.
-    if frontiers.len() == 0 {
+    // (d) No frontier left: the remaining regions at the last threshold (not
+    // while confirmed cells are only set aside: those come first).
+    if frontiers.len() == 0 && confirmed.len() == 0 {
         let c = candidates(state, last_threshold, min_size, view_radius, revisit_radius, d0, searched);
         state.remember("searched", c[1]);
         let best_score = -1.0;
@@ -196,6 +218,12 @@ fn decide(state) {
         if best != () {
             return go_to_region(state, best, view_radius);
         }
+    }
+    // The confirmed cells set aside, and nothing else to do: try them again.
+    if confirmed.len() > 0 {
+        state.remember("target", ());
+        state.remember("goal_kind", "target");
+        return go_to(confirmed, true);
     }
     // Nothing to explore yet at the start (facing a wall, say): turn and look.
     if state.step < 12 {
