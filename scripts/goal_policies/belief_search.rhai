@@ -109,6 +109,13 @@ fn go_to_region(state, r, view_radius) {
     go_to(r.cells, false, view_radius)
 }
 
+// The confirmed cells as the goal that stops; remembered as such for the retry rule.
+fn go_to_confirmed(state, cells) {
+    state.remember("target", ());
+    state.remember("goal_kind", "target");
+    go_to(cells, true)
+}
+
 // Whether the confirmed cells are set aside: the planner found them unreachable
 // less than `retry_after` steps ago (detected_or_frontier.rhai's rule).
 fn set_aside(state, retry_after) {
@@ -162,9 +169,7 @@ fn decide(state) {
     // planner just found it unreachable: then (b) first, and back to it at the end).
     let confirmed = state.cells_of(state.goal, seen);
     if confirmed.len() > 0 && !aside {
-        state.remember("target", ());
-        state.remember("goal_kind", "target");
-        return go_to(confirmed, true);
+        return go_to_confirmed(state, confirmed);
     }
     state.remember("goal_kind", ());
     if face {
@@ -221,9 +226,7 @@ fn decide(state) {
     }
     // The confirmed cells set aside, and nothing else to do: try them again.
     if confirmed.len() > 0 {
-        state.remember("target", ());
-        state.remember("goal_kind", "target");
-        return go_to(confirmed, true);
+        return go_to_confirmed(state, confirmed);
     }
     // Nothing to explore yet at the start (facing a wall, say): turn and look.
     if state.step < 12 {
