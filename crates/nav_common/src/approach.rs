@@ -78,53 +78,229 @@ pub fn line_of_sight(a: [u32; 2], b: [u32; 2], mut obstacle: impl FnMut(u32, u32
 /// (window-local, row-major, `(i1 - i0) × (j1 - j0)`); every other cell gets
 /// `f32::INFINITY`. Goal cells outside the window are skipped; `obstacle` is asked
 /// in map coordinates, only inside the window (a segment between two of its cells
-/// stays in it).
+/// stays in it). `scratch` keeps what depends on the goals alone from call to call.
 pub fn approach_distances(
     goals: &[[u32; 2]],
     radius: f32,
     window: [usize; 4],
-    mut obstacle: impl FnMut(u32, u32) -> bool,
+    obstacle: impl FnMut(u32, u32) -> bool,
     out: &mut Vec<f32>,
+    scratch: &mut ApproachScratch,
+) {
+    let [i0, j0, i1, j1] = window;
+    out.clear();
+    out.resize(i1.saturating_sub(i0) * j1.saturating_sub(j0), f32::INFINITY);
+    if radius.is_nan() || radius < 0.0 {
+        return;
+    }
+    scratch.prepare(goals, radius, window);
+    scratch.fill(None, obstacle, out);
+}
+
+/// `out` as [`approach_distances`] wrote it for the same goals, radius and window,
+/// brought up to date after the obstacle state of the cells `changed` (map
+/// coordinates, inside the window) flipped; the result is a fresh call's, bit for
+/// bit. Only the cells within `floor(radius)` cells along both axes of a changed
+/// cell are computed again: every cell a cell's value depends on — itself and the
+/// sight lines to goal cells within the radius — lies in the box spanned by it and
+/// such a goal cell, so nothing farther can have moved.
+pub fn approach_distances_after(
+    goals: &[[u32; 2]],
+    radius: f32,
+    window: [usize; 4],
+    changed: &[[u32; 2]],
+    obstacle: impl FnMut(u32, u32) -> bool,
+    out: &mut [f32],
+    scratch: &mut ApproachScratch,
 ) {
     let [i0, j0, i1, j1] = window;
     let ww = i1.saturating_sub(i0);
     let wh = j1.saturating_sub(j0);
-    out.clear();
-    out.resize(ww * wh, f32::INFINITY);
-    if radius.is_nan() || radius < 0.0 {
+    assert_eq!(
+        out.len(),
+        ww * wh,
+        "approach_distances_after: out is not the window's"
+    );
+    if changed.is_empty() || radius.is_nan() || radius < 0.0 {
         return;
     }
-    // A hair of slack so that a radius of exactly k cells (1.0 m / 0.05 m) keeps
-    // the cells at distance k whatever the rounding of the division.
-    let r2 = radius * radius + 1e-3;
-    let r = radius.floor() as i64;
-    for &g in goals {
-        let (gi, gj) = (g[0] as usize, g[1] as usize);
-        if gi < i0 || gj < j0 || gi >= i1 || gj >= j1 {
+    scratch.prepare(goals, radius, window);
+    let r = radius.floor() as usize;
+    let mask = &mut scratch.mask;
+    mask.clear();
+    mask.resize(ww * wh, false);
+    let mut any = false;
+    for &[ci, cj] in changed {
+        let (ci, cj) = (ci as usize, cj as usize);
+        if ci < i0 || cj < j0 || ci >= i1 || cj >= j1 {
             continue;
         }
+        let (li, lj) = (ci - i0, cj - j0);
+        let (a0, a1) = (li.saturating_sub(r), (li + r + 1).min(ww));
+        for j in lj.saturating_sub(r)..(lj + r + 1).min(wh) {
+            mask[j * ww + a0..j * ww + a1].fill(true);
+        }
+        any = true;
+    }
+    if !any {
+        return;
+    }
+    let mask = std::mem::take(&mut scratch.mask);
+    scratch.fill(Some(&mask), obstacle, out);
+    scratch.mask = mask;
+}
+
+/// What the approach distances of a set of goal cells depend on apart from the
+/// obstacles, kept between calls for the same goals: which cells are goal cells,
+/// every cell's squared distance to the nearest one, and the disc's offsets in
+/// order of distance.
+#[derive(Debug, Default, Clone)]
+pub struct ApproachScratch {
+    goals: Vec<[u32; 2]>,
+    radius: u32,
+    window: [usize; 4],
+    valid: bool,
+    /// Window-local: whether a cell is a goal cell.
+    is_goal: Vec<bool>,
+    /// Window-local: squared distance (cells²) to the nearest goal cell, capped
+    /// just above the disc's reach.
+    nearest: Vec<u32>,
+    /// (di, dj, di² + dj²) of every offset inside the disc, by distance.
+    offsets: Vec<(i32, i32, u32)>,
+    mask: Vec<bool>,
+}
+
+impl ApproachScratch {
+    /// Sets the goal-only parts up for these inputs unless they are already.
+    fn prepare(&mut self, goals: &[[u32; 2]], radius: f32, window: [usize; 4]) {
+        if self.valid
+            && self.radius == radius.to_bits()
+            && self.window == window
+            && self.goals == goals
+        {
+            return;
+        }
+        self.valid = true;
+        self.goals.clear();
+        self.goals.extend_from_slice(goals);
+        self.radius = radius.to_bits();
+        self.window = window;
+        // A hair of slack so that a radius of exactly k cells (1.0 m / 0.05 m)
+        // keeps the cells at distance k whatever the rounding of the division.
+        let r2 = radius * radius + 1e-3;
+        let r = radius.floor() as i32;
+        self.offsets.clear();
         for dj in -r..=r {
-            let j = gj as i64 + dj;
-            if j < j0 as i64 || j >= j1 as i64 {
-                continue;
-            }
             for di in -r..=r {
-                let i = gi as i64 + di;
-                if i < i0 as i64 || i >= i1 as i64 {
+                let d2 = (di * di + dj * dj) as u32;
+                if (d2 as f32) <= r2 {
+                    self.offsets.push((di, dj, d2));
+                }
+            }
+        }
+        self.offsets.sort_by_key(|o| o.2);
+        let [i0, j0, i1, j1] = window;
+        let (ww, wh) = (i1.saturating_sub(i0), j1.saturating_sub(j0));
+        self.is_goal.clear();
+        self.is_goal.resize(ww * wh, false);
+        for g in goals {
+            let (gi, gj) = (g[0] as usize, g[1] as usize);
+            if gi >= i0 && gj >= j0 && gi < i1 && gj < j1 {
+                self.is_goal[(gj - j0) * ww + (gi - i0)] = true;
+            }
+        }
+        // Squared distance to the nearest goal cell, exact up to the cap: the
+        // nearest goal cell of each row (a scan each way), then the least over the
+        // rows within reach.
+        let cap = (r as u32 + 1) * (r as u32 + 1) * 2;
+        let far = r as usize + 1;
+        let mut row_near = vec![far; ww * wh];
+        for j in 0..wh {
+            let row = &self.is_goal[j * ww..(j + 1) * ww];
+            let near = &mut row_near[j * ww..(j + 1) * ww];
+            let mut last: Option<usize> = None;
+            for i in 0..ww {
+                if row[i] {
+                    last = Some(i);
+                }
+                if let Some(l) = last {
+                    near[i] = (i - l).min(far);
+                }
+            }
+            last = None;
+            for i in (0..ww).rev() {
+                if row[i] {
+                    last = Some(i);
+                }
+                if let Some(l) = last {
+                    near[i] = near[i].min(l - i);
+                }
+            }
+        }
+        self.nearest.clear();
+        self.nearest.resize(ww * wh, cap);
+        for j in 0..wh {
+            for dj in j.saturating_sub(far)..(j + far + 1).min(wh) {
+                let dy = j.abs_diff(dj) as u32;
+                let (src, dst) = (&row_near[dj * ww..(dj + 1) * ww], j * ww);
+                for (i, &dx) in src.iter().enumerate() {
+                    if dx < far {
+                        let d = (dx as u32) * (dx as u32) + dy * dy;
+                        let v = &mut self.nearest[dst + i];
+                        *v = (*v).min(d);
+                    }
+                }
+            }
+        }
+    }
+
+    /// The distances of the module doc into `out` (the window's cells, set to
+    /// infinity beforehand wherever they are to be computed): of every cell, or
+    /// only of those of `mask`. Cell by cell, the disc's goal cells nearest first
+    /// from the nearest goal cell's distance on, until one is seen.
+    fn fill(
+        &self,
+        mask: Option<&[bool]>,
+        mut obstacle: impl FnMut(u32, u32) -> bool,
+        out: &mut [f32],
+    ) {
+        let [i0, j0, i1, j1] = self.window;
+        let (ww, wh) = (i1.saturating_sub(i0), j1.saturating_sub(j0));
+        let max_d2 = self.offsets.last().map_or(0, |o| o.2);
+        if self.offsets.is_empty() {
+            return;
+        }
+        for lj in 0..wh {
+            for li in 0..ww {
+                let k = lj * ww + li;
+                if let Some(m) = mask {
+                    if !m[k] {
+                        continue;
+                    }
+                    out[k] = f32::INFINITY;
+                }
+                let near = self.nearest[k];
+                if near > max_d2 {
                     continue;
                 }
-                let d2 = (di * di + dj * dj) as f32;
-                if d2 > r2 {
+                let (i, j) = ((i0 + li) as u32, (j0 + lj) as u32);
+                if obstacle(i, j) {
                     continue;
                 }
-                let k = (j as usize - j0) * ww + (i as usize - i0);
-                let e = d2.sqrt();
-                // The cheap test first: only a nearer goal cell can improve a cell.
-                if e >= out[k] || obstacle(i as u32, j as u32) {
-                    continue;
-                }
-                if line_of_sight([i as u32, j as u32], g, &mut obstacle) {
-                    out[k] = e;
+                let from = self.offsets.partition_point(|o| o.2 < near);
+                for &(di, dj, d2) in &self.offsets[from..] {
+                    let (gi, gj) = (li as i64 + di as i64, lj as i64 + dj as i64);
+                    if gi < 0 || gj < 0 || gi >= ww as i64 || gj >= wh as i64 {
+                        continue;
+                    }
+                    if !self.is_goal[gj as usize * ww + gi as usize] {
+                        continue;
+                    }
+                    let g = [(i0 as i64 + gi) as u32, (j0 as i64 + gj) as u32];
+                    if line_of_sight([i, j], g, &mut obstacle) {
+                        out[k] = (d2 as f32).sqrt();
+                        break;
+                    }
                 }
             }
         }
@@ -221,7 +397,8 @@ mod tests {
         ];
         let g = grid(&rows);
         let mut out = Vec::new();
-        approach_distances(&[[5, 2]], 4.0, [0, 0, 11, 6], &g, &mut out);
+        let mut scratch = ApproachScratch::default();
+        approach_distances(&[[5, 2]], 4.0, [0, 0, 11, 6], &g, &mut out, &mut scratch);
         let at = |i: usize, j: usize| out[j * 11 + i];
         // Next to the table, over its edge: distance to the goal cell.
         assert_eq!(at(3, 2), 2.0);
@@ -235,12 +412,155 @@ mod tests {
         // Exactly on the radius counts.
         assert_eq!(at(1, 2), 4.0);
         // Of two goal cells, the nearer one that is seen.
-        approach_distances(&[[5, 2], [9, 2]], 4.0, [0, 0, 11, 6], &g, &mut out);
+        approach_distances(
+            &[[5, 2], [9, 2]],
+            4.0,
+            [0, 0, 11, 6],
+            &g,
+            &mut out,
+            &mut scratch,
+        );
         let at = |i: usize, j: usize| out[j * 11 + i];
         assert_eq!(at(10, 2), 1.0);
         assert_eq!(at(7, 2), 2.0);
         // A window that leaves the goal out gives nothing.
-        approach_distances(&[[5, 2]], 4.0, [6, 0, 11, 6], &g, &mut out);
+        approach_distances(&[[5, 2]], 4.0, [6, 0, 11, 6], &g, &mut out, &mut scratch);
         assert!(out.iter().all(|d| d.is_infinite()));
+    }
+}
+
+#[cfg(test)]
+mod after_edits {
+    use super::*;
+    use proptest::prelude::*;
+
+    const W: usize = 26;
+    const H: usize = 21;
+
+    /// The module doc's definition, goal cell by goal cell: every cell of a goal
+    /// cell's disc that is not an obstacle and sees it takes the distance if less.
+    fn reference(goals: &[[u32; 2]], radius: f32, win: [usize; 4], obst: &[bool]) -> Vec<f32> {
+        let [i0, j0, i1, j1] = win;
+        let ww = i1 - i0;
+        let mut out = vec![f32::INFINITY; ww * (j1 - j0)];
+        let r2 = radius * radius + 1e-3;
+        let r = radius.floor() as i64;
+        let ob = |i: u32, j: u32| obst[j as usize * W + i as usize];
+        for &g in goals {
+            let (gi, gj) = (g[0] as i64, g[1] as i64);
+            if gi < i0 as i64 || gj < j0 as i64 || gi >= i1 as i64 || gj >= j1 as i64 {
+                continue;
+            }
+            for j in (gj - r).max(j0 as i64)..(gj + r + 1).min(j1 as i64) {
+                for i in (gi - r).max(i0 as i64)..(gi + r + 1).min(i1 as i64) {
+                    let d2 = ((i - gi).pow(2) + (j - gj).pow(2)) as f32;
+                    let k = (j as usize - j0) * ww + (i as usize - i0);
+                    if d2 > r2 || ob(i as u32, j as u32) {
+                        continue;
+                    }
+                    if d2.sqrt() < out[k] && line_of_sight([i as u32, j as u32], g, ob) {
+                        out[k] = d2.sqrt();
+                    }
+                }
+            }
+        }
+        out
+    }
+
+    fn fresh(goals: &[[u32; 2]], radius: f32, win: [usize; 4], obst: &[bool]) -> Vec<f32> {
+        let mut out = Vec::new();
+        let mut scratch = ApproachScratch::default();
+        approach_distances(
+            goals,
+            radius,
+            win,
+            |i, j| obst[j as usize * W + i as usize],
+            &mut out,
+            &mut scratch,
+        );
+        out
+    }
+
+    fn bits(v: &[f32]) -> Vec<u32> {
+        v.iter().map(|d| d.to_bits()).collect()
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(400))]
+
+        /// A fresh call gives the definition's distances, and bringing them up to
+        /// date after flipped cells gives a fresh call's, bit for bit: walls and
+        /// tables built and torn down near and far from the goal cells, radii
+        /// whole and fractional, windows that clip, one scratch for the whole run.
+        #[test]
+        fn updates_equal_a_fresh_call(
+            cells in proptest::collection::vec(0u8..16, W * H),
+            density in 1u8..8,
+            goals in proptest::collection::vec((0u32..W as u32, 0u32..H as u32), 1..40),
+            radius in prop_oneof![Just(4.0f32), Just(6.0f32), 0.0f32..9.0],
+            win in (0usize..6, 0usize..6, 18usize..=W, 15usize..=H),
+            edits in proptest::collection::vec(
+                proptest::collection::vec((0u32..W as u32, 0u32..H as u32), 1..8),
+                1..4,
+            ),
+        ) {
+            let win = [win.0, win.1, win.2, win.3];
+            let goals: Vec<[u32; 2]> = goals.into_iter().map(|(i, j)| [i, j]).collect();
+            // Sparse to dense obstacle maps (density 1: one cell in 16).
+            let mut obst: Vec<bool> = cells.iter().map(|&c| c < density).collect();
+            let mut out = fresh(&goals, radius, win, &obst);
+            prop_assert_eq!(bits(&out), bits(&reference(&goals, radius, win, &obst)));
+            let mut scratch = ApproachScratch::default();
+            for edit in edits {
+                let mut changed = Vec::new();
+                for (i, j) in edit {
+                    let (iu, ju) = (i as usize, j as usize);
+                    // The caller reports cells inside the window.
+                    if iu < win[0] || ju < win[1] || iu >= win[2] || ju >= win[3] {
+                        continue;
+                    }
+                    let k = ju * W + iu;
+                    obst[k] = !obst[k];
+                    if !changed.contains(&[i, j]) {
+                        changed.push([i, j]);
+                    } else {
+                        changed.retain(|c| c != &[i, j]);
+                    }
+                }
+                approach_distances_after(
+                    &goals,
+                    radius,
+                    win,
+                    &changed,
+                    |i, j| obst[j as usize * W + i as usize],
+                    &mut out,
+                    &mut scratch,
+                );
+                prop_assert_eq!(bits(&out), bits(&reference(&goals, radius, win, &obst)));
+            }
+        }
+    }
+
+    #[test]
+    fn a_flipped_cell_at_the_radius_changes_what_it_should() {
+        // A goal at (10, 5), radius 6: a wall cell put right beside the agent's
+        // cell six cells away hides it; one cell short of the reach is recomputed.
+        let mut obst = vec![false; W * H];
+        let win = [0, 0, W, H];
+        let mut out = fresh(&[[10, 5]], 6.0, win, &obst);
+        assert_eq!(out[5 * W + 4], 6.0);
+        obst[5 * W + 5] = true;
+        let mut scratch = ApproachScratch::default();
+        approach_distances_after(
+            &[[10, 5]],
+            6.0,
+            win,
+            &[[5, 5]],
+            |i, j| obst[j as usize * W + i as usize],
+            &mut out,
+            &mut scratch,
+        );
+        assert_eq!(out[5 * W + 4], f32::INFINITY);
+        assert_eq!(bits(&out), bits(&fresh(&[[10, 5]], 6.0, win, &obst)));
     }
 }

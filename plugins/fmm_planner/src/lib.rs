@@ -28,6 +28,7 @@
 //! * A blocked forward step marks the cells just ahead as obstacles in the planner's
 //!   own collision layer for the rest of the episode.
 
+use nav_common::approach::ApproachScratch;
 use nav_common::dilation::IncrementalDilation;
 use nav_common::fmm::{Fmm, RepairStats};
 use nav_common::morph::grow_window;
@@ -135,6 +136,13 @@ pub struct FmmPlanner {
     /// Approach distances (cells) of the current goal over its box
     /// (`approach_box`), and what they were computed from.
     approach: Vec<f32>,
+    /// The flipped cells `approach_key` found, and what the distances keep
+    /// between calls for the same goal cells.
+    approach_changed: Vec<[u32; 2]>,
+    approach_scratch: ApproachScratch,
+    /// The fallback's distances (no line of sight asked), apart from `approach`
+    /// so that a fallback step leaves the sighted ones valid.
+    approach_unsighted: Vec<f32>,
     approach_key: ApproachKey,
     agent_radius: f32,
     forward_step: f32,
@@ -164,6 +172,9 @@ impl Component for FmmPlanner {
             passable: Vec::new(),
             seeds: Vec::new(),
             approach: Vec::new(),
+            approach_unsighted: Vec::new(),
+            approach_changed: Vec::new(),
+            approach_scratch: ApproachScratch::default(),
             approach_key: ApproachKey::default(),
             agent_radius: 0.18,
             forward_step: 0.25,
@@ -467,26 +478,56 @@ impl FmmPlanner {
         // lines between them stay in their box: the distances depend on the goal,
         // the radius and the obstacles of that box, and are kept while those stay.
         let bx = approach_box(goals, radius, win);
-        if !self
-            .approach_key
-            .holds(goals, radius, bx, |k| obstacle[k] >= 0.5, w)
-        {
-            nav_common::approach::approach_distances(
+        let found = self.approach_key.check(
+            goals,
+            radius,
+            bx,
+            |k| obstacle[k] >= 0.5,
+            w,
+            &mut self.approach_changed,
+        );
+        // The sight lines read the key's copy of the box's obstacles: the same
+        // cells, in a small array instead of rows of the whole map.
+        let key = &self.approach_key.obstacles;
+        let bw = bx[2] - bx[0];
+        let obstacle_at = |i: u32, j: u32| key[(j as usize - bx[1]) * bw + (i as usize - bx[0])];
+        match found {
+            KeyMatch::Same => {}
+            // A few cells flipped (the mapper's frame touches a wedge): only the
+            // cells whose sight lines can pass through them are computed again —
+            // the same distances as a fresh call, bit for bit.
+            KeyMatch::Edited => nav_common::approach::approach_distances_after(
                 goals,
                 radius,
                 bx,
-                |i, j| obstacle[j as usize * w + i as usize] >= 0.5,
+                &self.approach_changed,
+                obstacle_at,
                 &mut self.approach,
-            );
+                &mut self.approach_scratch,
+            ),
+            KeyMatch::New => nav_common::approach::approach_distances(
+                goals,
+                radius,
+                bx,
+                obstacle_at,
+                &mut self.approach,
+                &mut self.approach_scratch,
+            ),
         }
-        self.push_approach_seeds(bx, win, res);
+        self.push_approach_seeds(bx, win, res, false);
     }
 
-    /// Seeds from `self.approach` (distances over the box `bx`, cells): every
-    /// finite one on a cell that is not itself an obstacle, in window order.
-    fn push_approach_seeds(&mut self, bx: [usize; 4], win: [usize; 4], res: f32) {
+    /// Seeds from `self.approach` (or, `unsighted`, `self.approach_unsighted`:
+    /// distances over the box `bx`, cells): every finite one on a cell that is not
+    /// itself an obstacle, in window order.
+    fn push_approach_seeds(&mut self, bx: [usize; 4], win: [usize; 4], res: f32, unsighted: bool) {
         let (bw, ww) = (bx[2] - bx[0], win[2] - win[0]);
-        for (b, &d) in self.approach.iter().enumerate() {
+        let distances = if unsighted {
+            &self.approach_unsighted
+        } else {
+            &self.approach
+        };
+        for (b, &d) in distances.iter().enumerate() {
             let k = (bx[1] + b / bw - win[1]) * ww + (bx[0] + b % bw - win[0]);
             if d.is_finite() && !self.raw[k] {
                 self.passable[k] = true;
@@ -510,11 +551,11 @@ impl FmmPlanner {
             radius,
             bx,
             |_, _| false,
-            &mut self.approach,
+            &mut self.approach_unsighted,
+            &mut self.approach_scratch,
         );
-        // Not what the sighted seeds' cache holds any more.
-        self.approach_key.valid = false;
-        self.push_approach_seeds(bx, win, res);
+        // Its own buffer: the sighted distances stay what their key says.
+        self.push_approach_seeds(bx, win, res, true);
     }
 
     fn mark_collision(&mut self, map: &MapView<'_>, agent: &AgentState) {
@@ -579,29 +620,47 @@ struct ApproachKey {
     obstacles: Vec<bool>,
 }
 
+/// What [`ApproachKey::check`] found.
+#[derive(Debug, PartialEq, Eq)]
+enum KeyMatch {
+    /// The same inputs: the distances stand.
+    Same,
+    /// The same goal, radius and box; the obstacle cells listed flipped.
+    Edited,
+    /// Anything else: the distances are to be computed afresh.
+    New,
+}
+
 impl ApproachKey {
-    /// Whether the key already holds these inputs; if not, it is rewritten to
-    /// them in place (a plan call compares, it does not allocate).
-    fn holds(
+    /// Compares the key with these inputs and rewrites it to them in place (a
+    /// plan call compares, it does not allocate); on `Edited`, `changed` lists the
+    /// flipped cells (map coordinates).
+    fn check(
         &mut self,
         goals: &[[u32; 2]],
         radius: f32,
         bx: [usize; 4],
         obstacle: impl Fn(usize) -> bool,
         w: usize,
-    ) -> bool {
-        let cells = (bx[1]..bx[3]).flat_map(|j| (bx[0]..bx[2]).map(move |i| j * w + i));
-        if self.valid
-            && self.radius == radius.to_bits()
-            && self.bx == bx
-            && self.goals == goals
-            && self
-                .obstacles
-                .iter()
-                .copied()
-                .eq(cells.clone().map(&obstacle))
-        {
-            return true;
+        changed: &mut Vec<[u32; 2]>,
+    ) -> KeyMatch {
+        changed.clear();
+        let cells = (bx[1]..bx[3]).flat_map(|j| (bx[0]..bx[2]).map(move |i| (i, j)));
+        if self.valid && self.radius == radius.to_bits() && self.bx == bx && self.goals == goals {
+            for ((i, j), old) in cells.zip(self.obstacles.iter_mut()) {
+                let now = obstacle(j * w + i);
+                if now != *old {
+                    *old = now;
+                    changed.push([i as u32, j as u32]);
+                }
+            }
+            // However many cells flipped, the update computes at most the box
+            // again, and never more than a fresh call would.
+            return if changed.is_empty() {
+                KeyMatch::Same
+            } else {
+                KeyMatch::Edited
+            };
         }
         self.valid = true;
         self.goals.clear();
@@ -609,8 +668,9 @@ impl ApproachKey {
         self.radius = radius.to_bits();
         self.bx = bx;
         self.obstacles.clear();
-        self.obstacles.extend(cells.map(&obstacle));
-        false
+        self.obstacles
+            .extend(cells.map(|(i, j)| obstacle(j * w + i)));
+        KeyMatch::New
     }
 }
 
