@@ -124,6 +124,42 @@ pub fn crop_centred<T: From<bool> + Copy>(
     }
 }
 
+/// [`crop_centred`] of a map of 0 / 1 channels given as one word of bits per cell
+/// (bit ch set when channel ch is 1, as [`crate::semantic::DetectorMap::marks`]
+/// keeps them; at most 32 channels): the same crop, reading one word per crop cell
+/// instead of one value per channel — on a large map each channel's value of a
+/// cell lies on its own page.
+pub fn crop_centred_marks<T: From<bool> + Copy>(
+    marks: &[u32],
+    channels: usize,
+    geom: &MapGeom,
+    pose: [f64; 3],
+    size: usize,
+    res: f64,
+    out: &mut [T],
+) {
+    debug_assert_eq!(marks.len(), geom.len());
+    debug_assert!(channels <= 32);
+    debug_assert_eq!(out.len(), channels * size * size);
+    out.fill(T::from(false));
+    let plane = size * size;
+    for r in 0..size {
+        for col in 0..size {
+            let p = ego_cell_to_world(pose, r, col, size, res, Anchor::Centre);
+            if let Some(k) = geom.index_of(p[0] as f32, p[1] as f32) {
+                let mut bits = marks[k];
+                while bits != 0 {
+                    let ch = bits.trailing_zeros() as usize;
+                    bits &= bits - 1;
+                    if ch < channels {
+                        out[ch * plane + r * size + col] = T::from(true);
+                    }
+                }
+            }
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -149,6 +185,33 @@ mod tests {
                 let p = ego_cell_to_world(pose, r, c, 64, 0.05, anchor);
                 assert_eq!(world_to_ego_cell(pose, p, 64, 0.05, anchor), Some((r, c)));
             }
+        }
+    }
+
+    #[test]
+    fn the_crop_of_the_marks_is_the_crop_of_the_channels() {
+        // A 0 / 1 map of five channels (a fixed pseudo-random pattern) and its bits;
+        // poses at odd headings, one partly off the map.
+        let geom = MapGeom::centered(90, 0.05);
+        let (channels, n) = (5, geom.len());
+        let map: Vec<f32> = (0..channels * n)
+            .map(|k| ((k * 2_654_435_761) % 7 == 0) as u8 as f32)
+            .collect();
+        let marks: Vec<u32> = (0..n)
+            .map(|k| {
+                (0..channels)
+                    .map(|c| ((map[c * n + k] == 1.0) as u32) << c)
+                    .sum()
+            })
+            .collect();
+        let s = 40;
+        for pose in [[0.3, -0.2, 0.4], [-1.9, 1.7, 2.9], [0.0, 0.0, 0.0]] {
+            let mut a = vec![0f32; channels * s * s];
+            let mut b = vec![7f32; channels * s * s];
+            crop_centred(&map, channels, &geom, pose, s, 0.05, &mut a);
+            crop_centred_marks(&marks, channels, &geom, pose, s, 0.05, &mut b);
+            assert_eq!(a, b, "{pose:?}");
+            assert!(a.contains(&1.0) && a.contains(&0.0));
         }
     }
 

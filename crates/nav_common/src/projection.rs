@@ -177,7 +177,7 @@ impl CellWindow {
 
     /// Sets the window's cells of a `width`-wide grid `grid` to `value`: how a
     /// map is cleared without touching (or paging in) the rest of it.
-    pub fn fill(&self, grid: &mut [f32], width: usize, value: f32) {
+    pub fn fill<T: Copy>(&self, grid: &mut [T], width: usize, value: T) {
         let (cols, rows) = self.ranges();
         for j in rows {
             grid[j * width + cols.start..j * width + cols.end].fill(value);

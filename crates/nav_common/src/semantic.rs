@@ -391,7 +391,23 @@ pub struct DetectorMap {
     pub channels: usize,
     /// `channels × geom.len()`, channel-major, 0 / 1.
     pub semantic: Vec<f32>,
+    /// One word per cell, bit `c` set when channel `c` of `semantic` is 1 (maps
+    /// of at most [`MARK_CHANNELS`] channels; empty otherwise): what a crop of
+    /// every channel reads, one word instead of a word per channel a cell
+    /// ([`crate::egocentric::crop_centred_marks`]). Written where `semantic` is.
+    marks: Vec<u32>,
     labels: LabelVotes,
+}
+
+/// The most channels [`DetectorMap::marks`] holds.
+pub const MARK_CHANNELS: usize = 32;
+
+fn marks_for(channels: usize, cells: usize) -> Vec<u32> {
+    if channels <= MARK_CHANNELS {
+        vec![0; cells]
+    } else {
+        Vec::new()
+    }
 }
 
 impl DetectorMapConfig {
@@ -411,6 +427,7 @@ impl DetectorMap {
             geo: GeometricMap::new(cfg.geom, cfg.projection),
             channels,
             semantic: vec![0.0; channels * cfg.geom.len()],
+            marks: marks_for(channels, cfg.geom.len()),
             labels: cfg.label_votes(channels),
             cfg,
         }
@@ -434,10 +451,14 @@ impl DetectorMap {
                     0.0,
                 );
             }
+            if !self.marks.is_empty() {
+                written.fill(&mut self.marks, cfg.geom.width, 0);
+            }
             self.geo.reset();
         } else {
             self.geo = GeometricMap::new(cfg.geom, cfg.projection);
             self.semantic = vec![0.0; channels * cfg.geom.len()];
+            self.marks = marks_for(channels, cfg.geom.len());
         }
         self.cfg = cfg;
         self.channels = channels;
@@ -480,6 +501,18 @@ impl DetectorMap {
             pose,
             &mut self.semantic,
         );
+        if !self.marks.is_empty() {
+            let n = self.cfg.geom.len();
+            for idx in self.labels.marked() {
+                self.marks[idx % n] |= 1 << (idx / n);
+            }
+        }
+    }
+
+    /// Per cell, the channels that are 1 as bits (see the field's doc); `None`
+    /// for a map of more than [`MARK_CHANNELS`] channels.
+    pub fn marks(&self) -> Option<&[u32]> {
+        (!self.marks.is_empty()).then_some(&self.marks[..])
     }
 
     /// Whether a frame of `width × height` pixels with `depth_len` depth and
@@ -570,5 +603,50 @@ mod tests {
             &mut sem2,
         );
         assert!(sem2.iter().all(|&x| x == 0.0));
+    }
+
+    #[test]
+    fn the_marks_are_the_semantic_channels_bits_through_updates_and_resets() {
+        let params = DetectorParams {
+            map_size: 120,
+            min_confidence: 0.0,
+            ..DetectorParams::default()
+        };
+        let cam = Camera {
+            width: 16,
+            height: 12,
+            hfov_deg: 79.0,
+            height_m: 0.88,
+            min_depth: 0.5,
+            max_depth: 5.0,
+        };
+        let channels = 5;
+        let mut map = DetectorMap::new(params.config(cam), channels);
+        let n = map.cfg.geom.len();
+        let agree = |map: &DetectorMap| {
+            let marks = map.marks().expect("5 channels have marks");
+            (0..n).all(|k| {
+                (0..channels).all(|c| (marks[k] >> c & 1 == 1) == (map.semantic[c * n + k] == 1.0))
+            })
+        };
+        // Frames of walls 1–2 m away labelled with different classes per column,
+        // from a few poses.
+        for (step, pose) in [[0.0, 0.0, 0.0], [0.2, 0.1, 0.8], [-0.3, 0.4, 2.5]]
+            .iter()
+            .enumerate()
+        {
+            let depth: Vec<f32> = (0..16 * 12).map(|p| 1.0 + (p % 16) as f32 / 16.0).collect();
+            let labels: Vec<u16> = (0..16 * 12)
+                .map(|p| ((p % 16 + step) % (channels + 1)) as u16)
+                .collect();
+            map.update(&depth, &labels, [], *pose);
+            assert!(agree(&map), "after frame {step}");
+        }
+        assert!(map.semantic.contains(&1.0));
+        map.reset(params.config(cam), channels);
+        assert!(map.marks().unwrap().iter().all(|&m| m == 0));
+        // More channels than bits: no marks, and the crop reads the channels.
+        let wide = DetectorMap::new(params.config(cam), MARK_CHANNELS + 1);
+        assert!(wide.marks().is_none());
     }
 }
