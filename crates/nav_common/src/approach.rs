@@ -168,6 +168,8 @@ pub struct ApproachScratch {
     /// (di, dj, di² + dj²) of every offset inside the disc, by distance.
     offsets: Vec<(i32, i32, u32)>,
     mask: Vec<bool>,
+    /// `prepare`'s scratch: each cell's distance to the nearest goal cell of its row.
+    row_near: Vec<usize>,
 }
 
 impl ApproachScratch {
@@ -214,7 +216,9 @@ impl ApproachScratch {
         // rows within reach.
         let cap = (r as u32 + 1) * (r as u32 + 1) * 2;
         let far = r as usize + 1;
-        let mut row_near = vec![far; ww * wh];
+        let row_near = &mut self.row_near;
+        row_near.clear();
+        row_near.resize(ww * wh, far);
         for j in 0..wh {
             let row = &self.is_goal[j * ww..(j + 1) * ww];
             let near = &mut row_near[j * ww..(j + 1) * ww];
@@ -266,10 +270,9 @@ impl ApproachScratch {
     ) {
         let [i0, j0, i1, j1] = self.window;
         let (ww, wh) = (i1.saturating_sub(i0), j1.saturating_sub(j0));
-        let max_d2 = self.offsets.last().map_or(0, |o| o.2);
-        if self.offsets.is_empty() {
+        let Some(&(_, _, max_d2)) = self.offsets.last() else {
             return;
-        }
+        };
         for lj in 0..wh {
             for li in 0..ww {
                 let k = lj * ww + li;

@@ -96,7 +96,8 @@ pub fn world_to_ego_cell(
 /// agent at `pose` (nearest cell), else 0 — also outside the map.
 ///
 /// This is the context input of the contextual mapper, for the training data and
-/// for the plugin at run time alike.
+/// for the plugin at run time alike (which crops its `DetectorMap` with
+/// [`crate::semantic::DetectorMap::crop_centred`], the same crop).
 pub fn crop_centred<T: From<bool> + Copy>(
     map: &[f32],
     channels: usize,
@@ -110,15 +111,30 @@ pub fn crop_centred<T: From<bool> + Copy>(
     debug_assert_eq!(map.len(), channels * n);
     debug_assert_eq!(out.len(), channels * size * size);
     out.fill(T::from(false));
+    let plane = size * size;
+    for_each_crop_cell(geom, pose, size, res, |c, k| {
+        for ch in 0..channels {
+            if map[ch * n + k] > 0.5 {
+                out[ch * plane + c] = T::from(true);
+            }
+        }
+    });
+}
+
+/// Calls `f(crop cell, map cell)` for every cell (row-major index) of a centred
+/// `size × size` crop whose world point falls on the map — what both crops read.
+fn for_each_crop_cell(
+    geom: &MapGeom,
+    pose: [f64; 3],
+    size: usize,
+    res: f64,
+    mut f: impl FnMut(usize, usize),
+) {
     for r in 0..size {
         for col in 0..size {
             let p = ego_cell_to_world(pose, r, col, size, res, Anchor::Centre);
             if let Some(k) = geom.index_of(p[0] as f32, p[1] as f32) {
-                for ch in 0..channels {
-                    if map[ch * n + k] > 0.5 {
-                        out[ch * size * size + r * size + col] = T::from(true);
-                    }
-                }
+                f(r * size + col, k);
             }
         }
     }
@@ -143,21 +159,16 @@ pub fn crop_centred_marks<T: From<bool> + Copy>(
     debug_assert_eq!(out.len(), channels * size * size);
     out.fill(T::from(false));
     let plane = size * size;
-    for r in 0..size {
-        for col in 0..size {
-            let p = ego_cell_to_world(pose, r, col, size, res, Anchor::Centre);
-            if let Some(k) = geom.index_of(p[0] as f32, p[1] as f32) {
-                let mut bits = marks[k];
-                while bits != 0 {
-                    let ch = bits.trailing_zeros() as usize;
-                    bits &= bits - 1;
-                    if ch < channels {
-                        out[ch * plane + r * size + col] = T::from(true);
-                    }
-                }
+    for_each_crop_cell(geom, pose, size, res, |c, k| {
+        let mut bits = marks[k];
+        while bits != 0 {
+            let ch = bits.trailing_zeros() as usize;
+            bits &= bits - 1;
+            if ch < channels {
+                out[ch * plane + c] = T::from(true);
             }
         }
-    }
+    });
 }
 
 #[cfg(test)]

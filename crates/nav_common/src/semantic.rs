@@ -515,6 +515,23 @@ impl DetectorMap {
         (!self.marks.is_empty()).then_some(&self.marks[..])
     }
 
+    /// [`crate::egocentric::crop_centred`] of the semantic map for an agent at
+    /// `pose` = [x, y, yaw] — from the marks where the map keeps them (the same
+    /// crop, one word read per crop cell).
+    pub fn crop_centred<T: From<bool> + Copy>(
+        &self,
+        pose: [f64; 3],
+        size: usize,
+        res: f64,
+        out: &mut [T],
+    ) {
+        let (c, geom) = (self.channels, &self.cfg.geom);
+        match self.marks() {
+            Some(m) => crate::egocentric::crop_centred_marks(m, c, geom, pose, size, res, out),
+            None => crate::egocentric::crop_centred(&self.semantic, c, geom, pose, size, res, out),
+        }
+    }
+
     /// Whether a frame of `width × height` pixels with `depth_len` depth and
     /// `labels_len` label values is one of the camera's; the error says what differs.
     pub fn check_frame(

@@ -48,7 +48,6 @@ pub mod ort_runtime;
 
 use std::path::{Path, PathBuf};
 
-use nav_common::egocentric::{crop_centred, crop_centred_marks};
 use nav_common::semantic::{Camera, DetectorMap, DetectorParams, DETECTOR_PARAM_DOCS};
 use navlab_plugin_api::abi_stable::std_types::RSlice;
 use navlab_plugin_api::{
@@ -328,27 +327,12 @@ impl ContextualMapper {
         self.depth.copy_from_slice(obs.depth.as_slice());
         match self.model.card.context_input {
             ContextInput::Zeros => self.context.fill(0.0),
-            // The same crop from the map's per-cell bits where it keeps them.
-            ContextInput::Map => match ep.map.marks() {
-                Some(marks) => crop_centred_marks(
-                    marks,
-                    ep.map.channels,
-                    &ep.map.cfg.geom,
-                    pose,
-                    d.context_size,
-                    self.model.card.map.context_res,
-                    &mut self.context,
-                ),
-                None => crop_centred(
-                    &ep.map.semantic,
-                    ep.map.channels,
-                    &ep.map.cfg.geom,
-                    pose,
-                    d.context_size,
-                    self.model.card.map.context_res,
-                    &mut self.context,
-                ),
-            },
+            ContextInput::Map => ep.map.crop_centred(
+                pose,
+                d.context_size,
+                self.model.card.map.context_res,
+                &mut self.context,
+            ),
         }
         let card = &self.model.card;
         let run_err = |e: ort::Error| {
