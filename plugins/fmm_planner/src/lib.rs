@@ -24,7 +24,10 @@
 //!   whose end has the least distance and whose swept disc touches no obstacle;
 //!   forward if that is straight ahead, else a turn toward it. With no such step, an
 //!   approach goal within its `approach_radius` counts as reached (as close as the
-//!   body allows), and a full turn without one reports the goal unreachable.
+//!   body allows); otherwise the best step down the field that the body could not
+//!   take is marked as a bump would be (below) — the field ran through a gap the
+//!   dilation, thinner than the body, left open — so the next field goes round it;
+//!   a full turn without a clear step reports the goal unreachable.
 //! * A blocked forward step marks the cells just ahead as obstacles in the planner's
 //!   own collision layer for the rest of the episode.
 
@@ -388,6 +391,9 @@ impl Planner for FmmPlanner {
             }
         }
         let mut best: Option<(i32, f32)> = None;
+        // The best step down the field that the body cannot take: the field runs
+        // through a gap the dilation left open but the disc does not fit.
+        let mut best_blocked: Option<(f32, f32)> = None;
         for &k in &order {
             let hd = agent.pose.yaw + k as f32 * self.turn;
             let (sy, cy) = hd.sin_cos();
@@ -415,6 +421,8 @@ impl Planner for FmmPlanner {
                 step,
             ) {
                 best = Some((k, v));
+            } else if best_blocked.is_none_or(|(_, bv)| v < bv) {
+                best_blocked = Some((hd, v));
             }
         }
         if best.is_none() {
@@ -426,6 +434,13 @@ impl Planner for FmmPlanner {
                     action: Action::Stop,
                     status: PlanStatus::Reached,
                 });
+            }
+            // The way the field leads is too narrow for the body: mark it as a
+            // bump would, so that the next field goes round it (or, with no way
+            // left, finds the goal unreachable) instead of leading the agent back
+            // into the same gap after every re-decision.
+            if let Some((hd, _)) = best_blocked {
+                self.mark_ahead(map, [agent.pose.x, agent.pose.y], hd);
             }
             // A full turn without a single clear step closer: give up on this goal.
             if self.stuck as i32 >= n_dirs {
@@ -559,14 +574,20 @@ impl FmmPlanner {
     }
 
     fn mark_collision(&mut self, map: &MapView<'_>, agent: &AgentState) {
-        let (s, c) = agent.pose.yaw.sin_cos();
+        self.mark_ahead(map, [agent.pose.x, agent.pose.y], agent.pose.yaw);
+    }
+
+    /// Marks the cells just ahead of a body at `p` heading `yaw` (a line across the
+    /// heading, the body's width) in the collision layer.
+    fn mark_ahead(&mut self, map: &MapView<'_>, p: [f32; 2], yaw: f32) {
+        let (s, c) = yaw.sin_cos();
         let ahead = self.agent_radius + map.resolution;
         let half = self.agent_radius;
         let steps = (2.0 * half / map.resolution).ceil() as i32;
         for k in -steps..=steps {
             let lat = k as f32 * map.resolution * 0.25;
-            let x = agent.pose.x + c * ahead + s * lat;
-            let y = agent.pose.y + s * ahead - c * lat;
+            let x = p[0] + c * ahead + s * lat;
+            let y = p[1] + s * ahead - c * lat;
             if let Some(cell) = map.cell(x, y) {
                 let k = map.index(cell[0], cell[1]);
                 if !self.collisions[k] {
@@ -908,6 +929,34 @@ mod tests {
             Action::Stop => {}
         }
         a.last_action = action;
+    }
+
+    /// A gap of 7 cells (0.35 m) in a wall: the dilation (3 cells each side) leaves
+    /// its middle cell open, so the field runs through it, but the 0.36 m body does
+    /// not fit. The planner marks the gap when no step down the field is clear and
+    /// goes round the wall's end, instead of turning on the spot until it reports
+    /// the goal unreachable.
+    #[test]
+    fn a_gap_the_body_does_not_fit_is_marked_and_gone_round() {
+        let (o, e) = map(&|i, j| i == 50 && j < 80 && !(48..=54).contains(&j));
+        let mut p = planner();
+        let goal = Goal {
+            cells: vec![[80, 51]].into(),
+            stop_on_arrival: false,
+            approach_radius: 0.0,
+        };
+        let start = agent(1.0, 2.575, 0.0);
+        let (trace, end) = drive(&mut p, &view(&o, &e), start, &goal, 400);
+        assert_eq!(trace.last().map(|t| t.1), Some(PlanStatus::Reached));
+        assert!(!trace.iter().any(|&(_, s)| s == PlanStatus::Unreachable));
+        assert!(end.x > 3.5, "ended at {end:?}");
+        // The gap (cells 48..=54 of column 50) was marked, where the agent stood
+        // in front of it: it went round the wall's end, not through.
+        let in_gap = |k: usize| (47..=55).contains(&(k / 100)) && (48..=51).contains(&(k % 100));
+        assert!(
+            (0..10_000).any(|k| p.collisions[k] && in_gap(k)),
+            "nothing marked at the gap"
+        );
     }
 
     /// Obstacles come into view as the agent drives (every wall cell within 1.5 m
