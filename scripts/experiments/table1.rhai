@@ -7,54 +7,71 @@
 // detected receptacles from object-on-receptacle counts of the training houses,
 // scenes/prior.toml, driven by the learned mapper's goal policy: what context
 // alone gives). Both belief rows use the belief_search goal policy, which weighs
-// belief regions against frontiers by belief mass per metre of path. Neural SLAM + FBE comes first: it is the
-// reference of the paired differences.
-// The belief rows keep the settings the recorded figures (README, RESULTS.md) were
-// measured with (frontier_value 10, belief_search's default); the settings chosen
-// on the validation houses with the verified stop rule (val_tuning.rhai) are in
-// table1_verified.rhai, until this table is rerun with them.
+// belief regions against frontiers by belief mass per metre of path.
+//
+// One stop rule and one retry rule for every baseline: the verified rule
+// (runtime::stop_rule: re-detect the target from close range before STOP) and
+// goal_params.retry_after = 30 (target cells found unreachable are set aside for 30
+// steps while frontiers are left). The two "paper's stop rule" rows are the same
+// baselines stopping at the first detection, as the paper does.
+// Every setting was chosen on validation houses (val_tuning.rhai, val_retry.rhai),
+// never on these.
+// Neural SLAM + FBE comes first: it is the reference of the paired differences.
 // Run: navlab run scripts/experiments/table1.rhai --out out/table1
 
-let fbe = #{ exploration: "frontier", planner: "fmm_planner" };
+let fbe = #{
+    exploration: "frontier",
+    planner: "fmm_planner",
+    stop_rule: "verified",
+};
+let retry = #{ retry_after: 30 };
+let nslam = fbe + #{
+    name: "Neural SLAM + FBE",
+    mapper: "semantic_mapper",
+    goal_policy: "detected_or_frontier",
+    goal_params: retry,
+};
+let contextual = fbe + #{
+    name: "Contextual + FBE",
+    mapper: "contextual_mapper",
+    goal_policy: "belief_search",
+    // Chosen on the validation houses (val_tuning.rhai, val_retry.rhai).
+    goal_params: retry + #{ threshold: 0.1, frontier_value: 1000.0 },
+    params: #{ contextual_mapper: #{
+        model: "plugins/contextual_mapper/model/contextual.toml",
+        predict_every: 4,
+    } },
+};
+let paper = #{ stop_rule: "paper" };
 
 #{
     episodes: "test",
     seed: 0,
     baselines: [
-        fbe + #{
-            name: "Neural SLAM + FBE",
-            mapper: "semantic_mapper",
-            goal_policy: "detected_or_frontier",
-        },
-        fbe + #{
-            name: "Contextual + FBE",
-            mapper: "contextual_mapper",
-            goal_policy: "belief_search",
-            // Chosen on the held-out training house (contextual_tuning.rhai).
-            goal_params: #{ threshold: 0.1 },
-            params: #{ contextual_mapper: #{
-                model: "plugins/contextual_mapper/model/contextual.toml",
-                predict_every: 4,
-            } },
-        },
+        nslam,
+        contextual,
         fbe + #{
             name: "Oracle detector + FBE",
             mapper: "semantic_mapper",
             goal_policy: "detected_or_frontier",
+            goal_params: retry,
             detector: "perfect",
         },
         fbe + #{
             name: "Commonsense prior + FBE",
             mapper: "commonsense_mapper",
             goal_policy: "belief_search",
-            // Chosen on the training houses (belief_tuning.rhai).
-            goal_params: #{ threshold: 0.1 },
+            // Chosen on the validation houses (val_tuning.rhai, val_retry.rhai).
+            goal_params: retry + #{ threshold: 0.1, frontier_value: 100.0 },
         },
         fbe + #{
             name: "Random",
             mapper: "semantic_mapper",
             planner: "random_walk",
             goal_policy: "detected_or_frontier",
+            goal_params: retry,
         },
+        nslam + paper + #{ name: "Neural SLAM + FBE, paper's stop rule" },
+        contextual + paper + #{ name: "Contextual + FBE, paper's stop rule" },
     ],
 }
