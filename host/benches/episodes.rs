@@ -10,7 +10,10 @@
 //! * "Random" and "Neural SLAM + FBE" of `scripts/experiments/baselines.rhai` (test
 //!   houses), for comparison;
 //! * "Contextual + FBE" of `scripts/experiments/table1.rhai` (test houses; the
-//!   shipped ONNX model through ONNX Runtime, one intra-op thread).
+//!   shipped ONNX model through ONNX Runtime, one intra-op thread). Since `1bc54b2`
+//!   that row uses the verified stop rule and `retry_after` 30; the figures in
+//!   BENCHMARKS.md up to 2026-12-17 are of its earlier settings (the paper's rule,
+//!   no retry).
 //!
 //! Each case runs [`PER_GROUP`] episodes per goal group (big, small), round-robin
 //! over the houses; one warm-up episode, then [`ROUNDS`] timed passes over all of
