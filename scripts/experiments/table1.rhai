@@ -50,13 +50,8 @@ let paper = #{ stop_rule: "paper" };
     baselines: [
         nslam,
         contextual,
-        fbe + #{
-            name: "Oracle detector + FBE",
-            mapper: "semantic_mapper",
-            goal_policy: "detected_or_frontier",
-            goal_params: retry,
-            detector: "perfect",
-        },
+        // Neural SLAM + FBE perceiving with the perfect detector.
+        nslam + #{ name: "Oracle detector + FBE", detector: "perfect" },
         fbe + #{
             name: "Commonsense prior + FBE",
             mapper: "commonsense_mapper",
@@ -64,13 +59,8 @@ let paper = #{ stop_rule: "paper" };
             // Chosen on the validation houses (val_tuning.rhai, val_retry.rhai).
             goal_params: retry + #{ threshold: 0.1, frontier_value: 100.0 },
         },
-        fbe + #{
-            name: "Random",
-            mapper: "semantic_mapper",
-            planner: "random_walk",
-            goal_policy: "detected_or_frontier",
-            goal_params: retry,
-        },
+        // Neural SLAM + FBE's map and policy, driven by a random walk.
+        nslam + #{ name: "Random", planner: "random_walk" },
         nslam + paper + #{ name: "Neural SLAM + FBE, paper's stop rule" },
         contextual + paper + #{ name: "Contextual + FBE, paper's stop rule" },
     ],
