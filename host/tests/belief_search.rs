@@ -4,7 +4,7 @@
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
-use navlab::script::{Decision, DecisionState, GoalPolicy, MapSnapshot, Memory};
+use navlab::script::{CloseView, Decision, DecisionState, GoalPolicy, MapSnapshot, Memory};
 
 const RES: f32 = 0.1;
 
@@ -47,6 +47,7 @@ fn at(i: u32, j: u32) -> [f64; 2] {
 
 fn state(m: MapSnapshot, agent: [u32; 2], frontiers: Vec<([f32; 2], u32, f32)>) -> DecisionState {
     let p = at(agent[0], agent[1]);
+    let close_view = Some(Arc::new(CloseView::new(m.width, m.height, RES, [0.0, 0.0])));
     DecisionState {
         goal: "mug".into(),
         goal_class: 0,
@@ -64,6 +65,7 @@ fn state(m: MapSnapshot, agent: [u32; 2], frontiers: Vec<([f32; 2], u32, f32)>) 
         params: rhai::Map::new(),
         memory: Memory::default(),
         hfov_deg: 79.0,
+        close_view,
     }
 }
 
@@ -304,6 +306,58 @@ fn a_searched_region_is_faced_and_never_targeted_again() {
         step(&r, [8, 15], 0.0, "reached", &mem, vec![]),
         Decision::Stop
     );
+}
+
+/// A 9 × 5 camera with a 90° field of view at 0.9 m, as `CloseView` projects it.
+fn close_projector() -> nav_common::projection::Projector {
+    nav_common::projection::Projector::new(nav_common::projection::ProjectionConfig {
+        width: 9,
+        height: 5,
+        hfov_deg: 90.0,
+        camera_height: 0.9,
+        min_depth: 0.1,
+        max_depth: 10.0,
+        obstacle_min_h: 0.25,
+        obstacle_max_h: 1.5,
+        obstacle_votes: 1,
+        explored_votes: 1,
+        ray_fill: false,
+    })
+}
+
+#[test]
+fn a_region_seen_from_close_between_decisions_is_not_driven_back_to() {
+    // The big table's west side (column 40, x = 4.0–4.1 m) seen from 0.55 m: the
+    // agent passed it at (3.5, 1.5) facing east, a flat surface 0.55 m ahead.
+    let t = two_tables();
+    let mut cv = CloseView::new(60, 30, RES, [0.0, 0.0]);
+    cv.record(&close_projector(), &[0.55f32; 45], [3.5, 1.5, 0.0]);
+    let seen = Arc::new(cv);
+    let with = |params: &[(&str, f64)]| {
+        let st = state(map(&rows(&t)), [2, 15], vec![]);
+        let params = params
+            .iter()
+            .map(|&(k, v)| (k.into(), rhai::Dynamic::from_float(v)))
+            .collect();
+        let st = DecisionState {
+            params,
+            close_view: Some(seen.clone()),
+            ..st
+        };
+        cells_in(&policy().decide(st).unwrap()).0.len()
+    };
+    // Nine of its west column's ten cells (the camera's nine pixel columns, each a
+    // point per row) have been seen from within 1 m: 9 % of the table.
+    let side: Vec<[u32; 2]> = (10..20).map(|j| [40, j]).collect();
+    assert_eq!(seen.seen_within(&side, 1.0), 0.9);
+    // Off (the default), or the view not close enough: the big table, as before.
+    assert_eq!(with(&[]), 100);
+    assert_eq!(with(&[("seen_range", 0.4), ("seen_share", 0.05)]), 100);
+    // Seen close, and 5 % is enough to count as searched: the small table.
+    assert_eq!(with(&[("seen_range", 1.0), ("seen_share", 0.05)]), 4);
+    // Not enough seen to skip it, but its mass counts only for the unseen 91 %:
+    // still worth more per metre than the small table (mass 45.5 against 2).
+    assert_eq!(with(&[("seen_range", 1.0), ("seen_share", 0.5)]), 100);
 }
 
 #[test]
@@ -626,4 +680,28 @@ fn belief_regions_on_a_house_sized_map_are_fast() {
     // 36 tables, all reachable through the doorways.
     assert_eq!(d, Decision::LookAt { x: 36.0, y: 36.0 });
     assert!(dt.as_millis() < 200, "{dt:?}");
+}
+
+#[test]
+fn only_policies_that_name_seen_within_get_a_close_view_and_others_are_told_why() {
+    let scripts = Path::new(env!("CARGO_MANIFEST_DIR")).join("../scripts/goal_policies");
+    assert!(policy().uses_close_view());
+    let nearest = GoalPolicy::load(&scripts.join("detected_or_frontier.rhai")).unwrap();
+    assert!(!nearest.uses_close_view());
+    // A script that asks anyway, on a state without one (what the runtime would
+    // give a script the scan missed): an error naming the function, not a zero.
+    let path = Path::new("asks.rhai");
+    let asks = "fn decide(state) {\n  let f = Fn(\"seen_\" + \"within\");\n  \
+                let s = f.call(state, [[1, 1]], 1.0);\n  look_around()\n}\n";
+    let p = GoalPolicy::compile(path, asks).unwrap();
+    assert!(!p.uses_close_view());
+    let st = DecisionState {
+        close_view: None,
+        ..state(map(&rows(&two_tables())), [2, 15], vec![])
+    };
+    let e = p.decide(st).unwrap_err().to_string();
+    assert!(
+        e.contains("asks.rhai:3:") && e.contains("no close view"),
+        "{e}"
+    );
 }

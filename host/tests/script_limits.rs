@@ -9,7 +9,7 @@ use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
 use navlab::script::sandbox::Limits;
-use navlab::script::{DecisionState, GoalPolicy, MapSnapshot, Memory, ScriptError};
+use navlab::script::{CloseView, DecisionState, GoalPolicy, MapSnapshot, Memory, ScriptError};
 
 fn fixture(name: &str) -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR"))
@@ -34,6 +34,7 @@ fn state() -> DecisionState {
         params: rhai::Map::new(),
         memory: Memory::default(),
         hfov_deg: 79.0,
+        close_view: Some(Arc::new(CloseView::new(4, 4, 0.5, [0.0, 0.0]))),
     }
 }
 

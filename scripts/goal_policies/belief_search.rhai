@@ -19,7 +19,12 @@
 //      happens to be within the view radius of its centre looking at it (bearing
 //      within a quarter of the field of view). Searched centres are kept in the
 //      episode's memory ("searched"); a region centred within `revisit_radius` of
-//      one is never targeted again.
+//      one is never targeted again. With `seen_range` > 0, what the camera has
+//      seen counts too, at every step and not only at decisions: a region of which
+//      a share of at least `seen_share` has been seen from within `seen_range`
+//      metres (state.seen_within) is searched, and a region's mass counts only
+//      for its unseen share — a table passed at arm's length on the way to a
+//      frontier is not driven back to.
 //  (d) With flat beliefs (no region at or above `threshold`) this is frontier
 //      exploration, nearest first. When no frontier is left, the remaining
 //      regions down to `last_threshold` are searched the same way before giving
@@ -49,6 +54,10 @@
 //                   not searched again (1.0)
 //   last_threshold  the threshold of the last search, when no frontier is left
 //                   (0.02)
+//   seen_range      metres: a region's cells seen from this close count as
+//                   searched (0: only the places faced count, the old rule) (0.0)
+//   seen_share      the share of a region's cells seen from within seen_range at
+//                   which the whole region counts as searched (0.5)
 //   retry_after     steps for which confirmed cells the planner found unreachable
 //                   are set aside for the frontiers and regions (0: never; the
 //                   same rule as detected_or_frontier.rhai's) (0)
@@ -87,8 +96,9 @@ fn in_view(state, x, y, r) {
 
 // The unsearched, reachable regions at `threshold`, each as [score, region];
 // regions the agent is looking at from within `view_radius` are added to
-// `searched` (which is why it is passed in and returned).
-fn candidates(state, threshold, min_size, view_radius, revisit_radius, d0, searched) {
+// `searched` (which is why it is passed in and returned). `close` is
+// [seen_range, seen_share] (see the header).
+fn candidates(state, threshold, min_size, view_radius, revisit_radius, d0, close, searched) {
     let out = [];
     for r in state.belief_regions(state.goal, threshold, view_radius, min_size) {
         if r.distance == () || near_any(r.x, r.y, searched, revisit_radius) {
@@ -98,7 +108,15 @@ fn candidates(state, threshold, min_size, view_radius, revisit_radius, d0, searc
             searched.push([r.x, r.y]);
             continue;
         }
-        out.push([r.mass / (r.distance + d0), r]);
+        let unseen = 1.0;
+        if close[0] > 0.0 {
+            let share = state.seen_within(r.cells, close[0]);
+            if share >= close[1] {
+                continue;
+            }
+            unseen = 1.0 - share;
+        }
+        out.push([r.mass * unseen / (r.distance + d0), r]);
     }
     [out, searched]
 }
@@ -140,6 +158,7 @@ fn decide(state) {
     let revisit_radius = param(p, "revisit_radius", 1.0);
     let last_threshold = param(p, "last_threshold", 0.02);
     let retry_after = param(p, "retry_after", 0).to_int();
+    let close = [param(p, "seen_range", 0.0), param(p, "seen_share", 0.5)];
     let aside = set_aside(state, retry_after);
 
     let searched = state.recall("searched");
@@ -180,7 +199,7 @@ fn decide(state) {
     state.remember("phase", ());
 
     // (b) The best of the regions and the frontiers, by gain per metre.
-    let c = candidates(state, threshold, min_size, view_radius, revisit_radius, d0, searched);
+    let c = candidates(state, threshold, min_size, view_radius, revisit_radius, d0, close, searched);
     let regions = c[0];
     searched = c[1];
     state.remember("searched", searched);
@@ -211,7 +230,7 @@ fn decide(state) {
     // (d) No frontier left: the remaining regions at the last threshold (not
     // while confirmed cells are only set aside: those come first).
     if frontiers.len() == 0 && confirmed.len() == 0 {
-        let c = candidates(state, last_threshold, min_size, view_radius, revisit_radius, d0, searched);
+        let c = candidates(state, last_threshold, min_size, view_radius, revisit_radius, d0, close, searched);
         state.remember("searched", c[1]);
         let best_score = -1.0;
         for e in c[0] {

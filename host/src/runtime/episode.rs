@@ -11,6 +11,7 @@ use std::collections::VecDeque;
 use std::sync::Arc;
 
 use abi_stable::std_types::RResult;
+use nav_common::projection::{ProjectionConfig, Projector};
 use navlab_plugin_api as api;
 use navlab_plugin_api::{ExplorationBox, MapperBox, PlannerBox};
 
@@ -24,8 +25,9 @@ use crate::eval::{EpisodeError, EpisodeRecord, ErrorKind, Outcome, StopCause};
 use crate::plugins::Registry;
 use crate::scene::{ClassId, ClassTable};
 use crate::script::map_snapshot::Masked;
-use crate::script::{Decision, DecisionState, GoalPolicy, MapSnapshot, Memory};
+use crate::script::{CloseView, Decision, DecisionState, GoalPolicy, MapSnapshot, Memory};
 use crate::sim::agent::AgentConfig;
+use crate::sim::camera::CameraConfig;
 use crate::sim::detector::Detector;
 use crate::sim::render::Renderer;
 use crate::world::episode::{EpisodeResult, SimEpisode, NEAR_GOAL_DISTANCE};
@@ -285,6 +287,25 @@ fn look(
     claim.look(&view, pose, inp.agent.turn_deg as f32, resolution / 2.0)
 }
 
+/// The projection of `camera`'s depth frames for [`CloseView::record`] (only the
+/// camera's geometry and depth range matter there; the obstacle and vote settings
+/// are unused).
+fn close_view_projector(camera: &CameraConfig) -> Projector {
+    Projector::new(ProjectionConfig {
+        width: camera.width,
+        height: camera.height,
+        hfov_deg: camera.hfov_deg as f32,
+        camera_height: camera.height_m as f32,
+        min_depth: camera.min_depth as f32,
+        max_depth: camera.max_depth as f32,
+        obstacle_min_h: 0.0,
+        obstacle_max_h: 0.0,
+        obstacle_votes: 1,
+        explored_votes: 1,
+        ray_fill: false,
+    })
+}
+
 /// Steps the episode to its end. `rejected_stops` counts the STOPs the verified
 /// stop rule refused (kept when an error ends the episode).
 fn drive(
@@ -322,6 +343,14 @@ fn drive(
     }
     // The last frame seen, kept only for snapshots: (step, width, height, rgb).
     let mut last_view: Option<(u32, u32, u32, Vec<u8>)> = None;
+    // What the camera has seen from how close, for the policy's `seen_within`
+    // (sized at the first map; the map keeps its shape, `check_map`); only for
+    // policies that can ask, as it costs a projection of every frame.
+    let projector = inp
+        .policy
+        .uses_close_view()
+        .then(|| close_view_projector(inp.ctx.renderer.camera()));
+    let mut close_view: Option<Arc<CloseView>> = None;
     laps.lap(Stage::Setup);
     while !sim.is_done() {
         let obs = sim.observe();
@@ -359,6 +388,18 @@ fn drive(
         let map = ok(c.mapper.map(), "mapper map")?;
         laps.lap(Stage::Map);
         check_map(&map, &mut shape, inp.class_names.len(), step)?;
+        if let Some(projector) = &projector {
+            let cv = close_view.get_or_insert_with(|| {
+                Arc::new(CloseView::new(
+                    map.width,
+                    map.height,
+                    map.resolution,
+                    map.origin,
+                ))
+            });
+            // No copy: the last decision's state, which shared it, is gone.
+            Arc::make_mut(cv).record(projector, &obs.frame.depth, [pose.x, pose.y, pose.yaw]);
+        }
         if let (Some(s), Some(v)) = (
             trace.as_deref_mut().and_then(|t| t.snapshots.as_mut()),
             &last_view,
@@ -441,6 +482,7 @@ fn drive(
                             current.as_ref(),
                             snap,
                             &memory,
+                            close_view.clone(),
                         );
                         inp.policy.decide(state)
                     },
@@ -748,6 +790,7 @@ fn decision_state(
     current: Option<&Current>,
     snap: Arc<MapSnapshot>,
     memory: &Memory,
+    close_view: Option<Arc<CloseView>>,
 ) -> DecisionState {
     // Only the written window: outside `bounds` nothing is explored.
     let (cols, rows) = map.bounds_ranges();
@@ -782,6 +825,7 @@ fn decision_state(
         params: inp.baseline.goal_params.clone(),
         memory: memory.clone(),
         hfov_deg: inp.ctx.renderer.camera().hfov_deg,
+        close_view,
     }
 }
 

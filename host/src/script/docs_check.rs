@@ -8,6 +8,7 @@ use std::sync::Arc;
 
 use rhai::{Array, Engine, Scope};
 
+use super::close_view::CloseView;
 use super::goal_policy::{register, DecisionState, MapSnapshot, Memory};
 
 const PAGE: &str = include_str!("../../../docs/policies.md");
@@ -91,6 +92,7 @@ fn state() -> DecisionState {
         params: rhai::Map::new(),
         memory: Memory::default(),
         hfov_deg: 79.0,
+        close_view: Some(Arc::new(CloseView::new(10, 10, 0.5, [-2.5, -2.5]))),
     }
 }
 

@@ -58,6 +58,12 @@
 //!   region enters through them).
 //! * `distance_to(cells, radius)` — the same `distance` for any cells or regions.
 //!
+//! What the camera has seen: `seen_within(cells, range)` — the share (0 to 1) of
+//! `cells` (as for `go_to`) whose surface the camera has seen from within `range`
+//! metres at any step of the episode, between decisions too (see
+//! [`super::close_view`]): a receptacle looked at from detection range is one the
+//! detector has had its chance at.
+//!
 //! Memory across calls: `state.remember(key, value)` keeps a value for the rest of
 //! the episode and `state.recall(key)` returns it (or `()` if never set) — e.g. the
 //! places a policy has already searched. At most [`MEMORY_KEYS`] keys; each value is
@@ -68,6 +74,7 @@ use std::sync::{Arc, Mutex};
 
 use rhai::{Array, Dynamic, Engine, Map, Scope, AST};
 
+use super::close_view::CloseView;
 use super::error::{function_spans, FnSpan, ScriptError};
 use super::map_snapshot::{cell_value, regions, Region};
 pub use super::map_snapshot::{MapSnapshot, REACH_MARGIN, REACH_MAX_BLOCKS};
@@ -119,6 +126,9 @@ pub struct DecisionState {
     pub memory: Memory,
     /// The camera's horizontal field of view, degrees.
     pub hfov_deg: f64,
+    /// What the camera has seen from how close, on the map's cells; kept only for
+    /// policies that name `seen_within` ([`GoalPolicy::uses_close_view`]).
+    pub close_view: Option<Arc<CloseView>>,
 }
 
 /// Most keys a policy's memory holds.
@@ -281,6 +291,22 @@ impl State {
         Ok(d.map_or(Dynamic::UNIT, |d| Dynamic::from_float(d as f64)))
     }
 
+    /// The share of `cells` seen from within `range` metres ([`CloseView`]).
+    fn seen_within(&mut self, cells: Array, range: f64) -> Result<f64, Box<rhai::EvalAltResult>> {
+        let cells = parse_cells(&cells, "seen_within")?;
+        if !(range.is_finite() && range >= 0.0) {
+            return Err(format!("seen_within: the range must be metres >= 0, got {range}").into());
+        }
+        match &self.0.close_view {
+            Some(v) => Ok(v.seen_within(&cells, range as f32)),
+            None => Err(
+                "seen_within: the runtime kept no close view for this episode \
+                         (it keeps one for scripts whose text names `seen_within`)"
+                    .into(),
+            ),
+        }
+    }
+
     fn prob_at(&mut self, class: &str, x: f64, y: f64) -> Result<f64, Box<rhai::EvalAltResult>> {
         let c = self.class(class)?;
         let m = &self.0.map;
@@ -387,8 +413,18 @@ fn go_to_radius(
 }
 
 fn go_to(cells: Array, stop: bool) -> Result<Decision, Box<rhai::EvalAltResult>> {
+    Ok(Decision::GoTo {
+        cells: parse_cells(&cells, "go_to")?,
+        stop,
+        radius: None,
+    })
+}
+
+/// The cells of `[i, j]` pairs and regions (their `cells`), at least one; errors
+/// name the script function `what`.
+fn parse_cells(cells: &Array, what: &str) -> Result<Vec<[u32; 2]>, Box<rhai::EvalAltResult>> {
     let mut out = Vec::new();
-    for d in &cells {
+    for d in cells {
         if let Some(c) = parse_cell(d) {
             out.push(c);
         } else if let Some(m) = d.read_lock::<Map>() {
@@ -399,29 +435,29 @@ fn go_to(cells: Array, stop: bool) -> Result<Decision, Box<rhai::EvalAltResult>>
             match inner {
                 Some(a) => {
                     for c in &a {
-                        out.push(
-                            parse_cell(c).ok_or("go_to: a region's cells must be [i, j] pairs")?,
-                        );
+                        out.push(parse_cell(c).ok_or_else(|| {
+                            format!("{what}: a region's cells must be [i, j] pairs")
+                        })?);
                     }
                 }
-                None => return Err("go_to: a map argument must be a region with `cells`".into()),
+                None => {
+                    return Err(
+                        format!("{what}: a map argument must be a region with `cells`").into(),
+                    )
+                }
             }
         } else {
             return Err(format!(
-                "go_to: cells must be [i, j] pairs or regions, got a {}",
+                "{what}: cells must be [i, j] pairs or regions, got a {}",
                 d.type_name()
             )
             .into());
         }
     }
     if out.is_empty() {
-        return Err("go_to: no cells given".into());
+        return Err(format!("{what}: no cells given").into());
     }
-    Ok(Decision::GoTo {
-        cells: out,
-        stop,
-        radius: None,
-    })
+    Ok(out)
 }
 
 fn look_at(x: f64, y: f64) -> Result<Decision, Box<rhai::EvalAltResult>> {
@@ -476,6 +512,10 @@ pub fn register(engine: &mut Engine) {
             },
         )
         .register_fn("distance_to", State::distance_to)
+        .register_fn("seen_within", State::seen_within)
+        .register_fn("seen_within", |s: &mut State, cells: Array, range: i64| {
+            s.seen_within(cells, range as f64)
+        })
         .register_fn("prob_at", State::prob_at)
         .register_fn("max_prob", State::max_prob)
         .register_fn("remember", |s: &mut State, k: &str, v: Dynamic| {
@@ -505,6 +545,8 @@ pub struct GoalPolicy {
     limits: Limits,
     /// The script's function definitions, to place errors rhai gives no position.
     functions: Vec<FnSpan>,
+    /// Whether the text names `seen_within` (see [`GoalPolicy::uses_close_view`]).
+    close_view: bool,
 }
 
 impl std::fmt::Debug for GoalPolicy {
@@ -551,7 +593,17 @@ impl GoalPolicy {
             ast,
             limits,
             functions: function_spans(text),
+            close_view: text.contains("seen_within"),
         })
+    }
+
+    /// Whether the runtime must keep a [`CloseView`] for this policy: projecting
+    /// every depth frame once more costs every step, so only scripts that can call
+    /// `state.seen_within` pay for it. The text is searched as it is (comments and
+    /// strings too): with modules off, a call can only come from these characters,
+    /// so a false "yes" costs time and a "no" is always right.
+    pub fn uses_close_view(&self) -> bool {
+        self.close_view
     }
 
     /// Calls `decide(state)`.
@@ -634,6 +686,7 @@ mod tests {
             params: Map::new(),
             memory: Memory::default(),
             hfov_deg: 79.0,
+            close_view: Some(Arc::new(CloseView::new(10, 10, 0.5, [-2.5, -2.5]))),
         }
     }
 

@@ -8,8 +8,11 @@
 //!   offers the map queries, geodesic ones included (`belief_regions`).
 //! * [`map_snapshot`] — the map as `state` reads it: lazily read channels lent for
 //!   one call, the geodesic field, regions.
+//! * [`close_view`] — per map cell, the nearest distance the camera has seen it
+//!   from this episode (`state.seen_within`).
 //! * [`error`] — [`ScriptError`]: script, line and column of any failure.
 
+pub mod close_view;
 #[cfg(test)]
 mod docs_check;
 pub mod error;
@@ -17,5 +20,6 @@ pub mod goal_policy;
 pub mod map_snapshot;
 pub mod sandbox;
 
+pub use close_view::CloseView;
 pub use error::ScriptError;
 pub use goal_policy::{Decision, DecisionState, GoalPolicy, MapSnapshot, Memory};
