@@ -126,3 +126,48 @@ fn naming_the_papers_rule_is_the_default() {
         );
     }
 }
+
+#[test]
+fn every_step_is_charged_to_the_goal_it_served() {
+    use navlab::eval::GoalKind;
+    let recs = run(
+        "goal_steps",
+        r#"m + #{ name: "paper" }, m + #{ name: "verified", stop_rule: "verified" }"#,
+    );
+    assert_eq!(recs.len(), 12);
+    for r in &recs {
+        let g = r
+            .goal_steps
+            .unwrap_or_else(|| panic!("{}: no goal_steps", r.episode));
+        // Every step counted once, whatever ended the episode.
+        assert_eq!(g.steps.iter().sum::<u32>(), r.steps, "{} {g:?}", r.episode);
+        // This policy explores frontiers and goes to detected targets to stop
+        // there; it never approaches cells without stopping or turns to a point.
+        assert!(g.goals_of(GoalKind::Explore) >= 1, "{} {g:?}", r.episode);
+        assert!(g.steps_of(GoalKind::Explore) > 0, "{} {g:?}", r.episode);
+        for k in [GoalKind::Approach, GoalKind::Look] {
+            assert_eq!(
+                (g.steps_of(k), g.goals_of(k)),
+                (0, 0),
+                "{} {g:?}",
+                r.episode
+            );
+        }
+        assert_eq!(g.goals_of(GoalKind::Other), 0);
+        // A success set a target to stop at (the planner's STOP on arrival).
+        if r.success {
+            assert!(g.goals_of(GoalKind::Target) >= 1, "{} {g:?}", r.episode);
+        }
+        // The STOP itself serves no goal's pursuit.
+        if matches!(
+            r.outcome,
+            Outcome::Success | Outcome::WrongStop | Outcome::GaveUp
+        ) {
+            assert!(g.steps_of(GoalKind::Other) >= 1, "{} {g:?}", r.episode);
+        }
+        // Target steps only after a target goal was set.
+        if g.goals_of(GoalKind::Target) == 0 {
+            assert_eq!(g.steps_of(GoalKind::Target), 0, "{} {g:?}", r.episode);
+        }
+    }
+}

@@ -193,6 +193,7 @@ mod tests {
             first_detected: firsts[1],
             first_mapped: firsts[2],
             rejected_stops: 0,
+            goal_steps: None,
         }
     }
 

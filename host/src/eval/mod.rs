@@ -10,9 +10,12 @@
 //!   paired differences against the first baseline.
 //! * [`failures`] — [`Failures`]: outcomes, wrong-stop causes and how far the goal
 //!   got through perception, per (baseline, group): the failure table.
+//! * [`goal_steps`] — [`GoalSteps`]: where an episode's steps went, by the kind of
+//!   goal they served; [`StepSplit`], its table per (baseline, group).
 //! * [`report`] — [`Report`] and its terminal table, CSV and Markdown renderings.
 
 pub mod failures;
+pub mod goal_steps;
 pub mod jsonl;
 pub mod lock;
 pub mod measures;
@@ -21,6 +24,7 @@ pub mod report;
 pub mod stats;
 
 pub use failures::{Failures, Reach};
+pub use goal_steps::{GoalKind, GoalSteps, StepSplit};
 pub use jsonl::{read_records, write_records_sorted, EvalError, RecordLog, Recovery, RECORDS_FILE};
 pub use measures::{Measure, PerMeasure, MEASURES};
 pub use record::{EpisodeError, EpisodeRecord, ErrorKind, Outcome, StopCause};

@@ -40,6 +40,11 @@ pub struct EpisodeRecord {
     /// the paper's rule, and not written then (records stay as they were).
     #[serde(default, skip_serializing_if = "is_zero")]
     pub rejected_stops: u32,
+    /// Where the steps went, by the kind of goal they served
+    /// ([`GoalSteps`](super::goal_steps::GoalSteps)); absent in records written
+    /// before it existed, and for episodes that never reached their first step.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub goal_steps: Option<super::goal_steps::GoalSteps>,
 }
 
 fn is_zero(n: &u32) -> bool {

@@ -11,6 +11,7 @@ use std::fs;
 use std::path::Path;
 
 use super::failures;
+use super::goal_steps;
 use super::measures::MEASURES;
 use super::stats::{self, BootstrapConfig, Estimate, GroupSel, PairedDiff, Summary};
 use super::{EpisodeRecord, EvalError};
@@ -144,6 +145,30 @@ pub(crate) fn failure_rows(report: &Report) -> Vec<Vec<String>> {
     rows
 }
 
+/// The where-the-steps-went table's rows, header first: per baseline × group, the
+/// successes and the failures apart; `None` if no record has `goal_steps`.
+pub(crate) fn goal_step_rows(report: &Report) -> Option<Vec<Vec<String>>> {
+    let mut header = cells(&["baseline", "group", "episodes of"]);
+    header.extend(goal_steps::column_labels());
+    let mut rows = vec![header];
+    for s in &report.summaries {
+        for (side, label) in [(0, "successes"), (1, "failures")] {
+            if let Some(c) = s.steps.cells(side) {
+                let mut row = vec![s.baseline.clone(), s.group.name().into(), label.into()];
+                row.extend(c);
+                rows.push(row);
+            }
+        }
+    }
+    (rows.len() > 1).then_some(rows)
+}
+
+pub(crate) fn goal_step_align() -> Vec<bool> {
+    let mut right = vec![false, false, false];
+    right.extend(goal_steps::column_labels().iter().map(|_| true));
+    right
+}
+
 pub(crate) fn failure_align() -> Vec<bool> {
     let mut right = vec![false, false];
     right.extend((0..=failures::column_labels().len()).map(|_| true));
@@ -182,6 +207,11 @@ pub fn render_table(report: &Report) -> String {
     let _ = writeln!(out, "\nfailures");
     out.push_str(&align(&failure_rows(report), &failure_align()));
     out.push_str(failures::NOTES);
+    if let Some(rows) = goal_step_rows(report) {
+        let _ = writeln!(out, "\nwhere the steps went");
+        out.push_str(&align(&rows, &goal_step_align()));
+        out.push_str(goal_steps::NOTES);
+    }
     out
 }
 
@@ -286,6 +316,12 @@ pub fn summary_md(report: &Report, header: &str) -> String {
     let _ = writeln!(out);
     for line in failures::NOTES.lines() {
         let _ = writeln!(out, "{}", line.trim_start());
+    }
+    if let Some(rows) = goal_step_rows(report) {
+        let _ = writeln!(out, "\n## Where the steps went\n");
+        out.push_str(&markdown_table(&rows, &goal_step_align()));
+        let _ = writeln!(out);
+        out.push_str(goal_steps::NOTES);
     }
     out
 }
@@ -478,6 +514,7 @@ mod tests {
                     first_detected: None,
                     first_mapped: None,
                     rejected_stops: 0,
+                    goal_steps: None,
                 });
             }
         }

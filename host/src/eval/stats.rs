@@ -51,6 +51,7 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
 use super::failures::Failures;
+use super::goal_steps::StepSplit;
 use super::measures::{Measure, PerMeasure};
 use super::EpisodeRecord;
 use crate::scene::Group;
@@ -152,6 +153,8 @@ pub struct Summary {
     pub estimates: PerMeasure<Option<Estimate>>,
     /// How the episodes ended (the failure table).
     pub failures: Failures,
+    /// Where their steps went, successes apart from failures.
+    pub steps: StepSplit,
 }
 
 impl Summary {
@@ -206,6 +209,7 @@ pub fn summarize(
                 errored: in_group.iter().filter(|r| r.error.is_some()).count(),
                 estimates,
                 failures: Failures::count(in_group.iter().copied()),
+                steps: StepSplit::count(in_group.iter().copied()),
             });
         }
     }
@@ -373,6 +377,7 @@ mod tests {
             first_detected: None,
             first_mapped: None,
             rejected_stops: 0,
+            goal_steps: None,
         }
     }
 

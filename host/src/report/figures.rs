@@ -127,6 +127,7 @@ mod tests {
             first_detected: None,
             first_mapped: None,
             rejected_stops: 0,
+            goal_steps: None,
         }
     }
 

@@ -15,8 +15,8 @@ use base64::Engine as _;
 use super::thumbnails::{describe, Thumbnail};
 use crate::eval::failures;
 use crate::eval::report::{
-    diff_align, diff_cell, diff_rows, failure_align, failure_rows, measure_notes, summary_align,
-    summary_rows, Report,
+    diff_align, diff_cell, diff_rows, failure_align, failure_rows, goal_step_align, goal_step_rows,
+    measure_notes, summary_align, summary_rows, Report,
 };
 
 /// `s` safe as HTML text and as a quoted attribute value.
@@ -230,6 +230,14 @@ pub fn render(p: &Page) -> String {
         table("failures", &failure_rows(report), &failure_align()),
         escape(failures::NOTES)
     );
+    if let Some(rows) = goal_step_rows(report) {
+        let _ = write!(
+            out,
+            "<h2>Where the steps went</h2>{}<p class=\"note\">{}</p>",
+            table("goal-steps", &rows, &goal_step_align()),
+            escape(crate::eval::goal_steps::NOTES)
+        );
+    }
 
     let _ = write!(
         out,
@@ -288,6 +296,7 @@ mod tests {
             first_detected: None,
             first_mapped: None,
             rejected_stops: 0,
+            goal_steps: None,
         };
         let names = ["<script>alert(1)</script>", "b&b"].map(String::from);
         let records = vec![rec(&names[0], true), rec(&names[1], false)];

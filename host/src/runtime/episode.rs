@@ -21,7 +21,9 @@ use super::ffi_bridge;
 use super::stages::{Laps, Stage, StageTimes};
 use super::stop_rule::{Claim, FrameView, RejectedCells, StopRule, Verdict};
 use crate::episodes::EpisodeSpec;
-use crate::eval::{EpisodeError, EpisodeRecord, ErrorKind, Outcome, StopCause};
+use crate::eval::{
+    EpisodeError, EpisodeRecord, ErrorKind, GoalKind, GoalSteps, Outcome, StopCause,
+};
 use crate::plugins::Registry;
 use crate::scene::{ClassId, ClassTable};
 use crate::script::map_snapshot::Masked;
@@ -122,12 +124,21 @@ pub fn run(
     );
     let mut stopped = None;
     let mut rejected_stops = 0;
+    let mut goal_steps = None;
     let mut error = match comps {
         None => Some(EpisodeError::new(
             ErrorKind::Plugin,
             "components could not be built",
         )),
-        Some(c) => match drive(inp, c, &mut sim, trace, &mut rejected_stops, &mut laps) {
+        Some(c) => match drive(
+            inp,
+            c,
+            &mut sim,
+            trace,
+            &mut rejected_stops,
+            goal_steps.insert(GoalSteps::default()),
+            &mut laps,
+        ) {
             Ok(s) => {
                 stopped = s;
                 None
@@ -178,6 +189,7 @@ pub fn run(
         first_detected: seen.detected,
         first_mapped: seen.mapped,
         rejected_stops,
+        goal_steps,
     };
     (rec, error.is_some())
 }
@@ -232,6 +244,26 @@ struct Current {
     turns: u32,
     chosen_at: u32,
     kind: &'static str,
+}
+
+impl Current {
+    /// What the steps spent on this goal are charged to.
+    fn goal_kind(&self) -> GoalKind {
+        match (self.kind, self.goal.stop_on_arrival) {
+            ("explore", _) => GoalKind::Explore,
+            ("look_at", _) => GoalKind::Look,
+            (_, true) => GoalKind::Target,
+            (_, false) => GoalKind::Approach,
+        }
+    }
+
+    /// Whether `other` is the same goal (a decision that kept it).
+    fn same_goal(&self, other: &Current) -> bool {
+        self.kind == other.kind
+            && self.goal.stop_on_arrival == other.goal.stop_on_arrival
+            && self.goal.cells == other.goal.cells
+            && self.look_at == other.look_at
+    }
 }
 
 /// Which way to turn to face `target` from `pose`, or `None` if it is faced: its
@@ -307,13 +339,15 @@ fn close_view_projector(camera: &CameraConfig) -> Projector {
 }
 
 /// Steps the episode to its end. `rejected_stops` counts the STOPs the verified
-/// stop rule refused (kept when an error ends the episode).
+/// stop rule refused, `goal_steps` where the steps went (both kept when an error
+/// ends the episode).
 fn drive(
     inp: &EpisodeInputs<'_>,
     c: &mut Components,
     sim: &mut SimEpisode<'_>,
     mut trace: Option<&mut Trace>,
     rejected_stops: &mut u32,
+    goal_steps: &mut GoalSteps,
     laps: &mut Laps,
 ) -> Result<Option<StopSource>, EpisodeError> {
     let info = ffi_bridge::episode_info(
@@ -423,6 +457,8 @@ fn drive(
             Some(_) => None,
         };
         let mut action = None;
+        // What this step's action served: a goal's pursuit, or nothing in particular.
+        let mut charge = GoalKind::Other;
         let mut source = StopSource::Policy;
         // A look of the verified stop rule goes on before anything else is decided.
         if let Some(cl) = claim.as_mut() {
@@ -573,7 +609,12 @@ fn drive(
                         action = Some(api::Action::Stop);
                         break;
                     }
-                    Some(n) => current = Some(n),
+                    Some(n) => {
+                        if !current.as_ref().is_some_and(|c| c.same_goal(&n)) {
+                            goal_steps.count_goal(n.goal_kind());
+                        }
+                        current = Some(n)
+                    }
                 }
             }
             let cur = current.as_mut().expect("a goal was just set");
@@ -592,6 +633,7 @@ fn drive(
                     Some(a) if cur.turns < limit => {
                         cur.turns += 1;
                         action = Some(a);
+                        charge = GoalKind::Look;
                         break;
                     }
                     _ => {
@@ -641,6 +683,9 @@ fn drive(
                 api::PlanStatus::Planning => {
                     action = Some(plan.action);
                     source = StopSource::Planner;
+                    if plan.action != api::Action::Stop {
+                        charge = cur.goal_kind();
+                    }
                     break;
                 }
                 api::PlanStatus::Reached if cur.goal.stop_on_arrival => {
@@ -664,6 +709,7 @@ fn drive(
             current = None;
         }
         last_action = action;
+        goal_steps.charge(charge);
         if action == api::Action::Stop {
             stopped = Some(source);
         }

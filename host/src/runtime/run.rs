@@ -622,6 +622,7 @@ mod tests {
             first_detected: None,
             first_mapped: None,
             rejected_stops: 0,
+            goal_steps: None,
         };
         // Only a finished baseline is shown.
         t.add(&rec("Contextual semantic search", true));
