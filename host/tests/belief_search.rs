@@ -629,6 +629,23 @@ fn real_episodes_agree_with_fbe_on_a_detector_only_map() {
     };
     assert_eq!(of("fbe"), of("belief"));
     assert!(of("prior").iter().any(|r| r.path_length > 1.0), "{out:?}");
+    // The steps on regions that held no goal instance are some of the approach
+    // steps, their goals some of the approach goals.
+    use navlab::eval::GoalKind;
+    for r in &out {
+        let g = r
+            .goal_steps
+            .expect("every record says where its steps went");
+        assert_eq!(g.steps.iter().sum::<u32>(), r.steps);
+        assert!(
+            g.empty_approach[0] <= g.steps_of(GoalKind::Approach),
+            "{g:?}"
+        );
+        assert!(
+            g.empty_approach[1] <= g.goals_of(GoalKind::Approach),
+            "{g:?}"
+        );
+    }
 }
 
 /// A decide call that asks for the belief regions' distances on the default

@@ -154,6 +154,7 @@ fn every_step_is_charged_to_the_goal_it_served() {
             );
         }
         assert_eq!(g.goals_of(GoalKind::Other), 0);
+        assert_eq!(g.empty_approach, [0, 0], "{} {g:?}", r.episode);
         // A success set a target to stop at (the planner's STOP on arrival).
         if r.success {
             assert!(g.goals_of(GoalKind::Target) >= 1, "{} {g:?}", r.episode);

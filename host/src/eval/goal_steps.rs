@@ -56,7 +56,17 @@ pub struct GoalSteps {
     /// Goals set per kind (one that differs from the goal before it in kind or
     /// cells; a decision that keeps the goal sets none); `Other` is always 0.
     pub goals: [u32; 5],
+    /// Of the approach goals and their steps, those whose cells held no instance
+    /// of the goal class (none within [`HELD_RADIUS`] of a cell; ground truth no
+    /// plugin sees): `[steps, goals]` — the search's steps on empty regions.
+    #[serde(default)]
+    pub empty_approach: [u32; 2],
 }
+
+/// How near a goal instance's footprint (its points, with their margin) must come
+/// to a cell of an approach goal for the goal to have held it, metres: a belief
+/// region is drawn on the receptacle's cells, and the object stands on it.
+pub const HELD_RADIUS: f32 = 0.25;
 
 impl GoalSteps {
     fn at(k: GoalKind) -> usize {
@@ -83,6 +93,25 @@ impl GoalSteps {
     }
 }
 
+/// Whether any of `points` (episode frame, metres) lies within [`HELD_RADIUS`] of
+/// the centre of one of `cells` (`[i, j]` of a map of `resolution`-metre cells,
+/// cell (0, 0)'s corner at `origin`).
+pub fn holds_any(
+    cells: &[[u32; 2]],
+    resolution: f32,
+    origin: [f32; 2],
+    points: &[[f32; 2]],
+) -> bool {
+    let r2 = HELD_RADIUS * HELD_RADIUS;
+    cells.iter().any(|c| {
+        let x = origin[0] + (c[0] as f32 + 0.5) * resolution;
+        let y = origin[1] + (c[1] as f32 + 0.5) * resolution;
+        points
+            .iter()
+            .any(|p| (p[0] - x).powi(2) + (p[1] - y).powi(2) <= r2)
+    })
+}
+
 /// The steps of one baseline's episodes in one group, split by whether the
 /// episode succeeded (the two rows of the table), summed over the episodes.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
@@ -104,13 +133,17 @@ impl StepSplit {
                 s.sums[side].steps[k] += g.steps[k];
                 s.sums[side].goals[k] += g.goals[k];
             }
+            for k in 0..2 {
+                s.sums[side].empty_approach[k] += g.empty_approach[k];
+            }
         }
         s
     }
 
     /// The table's cells for one side (0 = successes, 1 = failures): episodes, mean
-    /// steps, the share of steps per kind (percent), approach goals per episode;
-    /// `None` when that side has no episodes.
+    /// steps, the share of steps per kind (percent), approach goals per episode,
+    /// the share of the steps spent on approach goals that held no goal instance
+    /// (percent of all steps); `None` when that side has no episodes.
     pub fn cells(&self, side: usize) -> Option<Vec<String>> {
         let n = self.episodes[side];
         if n == 0 {
@@ -131,6 +164,12 @@ impl StepSplit {
             "{:.1}",
             g.goals_of(GoalKind::Approach) as f64 / n as f64
         ));
+        let empty = if total == 0 {
+            0.0
+        } else {
+            100.0 * g.empty_approach[0] as f64 / total as f64
+        };
+        out.push(format!("{empty:.0} %"));
         Some(out)
     }
 }
@@ -140,6 +179,7 @@ pub fn column_labels() -> Vec<String> {
     let mut out = vec!["episodes".to_string(), "steps".to_string()];
     out.extend(GoalKind::ALL.iter().map(|k| k.name().to_string()));
     out.push("approach goals".into());
+    out.push("on empty regions".into());
     out
 }
 
@@ -147,7 +187,9 @@ pub fn column_labels() -> Vec<String> {
 pub const NOTES: &str = "steps: mean per episode; explore … other: the share of the steps \
 spent pursuing a frontier, cells approached without stopping (belief regions), cells \
 to stop at (detected targets), turning to face a point, and anything else (turning \
-undecided, the verified stop's look); approach goals: new approach goals per episode.\n";
+undecided, the verified stop's look); approach goals: new approach goals per episode; \
+on empty regions: the share of the steps spent approaching cells that held no goal \
+instance (ground truth: none within 0.25 m).\n";
 
 #[cfg(test)]
 mod tests {
@@ -181,10 +223,23 @@ mod tests {
 
     #[test]
     fn successes_and_failures_are_summed_apart_and_old_records_left_out() {
-        let g = |steps, goals| Some(GoalSteps { steps, goals });
+        let g = |steps, goals| {
+            Some(GoalSteps {
+                steps,
+                goals,
+                empty_approach: [0, 0],
+            })
+        };
         let records = [
             rec(Outcome::Success, g([30, 0, 10, 0, 0], [3, 0, 1, 0, 0])),
-            rec(Outcome::Timeout, g([100, 300, 0, 50, 50], [5, 12, 0, 2, 0])),
+            rec(
+                Outcome::Timeout,
+                Some(GoalSteps {
+                    steps: [100, 300, 0, 50, 50],
+                    goals: [5, 12, 0, 2, 0],
+                    empty_approach: [200, 10],
+                }),
+            ),
             rec(Outcome::GaveUp, g([200, 100, 0, 0, 0], [8, 4, 0, 0, 0])),
             rec(Outcome::Timeout, None),
         ];
@@ -193,15 +248,28 @@ mod tests {
         assert_eq!(s.sums[1].steps, [300, 400, 0, 50, 50]);
         assert_eq!(
             s.cells(0).unwrap(),
-            ["1", "40", "75 %", "0 %", "25 %", "0 %", "0 %", "0.0"]
+            ["1", "40", "75 %", "0 %", "25 %", "0 %", "0 %", "0.0", "0 %"]
         );
-        // 800 steps over 2 failures; approach 400 of 800; 16 approach goals / 2.
+        // 800 steps over 2 failures; approach 400 of 800; 16 approach goals / 2;
+        // 200 of the 800 on empty regions.
         assert_eq!(
             s.cells(1).unwrap(),
-            ["2", "400", "38 %", "50 %", "0 %", "6 %", "6 %", "8.0"]
+            ["2", "400", "38 %", "50 %", "0 %", "6 %", "6 %", "8.0", "25 %"]
         );
         assert_eq!(s.cells(0).unwrap().len(), column_labels().len());
         assert_eq!(StepSplit::count(&records[3..]).cells(1), None);
+    }
+
+    #[test]
+    fn a_region_holds_a_goal_within_a_quarter_metre_of_a_cell_centre() {
+        // 0.1 m cells from (−1, −1): cell (10, 10)'s centre is (0.05, 0.05).
+        let cells = [[10, 10], [11, 10]];
+        let holds = |p: [f32; 2]| holds_any(&cells, 0.1, [-1.0, -1.0], &[[9.0, 9.0], p]);
+        assert!(holds([0.05, 0.05]));
+        assert!(holds([0.15 + 0.24, 0.05]));
+        assert!(!holds([0.15 + 0.26, 0.05]));
+        assert!(!holds([0.05, -0.25]));
+        assert!(!holds_any(&[], 0.1, [-1.0, -1.0], &[[0.05, 0.05]]));
     }
 
     #[test]

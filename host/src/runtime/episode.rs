@@ -21,6 +21,7 @@ use super::ffi_bridge;
 use super::stages::{Laps, Stage, StageTimes};
 use super::stop_rule::{Claim, FrameView, RejectedCells, StopRule, Verdict};
 use crate::episodes::EpisodeSpec;
+use crate::eval::goal_steps::holds_any;
 use crate::eval::{
     EpisodeError, EpisodeRecord, ErrorKind, GoalKind, GoalSteps, Outcome, StopCause,
 };
@@ -244,6 +245,9 @@ struct Current {
     turns: u32,
     chosen_at: u32,
     kind: &'static str,
+    /// An approach goal whose cells hold no goal instance (ground truth, for
+    /// `GoalSteps::empty_approach`; false for every other kind).
+    empty: bool,
 }
 
 impl Current {
@@ -458,7 +462,7 @@ fn drive(
         };
         let mut action = None;
         // What this step's action served: a goal's pursuit, or nothing in particular.
-        let mut charge = GoalKind::Other;
+        let mut charge = (GoalKind::Other, false);
         let mut source = StopSource::Policy;
         // A look of the verified stop rule goes on before anything else is decided.
         if let Some(cl) = claim.as_mut() {
@@ -539,6 +543,7 @@ fn drive(
                         turns: 0,
                         chosen_at: step,
                         kind: "look_at",
+                        empty: false,
                     }),
                     Decision::GoTo {
                         cells,
@@ -556,6 +561,13 @@ fn drive(
                         turns: 0,
                         chosen_at: step,
                         kind: "go_to",
+                        empty: !*stop
+                            && !holds_any(
+                                cells,
+                                map.resolution,
+                                map.origin,
+                                sim.sightings().goal_points(),
+                            ),
                     }),
                     Decision::Explore { frontier } => {
                         let f = frontiers.get(*frontier).copied().ok_or_else(|| {
@@ -580,6 +592,7 @@ fn drive(
                             turns: 0,
                             chosen_at: step,
                             kind: "explore",
+                            empty: false,
                         })
                     }
                 };
@@ -612,6 +625,7 @@ fn drive(
                     Some(n) => {
                         if !current.as_ref().is_some_and(|c| c.same_goal(&n)) {
                             goal_steps.count_goal(n.goal_kind());
+                            goal_steps.empty_approach[1] += u32::from(n.empty);
                         }
                         current = Some(n)
                     }
@@ -633,7 +647,7 @@ fn drive(
                     Some(a) if cur.turns < limit => {
                         cur.turns += 1;
                         action = Some(a);
-                        charge = GoalKind::Look;
+                        charge = (GoalKind::Look, false);
                         break;
                     }
                     _ => {
@@ -684,7 +698,7 @@ fn drive(
                     action = Some(plan.action);
                     source = StopSource::Planner;
                     if plan.action != api::Action::Stop {
-                        charge = cur.goal_kind();
+                        charge = (cur.goal_kind(), cur.empty);
                     }
                     break;
                 }
@@ -709,7 +723,8 @@ fn drive(
             current = None;
         }
         last_action = action;
-        goal_steps.charge(charge);
+        goal_steps.charge(charge.0);
+        goal_steps.empty_approach[0] += u32::from(charge.1);
         if action == api::Action::Stop {
             stopped = Some(source);
         }
