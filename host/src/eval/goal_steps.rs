@@ -69,11 +69,9 @@ pub struct GoalSteps {
 pub const HELD_RADIUS: f32 = 0.25;
 
 impl GoalSteps {
+    /// `ALL` lists the kinds in declaration order.
     fn at(k: GoalKind) -> usize {
-        GoalKind::ALL
-            .iter()
-            .position(|&a| a == k)
-            .expect("every kind is listed")
+        k as usize
     }
 
     pub fn charge(&mut self, k: GoalKind) {
@@ -283,5 +281,9 @@ mod tests {
         assert_eq!(g.steps_of(GoalKind::Other), 1);
         assert_eq!(g.goals_of(GoalKind::Approach), 1);
         assert_eq!(g.steps, [0, 2, 0, 0, 1]);
+        // The index of a kind is its place in ALL.
+        for (i, &k) in GoalKind::ALL.iter().enumerate() {
+            assert_eq!(GoalSteps::at(k), i);
+        }
     }
 }

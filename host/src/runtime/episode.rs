@@ -11,7 +11,8 @@ use std::collections::VecDeque;
 use std::sync::Arc;
 
 use abi_stable::std_types::RResult;
-use nav_common::projection::{ProjectionConfig, Projector};
+use nav_common::projection::Projector;
+use nav_common::semantic::{Camera, DetectorParams};
 use navlab_plugin_api as api;
 use navlab_plugin_api::{ExplorationBox, MapperBox, PlannerBox};
 
@@ -323,23 +324,12 @@ fn look(
     claim.look(&view, pose, inp.agent.turn_deg as f32, resolution / 2.0)
 }
 
-/// The projection of `camera`'s depth frames for [`CloseView::record`] (only the
-/// camera's geometry and depth range matter there; the obstacle and vote settings
-/// are unused).
+/// The projection of `camera`'s depth frames for [`CloseView::record`]: the
+/// `semantic_mapper`'s own, from the camera as plugins are told it (only its
+/// geometry and depth range matter there).
 fn close_view_projector(camera: &CameraConfig) -> Projector {
-    Projector::new(ProjectionConfig {
-        width: camera.width,
-        height: camera.height,
-        hfov_deg: camera.hfov_deg as f32,
-        camera_height: camera.height_m as f32,
-        min_depth: camera.min_depth as f32,
-        max_depth: camera.max_depth as f32,
-        obstacle_min_h: 0.0,
-        obstacle_max_h: 0.0,
-        obstacle_votes: 1,
-        explored_votes: 1,
-        ray_fill: false,
-    })
+    let cam = Camera::from(&ffi_bridge::camera_info(camera));
+    Projector::new(DetectorParams::default().config(cam).projection)
 }
 
 /// Steps the episode to its end. `rejected_stops` counts the STOPs the verified
@@ -561,13 +551,8 @@ fn drive(
                         turns: 0,
                         chosen_at: step,
                         kind: "go_to",
-                        empty: !*stop
-                            && !holds_any(
-                                cells,
-                                map.resolution,
-                                map.origin,
-                                sim.sightings().goal_points(),
-                            ),
+                        // Judged below, once per new goal.
+                        empty: false,
                     }),
                     Decision::Explore { frontier } => {
                         let f = frontiers.get(*frontier).copied().ok_or_else(|| {
@@ -622,10 +607,22 @@ fn drive(
                         action = Some(api::Action::Stop);
                         break;
                     }
-                    Some(n) => {
-                        if !current.as_ref().is_some_and(|c| c.same_goal(&n)) {
-                            goal_steps.count_goal(n.goal_kind());
-                            goal_steps.empty_approach[1] += u32::from(n.empty);
+                    Some(mut n) => {
+                        match current.as_ref().filter(|c| c.same_goal(&n)) {
+                            // A decision that kept the goal: judged when it was set.
+                            Some(kept) => n.empty = kept.empty,
+                            None => {
+                                let kind = n.goal_kind();
+                                n.empty = kind == GoalKind::Approach
+                                    && !holds_any(
+                                        &n.goal.cells,
+                                        map.resolution,
+                                        map.origin,
+                                        sim.sightings().goal_points(),
+                                    );
+                                goal_steps.count_goal(kind);
+                                goal_steps.empty_approach[1] += u32::from(n.empty);
+                            }
                         }
                         current = Some(n)
                     }
