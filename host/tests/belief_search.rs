@@ -702,16 +702,36 @@ fn belief_regions_on_a_house_sized_map_are_fast() {
 #[test]
 fn only_policies_that_name_seen_within_get_a_close_view_and_others_are_told_why() {
     let scripts = Path::new(env!("CARGO_MANIFEST_DIR")).join("../scripts/goal_policies");
-    assert!(policy().uses_close_view());
+    let none = rhai::Map::new();
+    let mut close = rhai::Map::new();
+    close.insert("seen_range".into(), rhai::Dynamic::from_float(1.5));
+    // belief_search asks only with seen_range > 0 (its `uses_seen_within`).
+    assert!(!policy().uses_close_view(&none).unwrap());
+    assert!(policy().uses_close_view(&close).unwrap());
     let nearest = GoalPolicy::load(&scripts.join("detected_or_frontier.rhai")).unwrap();
-    assert!(!nearest.uses_close_view());
+    assert!(!nearest.uses_close_view(&close).unwrap());
+    // A script that names it without saying when: always.
+    let names = "fn decide(s) { if s.step > 1000 { s.seen_within([[1, 1]], 1.0); } look_around() }";
+    let p = GoalPolicy::compile(Path::new("names.rhai"), names).unwrap();
+    assert!(p.uses_close_view(&none).unwrap());
+    // One whose answer is not a bool: an error naming the script and the function.
+    let bad = "fn uses_seen_within(p) { 1 }\nfn decide(s) { s.seen_within([[1, 1]], 1.0); stop() }";
+    let e = GoalPolicy::compile(Path::new("bad.rhai"), bad)
+        .unwrap()
+        .uses_close_view(&none)
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("bad.rhai:1:") && e.contains("uses_seen_within returned a i64"),
+        "{e}"
+    );
     // A script that asks anyway, on a state without one (what the runtime would
     // give a script the scan missed): an error naming the function, not a zero.
     let path = Path::new("asks.rhai");
     let asks = "fn decide(state) {\n  let f = Fn(\"seen_\" + \"within\");\n  \
                 let s = f.call(state, [[1, 1]], 1.0);\n  look_around()\n}\n";
     let p = GoalPolicy::compile(path, asks).unwrap();
-    assert!(!p.uses_close_view());
+    assert!(!p.uses_close_view(&none).unwrap());
     let st = DecisionState {
         close_view: None,
         ..state(map(&rows(&two_tables())), [2, 15], vec![])

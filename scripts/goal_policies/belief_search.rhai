@@ -68,6 +68,13 @@ fn param(p, key, fallback) {
     if type_of(v) == "i64" { v.to_float() } else { v }
 }
 
+// Called by the runtime once per episode: only with seen_range > 0 does decide ask
+// state.seen_within, so only then is the camera's close view recorded (it costs a
+// projection of every frame).
+fn uses_seen_within(p) {
+    param(p, "seen_range", 0.0) > 0.0
+}
+
 fn near_any(x, y, places, r) {
     for q in places {
         let dx = q[0] - x;

@@ -169,10 +169,50 @@ impl Reach {
             i1.saturating_add(r).min(wi1),
             j1.saturating_add(r).min(wj1),
         ];
-        // Reachable free cells of that box, nearest first.
+        if win[0] >= win[2] || win[1] >= win[3] {
+            return None;
+        }
+        // A hair of slack, as in `approach_distances`.
+        let r2 = radius * radius + 1e-3;
+        let within = |c: [u32; 2], g: [u32; 2]| {
+            let (di, dj) = (c[0] as f32 - g[0] as f32, c[1] as f32 - g[1] as f32);
+            di * di + dj * dj <= r2
+        };
+        // Which cells of the box lie within the radius of some goal: per goal and
+        // row, an interval of the row, summed as a difference array. It is what
+        // `within` says cell by cell (the same f32 test), at a cost of the goals
+        // times the rows of a disc instead of the goals times the box.
+        let bw = win[2] - win[0];
+        let bh = win[3] - win[1];
+        let mut near = vec![0i32; (bw + 1) * bh];
+        for g in goals {
+            let (gi, gj) = (g[0] as i64, g[1] as i64);
+            for j in (gj - r as i64).max(win[1] as i64)..(gj + r as i64 + 1).min(win[3] as i64) {
+                let dj = (j - gj) as f32;
+                let Some(w) = half_width(r2 - dj * dj, r as i64) else {
+                    continue;
+                };
+                let a = (gi - w).max(win[0] as i64);
+                let b = (gi + w + 1).min(win[2] as i64);
+                if a < b {
+                    let row = (j as usize - win[1]) * (bw + 1);
+                    near[row + a as usize - win[0]] += 1;
+                    near[row + b as usize - win[0]] -= 1;
+                }
+            }
+        }
+        // Reachable free cells of the box within the radius, nearest first: the
+        // answer is the least path length of a qualifying cell, so only these
+        // need sorting.
         let mut cand: Vec<(f32, [u32; 2])> = Vec::new();
         for j in win[1]..win[3] {
+            let row = (j - win[1]) * (bw + 1);
+            let mut cover = 0;
             for i in win[0]..win[2] {
+                cover += near[row + i - win[0]];
+                if cover == 0 {
+                    continue;
+                }
                 let c = [i as u32, j as u32];
                 let v = self.at(c);
                 if v.is_finite() && !obstacle(c[0], c[1]) {
@@ -181,12 +221,6 @@ impl Reach {
             }
         }
         cand.sort_by(|a, b| a.0.total_cmp(&b.0));
-        // A hair of slack, as in `approach_distances`.
-        let r2 = radius * radius + 1e-3;
-        let within = |c: [u32; 2], g: [u32; 2]| {
-            let (di, dj) = (c[0] as f32 - g[0] as f32, c[1] as f32 - g[1] as f32);
-            di * di + dj * dj <= r2
-        };
         // A viewpoint: within the radius of a goal cell, with a line of sight.
         for &(v, c) in &cand {
             if goals
@@ -197,10 +231,24 @@ impl Reach {
             }
         }
         // None reachable: any free cell within the radius.
-        cand.iter()
-            .find(|(_, c)| goals.iter().any(|&g| within(*c, g)))
-            .map(|e| e.0)
+        cand.first().map(|e| e.0)
     }
+}
+
+/// The largest `w` in `0..=max` with `w² <= room` (the f32 test of `within`, whose
+/// operands are small integers and exact), or `None` if even 0 fails.
+fn half_width(room: f32, max: i64) -> Option<i64> {
+    if room.is_nan() || room < 0.0 {
+        return None;
+    }
+    let mut w = (room.sqrt() as i64).min(max);
+    while w > 0 && (w * w) as f32 > room {
+        w -= 1;
+    }
+    while w < max && ((w + 1) * (w + 1)) as f32 <= room {
+        w += 1;
+    }
+    Some(w)
 }
 
 #[cfg(test)]
@@ -298,6 +346,92 @@ mod tests {
         assert!(d.is_some_and(|d| d.is_finite()), "{d:?}");
         // Goals outside the window: nothing.
         assert_eq!(r.approach_distance(&[[40, 40]], 2.0, grid(&rows)), None);
+    }
+
+    /// The rule before the interval mask: every reachable free cell of the box,
+    /// sorted, each tested against every goal.
+    fn reference(
+        r: &Reach,
+        goals: &[[u32; 2]],
+        radius: f32,
+        mut obstacle: impl FnMut(u32, u32) -> bool,
+    ) -> Option<f32> {
+        let [wi0, wj0, wi1, wj1] = r.window;
+        let rc = radius.ceil() as usize;
+        let i0 = goals.iter().map(|g| g[0] as usize).min()?;
+        let j0 = goals.iter().map(|g| g[1] as usize).min()?;
+        let i1 = goals.iter().map(|g| g[0] as usize + 1).max()?;
+        let j1 = goals.iter().map(|g| g[1] as usize + 1).max()?;
+        let mut cand = Vec::new();
+        for j in j0.saturating_sub(rc).max(wj0)..(j1 + rc).min(wj1) {
+            for i in i0.saturating_sub(rc).max(wi0)..(i1 + rc).min(wi1) {
+                let c = [i as u32, j as u32];
+                let v = r.at(c);
+                if v.is_finite() && !obstacle(c[0], c[1]) {
+                    cand.push((v, c));
+                }
+            }
+        }
+        cand.sort_by(|a, b| a.0.total_cmp(&b.0));
+        let r2 = radius * radius + 1e-3;
+        let within = |c: [u32; 2], g: [u32; 2]| {
+            let (di, dj) = (c[0] as f32 - g[0] as f32, c[1] as f32 - g[1] as f32);
+            di * di + dj * dj <= r2
+        };
+        for &(v, c) in &cand {
+            if goals
+                .iter()
+                .any(|&g| within(c, g) && line_of_sight(c, g, &mut obstacle))
+            {
+                return Some(v);
+            }
+        }
+        cand.iter()
+            .find(|(_, c)| goals.iter().any(|&g| within(*c, g)))
+            .map(|e| e.0)
+    }
+
+    proptest::proptest! {
+        /// Random clutter, goals and radii (fractional ones too, as metres over a
+        /// resolution give): the interval mask answers what testing every cell of
+        /// the box against every goal answers, bit for bit.
+        #[test]
+        fn approach_distance_equals_the_cell_by_cell_rule(
+            seed in 0u64..u64::MAX,
+            density in 0.0f64..0.45,
+            n_goals in 1usize..12,
+            radius in 0.0f32..9.0,
+            factor in 1usize..3,
+        ) {
+            let (w, h) = (40usize, 32usize);
+            let mut x = seed | 1;
+            let mut next = move || {
+                x ^= x << 13;
+                x ^= x >> 7;
+                x ^= x << 17;
+                x
+            };
+            let blocked: Vec<bool> = (0..w * h)
+                .map(|_| (next() % 10_000) as f64 / 10_000.0 < density)
+                .collect();
+            let obstacle = |i: u32, j: u32| blocked[j as usize * w + i as usize];
+            let start = [(next() % w as u64) as u32, (next() % h as u64) as u32];
+            // Goals clustered like a region's outline, some off the field's window.
+            let (ci, cj) = (next() % w as u64, next() % h as u64);
+            let goals: Vec<[u32; 2]> = (0..n_goals)
+                .map(|_| {
+                    let i = (ci + next() % 7).min(w as u64 - 1);
+                    let j = (cj + next() % 5).min(h as u64 - 1);
+                    [i as u32, j as u32]
+                })
+                .collect();
+            let window = [3, 2, w - 4, h - 3];
+            let r = Reach::solve(&mut Fmm::new(), w, h, 0.05, window, factor, start, obstacle)
+                .unwrap();
+            let got = r.approach_distance(&goals, radius, obstacle);
+            let want = reference(&r, &goals, radius, obstacle);
+            proptest::prop_assert_eq!(got.map(f32::to_bits), want.map(f32::to_bits));
+        }
     }
 
     #[test]

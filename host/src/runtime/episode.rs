@@ -376,7 +376,8 @@ fn drive(
     // policies that can ask, as it costs a projection of every frame.
     let projector = inp
         .policy
-        .uses_close_view()
+        .uses_close_view(&inp.baseline.goal_params)
+        .map_err(|e| EpisodeError::new(ErrorKind::Script, e.to_string()))?
         .then(|| close_view_projector(inp.ctx.renderer.camera()));
     let mut close_view: Option<Arc<CloseView>> = None;
     laps.lap(Stage::Setup);

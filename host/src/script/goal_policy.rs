@@ -62,7 +62,11 @@
 //! `cells` (as for `go_to`) whose surface the camera has seen from within `range`
 //! metres at any step of the episode, between decisions too (see
 //! [`super::close_view`]): a receptacle looked at from detection range is one the
-//! detector has had its chance at.
+//! detector has had its chance at. Keeping that record costs a projection of every
+//! depth frame, so the runtime keeps it only for scripts whose text names
+//! `seen_within`; a script that does can say per experiment whether it will ask,
+//! with `fn uses_seen_within(params)` (called once per episode with the goal
+//! params; [`GoalPolicy::uses_close_view`]).
 //!
 //! Memory across calls: `state.remember(key, value)` keeps a value for the rest of
 //! the episode and `state.recall(key)` returns it (or `()` if never set) — e.g. the
@@ -537,6 +541,9 @@ pub fn register(engine: &mut Engine) {
         .register_fn("look_at", |x: i64, y: i64| look_at(x as f64, y as f64));
 }
 
+/// The optional script function that says whether `seen_within` will be asked.
+const USES_CLOSE_VIEW: &str = "uses_seen_within";
+
 /// A compiled goal policy.
 pub struct GoalPolicy {
     pub path: PathBuf,
@@ -547,6 +554,8 @@ pub struct GoalPolicy {
     functions: Vec<FnSpan>,
     /// Whether the text names `seen_within` (see [`GoalPolicy::uses_close_view`]).
     close_view: bool,
+    /// Whether it defines `fn uses_seen_within(params)`.
+    close_view_fn: bool,
 }
 
 impl std::fmt::Debug for GoalPolicy {
@@ -587,6 +596,9 @@ impl GoalPolicy {
                 message: "a goal policy must define `fn decide(state)`".into(),
             });
         }
+        let close_view_fn = ast
+            .iter_functions()
+            .any(|f| f.name == USES_CLOSE_VIEW && f.params.len() == 1);
         Ok(GoalPolicy {
             path: path.to_path_buf(),
             engine,
@@ -594,16 +606,56 @@ impl GoalPolicy {
             limits,
             functions: function_spans(text),
             close_view: text.contains("seen_within"),
+            close_view_fn,
         })
     }
 
-    /// Whether the runtime must keep a [`CloseView`] for this policy: projecting
-    /// every depth frame once more costs every step, so only scripts that can call
-    /// `state.seen_within` pay for it. The text is searched as it is (comments and
-    /// strings too): with modules off, a call can only come from these characters,
-    /// so a false "yes" costs time and a "no" is always right.
-    pub fn uses_close_view(&self) -> bool {
-        self.close_view
+    /// Whether the runtime must keep a [`CloseView`] for this policy with these
+    /// goal params: projecting every depth frame once more costs every step, so
+    /// only scripts that can call `state.seen_within` pay for it. The text is
+    /// searched as it is (comments and strings too): with modules off, a call can
+    /// only come from these characters, so a false "yes" costs time and a "no" is
+    /// always right. A script that names it may define `fn uses_seen_within(params)`
+    /// to say whether these params will ever ask (belief_search.rhai does: only
+    /// with `seen_range` > 0); it must return a bool. If it says no and `decide`
+    /// asks anyway, the call fails with an error that says so.
+    pub fn uses_close_view(&self, params: &Map) -> Result<bool, ScriptError> {
+        if !self.close_view {
+            return Ok(false);
+        }
+        if !self.close_view_fn {
+            return Ok(true);
+        }
+        let out: Dynamic = self
+            .engine
+            .call_fn(
+                &mut Scope::new(),
+                &self.ast,
+                USES_CLOSE_VIEW,
+                (Dynamic::from_map(params.clone()),),
+            )
+            .map_err(|e| {
+                ScriptError::eval(
+                    &self.path,
+                    &e,
+                    rhai::Position::NONE,
+                    &self.limits,
+                    &self.functions,
+                )
+            })?;
+        let type_name = out.type_name().to_string();
+        let at = self
+            .functions
+            .iter()
+            .find(|f| f.name == USES_CLOSE_VIEW)
+            .map_or((0, 0), |f| f.start);
+        out.as_bool().map_err(|_| {
+            ScriptError::at(
+                &self.path,
+                at,
+                format!("{USES_CLOSE_VIEW} returned a {type_name}; it must return true or false"),
+            )
+        })
     }
 
     /// Calls `decide(state)`.
