@@ -32,6 +32,10 @@ pub struct IncrementalDilation {
     span: Option<[usize; 4]>,
     /// Scratch: one row of the mask being compared.
     row: Vec<bool>,
+    /// With [`IncrementalDilation::with_flips`]: the cells whose dilated state
+    /// (blocked or not) changed since the last [`IncrementalDilation::take_flips`],
+    /// for a consumer that keeps something derived from it (the frontier set).
+    flips: Option<Vec<u32>>,
 }
 
 impl IncrementalDilation {
@@ -44,6 +48,26 @@ impl IncrementalDilation {
         }
     }
 
+    /// Like [`IncrementalDilation::new`], also logging the cells whose dilated
+    /// state changes (drain them with [`IncrementalDilation::take_flips`]). A
+    /// cell may appear more than once; a clear or a new map size is not logged
+    /// (whoever derives from the dilation starts afresh then too).
+    pub fn with_flips(radius: u32) -> Self {
+        IncrementalDilation {
+            flips: Some(Vec::new()),
+            ..Self::new(radius)
+        }
+    }
+
+    /// Moves the logged cells into `out` (cleared first); empty without
+    /// [`IncrementalDilation::with_flips`].
+    pub fn take_flips(&mut self, out: &mut Vec<u32>) {
+        out.clear();
+        if let Some(f) = &mut self.flips {
+            std::mem::swap(f, out);
+        }
+    }
+
     /// Forgets every obstacle (a new episode), keeping the allocations.
     pub fn clear(&mut self) {
         if self.set > 0 {
@@ -52,6 +76,9 @@ impl IncrementalDilation {
             self.set = 0;
         }
         self.span = None;
+        if let Some(f) = &mut self.flips {
+            f.clear();
+        }
     }
 
     /// Sizes the maps for a `width × height` grid; a different size starts empty.
@@ -63,6 +90,9 @@ impl IncrementalDilation {
             self.cover = vec![0; width * height];
             self.set = 0;
             self.span = None;
+            if let Some(f) = &mut self.flips {
+                f.clear();
+            }
         }
     }
 
@@ -139,10 +169,17 @@ impl IncrementalDilation {
             if ni < 0 || nj < 0 || ni >= w as i64 || nj >= self.height as i64 {
                 continue;
             }
-            let c = &mut self.cover[nj as usize * w + ni as usize];
+            let k = nj as usize * w + ni as usize;
+            let c = &mut self.cover[k];
             // At most one count per cell of the disc: no overflow, and a cell is
             // only cleared after it was set, so no underflow.
             *c = if on { *c + 1 } else { *c - 1 };
+            // 0 → 1 or 1 → 0: the cell's dilated state flipped.
+            if *c == on as u32 {
+                if let Some(f) = &mut self.flips {
+                    f.push(k as u32);
+                }
+            }
         }
     }
 
@@ -156,6 +193,33 @@ impl IncrementalDilation {
     #[inline]
     pub fn obstacle(&self, k: usize) -> bool {
         self.raw.get(k).copied().unwrap_or(false)
+    }
+
+    /// The window `[i0, j0, i1, j1)` as a local row-major array (cleared first) of
+    /// the cells that are explored (`explored`, map-sized, at least 0.5) and not
+    /// within the disc of an obstacle: where a body can stand on the known map.
+    /// `width` is the map's; a dilation never updated on a map of that size has
+    /// no obstacles.
+    pub fn free_into(
+        &self,
+        width: usize,
+        window: [usize; 4],
+        explored: &[f32],
+        out: &mut Vec<bool>,
+    ) {
+        let [i0, j0, i1, j1] = window;
+        out.clear();
+        let fitted = self.width == width && self.cover.len() == explored.len();
+        for j in j0..j1 {
+            let row = j * width;
+            let e = &explored[row + i0..row + i1];
+            if !fitted {
+                out.extend(e.iter().map(|&v| v >= 0.5));
+            } else {
+                let c = &self.cover[row + i0..row + i1];
+                out.extend(e.iter().zip(c).map(|(&v, &c)| v >= 0.5 && c == 0));
+            }
+        }
     }
 
     /// Copies the window `[i0, j0, i1, j1)` out as local row-major arrays: the

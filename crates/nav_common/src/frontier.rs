@@ -1,6 +1,14 @@
 //! Frontier extraction (Yamauchi 1997, "A frontier-based approach for autonomous
 //! exploration"): frontier cells are known-free cells next to unknown ones; they are
 //! grouped into 8-connected regions, and regions smaller than a threshold dropped.
+//!
+//! * [`FrontierExtractor`] finds them afresh on a map (a pass over every cell);
+//! * [`FrontierSet`] keeps the frontier cells of a map that changes a little per
+//!   call (a mapper's frame touches a wedge of it) up to date from the cells that
+//!   changed, and groups only them: what a policy proposing every few steps on a
+//!   house-sized map needs. Its regions are the extractor's on the same map.
+
+use std::collections::BTreeSet;
 
 /// One frontier region.
 #[derive(Debug, Clone, PartialEq)]
@@ -128,6 +136,245 @@ impl FrontierExtractor {
     }
 }
 
+/// The frontier cells of a map kept up to date from the cells that changed.
+///
+/// A cell is *free* when it is explored and not blocked, *unknown* when it is not
+/// explored, and a *frontier* cell when it is free with an unknown 4-neighbour
+/// inside the map — [`FrontierExtractor`]'s rule, with the obstacle test given as
+/// `blocked` (e.g. a dilation). A frontier cell's state depends on its own
+/// explored and blocked state and its neighbours' explored state, so an update
+/// recomputes only the cells whose explored state changed, their 4-neighbours,
+/// and the cells whose blocked state changed (which the caller lists: an
+/// [`crate::dilation::IncrementalDilation::with_flips`] logs them). Finding the
+/// explored changes costs one comparison per cell of the scanned window (a
+/// mapper's written bounds), row by row as the dilation does.
+#[derive(Debug, Clone, Default)]
+pub struct FrontierSet {
+    width: usize,
+    height: usize,
+    /// Explored as of the last update, map-sized.
+    known: Vec<bool>,
+    /// Frontier cells as of the last update, map-sized, and as a sorted set (the
+    /// row-major order in which the extractor meets them).
+    front: Vec<bool>,
+    cells: BTreeSet<u32>,
+    /// The union of the windows scanned (as for the dilation: a window that
+    /// shrank still clears what left it).
+    span: Option<[usize; 4]>,
+    /// Scratch: one row, the cells to recompute, the grouping's marks and stack.
+    row: Vec<bool>,
+    dirty: Vec<u32>,
+    seen: Vec<bool>,
+    stack: Vec<u32>,
+}
+
+impl FrontierSet {
+    /// Forgets the map (a new episode), keeping the allocations.
+    pub fn clear(&mut self) {
+        if !self.cells.is_empty() || self.span.is_some() {
+            self.known.fill(false);
+            self.front.fill(false);
+            self.cells.clear();
+        }
+        self.span = None;
+    }
+
+    fn fit(&mut self, width: usize, height: usize) {
+        if self.width != width || self.height != height || self.known.len() != width * height {
+            self.width = width;
+            self.height = height;
+            self.known = vec![false; width * height];
+            self.front = vec![false; width * height];
+            self.seen = vec![false; width * height];
+            self.cells.clear();
+            self.span = None;
+        }
+    }
+
+    /// Number of frontier cells.
+    pub fn len(&self) -> usize {
+        self.cells.len()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.cells.is_empty()
+    }
+
+    /// Brings the set up to date on a `width × height` map: `explored` (map-sized,
+    /// a cell is explored at 0.5 or more) is scanned over `window`
+    /// `[i0, j0, i1, j1)` and every window scanned before
+    /// (outside them nothing may be explored: a mapper's bounds), `blocked(k)` is
+    /// the current obstacle test and `blocked_changed` every cell whose `blocked`
+    /// answer may differ from the last update's (duplicates are fine). A new map
+    /// size starts empty, so its first update must list every blocked cell — as
+    /// a dilation's log of the same map does. Returns how many frontier cells
+    /// changed.
+    pub fn update(
+        &mut self,
+        width: usize,
+        height: usize,
+        window: [usize; 4],
+        explored: &[f32],
+        blocked: impl Fn(usize) -> bool,
+        blocked_changed: &[u32],
+    ) -> usize {
+        self.fit(width, height);
+        if explored.len() != width * height {
+            // Not this map's: nothing can be read (the callers check sizes).
+            return 0;
+        }
+        let mut dirty = std::mem::take(&mut self.dirty);
+        dirty.clear();
+        let (i1, j1) = (window[2].min(width), window[3].min(height));
+        if window[0] < i1 && window[1] < j1 {
+            let [i0, j0, i1, j1] = match self.span {
+                Some(s) => [
+                    s[0].min(window[0]),
+                    s[1].min(window[1]),
+                    s[2].max(i1),
+                    s[3].max(j1),
+                ],
+                None => [window[0], window[1], i1, j1],
+            };
+            self.span = Some([i0, j0, i1, j1]);
+            let mut row = std::mem::take(&mut self.row);
+            for j in j0..j1 {
+                let k0 = j * width;
+                row.clear();
+                // A slice, not an index closure: this loop vectorises.
+                row.extend(explored[k0 + i0..k0 + i1].iter().map(|&v| v >= 0.5));
+                if row[..] == self.known[k0 + i0..k0 + i1] {
+                    continue;
+                }
+                for (i, &now) in (i0..i1).zip(&row) {
+                    let k = k0 + i;
+                    if now != self.known[k] {
+                        self.known[k] = now;
+                        dirty.push(k as u32);
+                        if i > 0 {
+                            dirty.push(k as u32 - 1);
+                        }
+                        if i + 1 < width {
+                            dirty.push(k as u32 + 1);
+                        }
+                        if j > 0 {
+                            dirty.push((k - width) as u32);
+                        }
+                        if j + 1 < height {
+                            dirty.push((k + width) as u32);
+                        }
+                    }
+                }
+            }
+            self.row = row;
+        }
+        dirty.extend(
+            blocked_changed
+                .iter()
+                .copied()
+                .filter(|&k| (k as usize) < width * height),
+        );
+        let mut changed = 0;
+        for &k in &dirty {
+            let k = k as usize;
+            let (i, j) = (k % width, k / width);
+            let known = &self.known;
+            let unknown = |m: usize| !known[m];
+            let now = known[k]
+                && !blocked(k)
+                && ((i > 0 && unknown(k - 1))
+                    || (i + 1 < width && unknown(k + 1))
+                    || (j > 0 && unknown(k - width))
+                    || (j + 1 < height && unknown(k + width)));
+            if now != self.front[k] {
+                self.front[k] = now;
+                if now {
+                    self.cells.insert(k as u32);
+                } else {
+                    self.cells.remove(&(k as u32));
+                }
+                changed += 1;
+            }
+        }
+        self.dirty = dirty;
+        changed
+    }
+
+    /// The frontier regions, as [`FrontierExtractor::extract`] (no distance
+    /// field) gives them on the same map: 8-connected, at least `min_size` cells,
+    /// in the row-major order of their first cell, cells as map indices. The
+    /// centroids are in cells relative to `origin` (i, j) and computed in those
+    /// coordinates, so that they are bit for bit what an extraction over a window
+    /// starting there gives.
+    pub fn regions(&mut self, min_size: usize, origin: [usize; 2]) -> Vec<FrontierRegion> {
+        let width = self.width;
+        let mut regions = Vec::new();
+        let mut visited = Vec::new();
+        for &start in &self.cells {
+            if self.seen[start as usize] {
+                continue;
+            }
+            let mut cells = Vec::new();
+            self.seen[start as usize] = true;
+            self.stack.push(start);
+            while let Some(k) = self.stack.pop() {
+                cells.push(k);
+                let (i, j) = ((k as usize) % width, (k as usize) / width);
+                for dj in -1i64..=1 {
+                    for di in -1i64..=1 {
+                        let (ni, nj) = (i as i64 + di, j as i64 + dj);
+                        if ni < 0 || nj < 0 || ni >= width as i64 || nj >= self.height as i64 {
+                            continue;
+                        }
+                        let m = nj as usize * width + ni as usize;
+                        if self.front[m] && !self.seen[m] {
+                            self.seen[m] = true;
+                            self.stack.push(m as u32);
+                        }
+                    }
+                }
+            }
+            if cells.len() < min_size {
+                visited.extend_from_slice(&cells);
+                continue;
+            }
+            let (mut si, mut sj) = (0f64, 0f64);
+            let (oi, oj) = (origin[0] as i64, origin[1] as i64);
+            for &k in &cells {
+                si += ((k as usize % width) as i64 - oi) as f64;
+                sj += ((k as usize / width) as i64 - oj) as f64;
+            }
+            let centroid = [
+                (si / cells.len() as f64) as f32,
+                (sj / cells.len() as f64) as f32,
+            ];
+            let local = |k: u32| {
+                let i = ((k as usize % width) as i64 - oi) as f32;
+                let j = ((k as usize / width) as i64 - oj) as f32;
+                ((i - centroid[0]).powi(2) + (j - centroid[1]).powi(2), k)
+            };
+            let target = *cells
+                .iter()
+                .min_by(|&&a, &&b| {
+                    let (da, a) = local(a);
+                    let (db, b) = local(b);
+                    da.total_cmp(&db).then(a.cmp(&b))
+                })
+                .expect("non-empty");
+            regions.push(FrontierRegion {
+                cells,
+                centroid,
+                target,
+                distance: f32::INFINITY,
+            });
+        }
+        for k in visited.iter().chain(regions.iter().flat_map(|r| &r.cells)) {
+            self.seen[*k as usize] = false;
+        }
+        regions
+    }
+}
+
 fn dist2(k: u32, width: usize, c: [f32; 2]) -> f32 {
     let (i, j) = ((k as usize % width) as f32, (k as usize / width) as f32);
     (i - c[0]).powi(2) + (j - c[1]).powi(2)
@@ -183,6 +430,107 @@ mod tests {
         assert_eq!(r.len(), 1);
         assert_eq!(r[0].target, (5 * w + 6) as u32);
         assert_eq!(r[0].distance, 1.0);
+    }
+
+    proptest::proptest! {
+        /// After any sequence of edits — cells explored and un-explored, obstacles
+        /// set and cleared under a dilation, windows that grow — the set's regions
+        /// equal a fresh extraction of the whole map, field for field.
+        #[test]
+        fn a_kept_set_equals_a_fresh_extraction(
+            w in 1usize..28,
+            h in 1usize..28,
+            r in 0u32..3,
+            min_size in 1usize..5,
+            edits in proptest::collection::vec(
+                proptest::collection::vec((0usize..784, 0u8..4), 0..60),
+                1..8,
+            ),
+        ) {
+            use crate::dilation::IncrementalDilation;
+            let n = w * h;
+            let mut explored = vec![0f32; n];
+            let mut obstacle = vec![false; n];
+            let mut dil = IncrementalDilation::with_flips(r);
+            let mut set = FrontierSet::default();
+            let mut fx = FrontierExtractor::default();
+            let mut flips = Vec::new();
+            for (step, cells) in edits.iter().enumerate() {
+                for &(k, what) in cells {
+                    let k = k % n;
+                    match what {
+                        0 => explored[k] = 1.0,
+                        1 => explored[k] = 0.0,
+                        2 => obstacle[k] = true,
+                        _ => obstacle[k] = false,
+                    }
+                }
+                // The window scanned grows with the steps, as a mapper's bounds do
+                // (cells outside it are neither explored nor obstacles).
+                let win = [0, 0, w.min(4 + 6 * step), h];
+                for k in 0..n {
+                    if k % w >= win[2] {
+                        explored[k] = 0.0;
+                        obstacle[k] = false;
+                    }
+                }
+                dil.update(w, h, win, |k| obstacle[k]);
+                dil.take_flips(&mut flips);
+                set.update(w, h, win, &explored, |k| dil.blocked(k), &flips);
+                let blocked: Vec<f32> = (0..n).map(|k| dil.blocked(k) as u8 as f32).collect();
+                let want = fx.extract(w, h, &blocked, &explored, min_size, None);
+                let got = set.regions(min_size, [0, 0]);
+                proptest::prop_assert_eq!(got, want, "step {}", step);
+            }
+            // A new episode: everything forgotten.
+            set.clear();
+            dil.clear();
+            proptest::prop_assert!(set.is_empty());
+        }
+    }
+
+    /// Centroids relative to a window's origin are what an extraction over that
+    /// window gives, bit for bit (the frontier policy works on a window).
+    #[test]
+    fn centroids_relative_to_a_window_origin_match_a_window_extraction() {
+        let (w, h) = (30, 20);
+        let mut explored = vec![0f32; w * h];
+        for j in 5..13 {
+            for i in 7..19 {
+                explored[j * w + i] = 1.0;
+            }
+        }
+        explored[9 * w + 19] = 1.0;
+        let obstacle = vec![0f32; w * h];
+        let mut set = FrontierSet::default();
+        set.update(w, h, [0, 0, w, h], &explored, |_| false, &[]);
+        let [x0, y0, x1, y1] = [3usize, 2, 27, 17];
+        let (lw, lh) = (x1 - x0, y1 - y0);
+        let sub = |v: &[f32]| -> Vec<f32> {
+            (y0..y1)
+                .flat_map(|j| v[j * w + x0..j * w + x1].to_vec())
+                .collect()
+        };
+        let want =
+            FrontierExtractor::default().extract(lw, lh, &sub(&obstacle), &sub(&explored), 1, None);
+        let got = set.regions(1, [x0, y0]);
+        assert_eq!(got.len(), want.len());
+        for (g, e) in got.iter().zip(&want) {
+            assert_eq!(g.centroid.map(f32::to_bits), e.centroid.map(f32::to_bits));
+            let local: Vec<u32> = g
+                .cells
+                .iter()
+                .map(|&k| ((k as usize / w - y0) * lw + k as usize % w - x0) as u32)
+                .collect();
+            assert_eq!(local, e.cells);
+        }
+        // The rectangle's rim, but the spur's cell instead of the rim cell it
+        // shields (that one has no unknown neighbour left).
+        assert_eq!(
+            set.len(),
+            2 * 12 + 2 * 6,
+            "the rectangle's rim and the spur"
+        );
     }
 
     #[test]

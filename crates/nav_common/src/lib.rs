@@ -7,7 +7,8 @@
 //! * [`fmm`] — fast-marching geodesic distance fields ([`Fmm`]).
 //! * [`projection`] — depth → point cloud → height-binned obstacle / explored maps
 //!   ([`projection::GeometricMap`]), as Neural SLAM and SemExp build them.
-//! * [`frontier`] — frontier regions (Yamauchi 1997).
+//! * [`frontier`] — frontier regions (Yamauchi 1997), afresh or kept up to date
+//!   from the cells that changed ([`frontier::FrontierSet`]).
 //! * [`semantic`] — per-class voting of labelled points into semantic channels, and
 //!   [`semantic::DetectorMap`], the detector-based semantic map of the mappers.
 //! * [`belief`] — log-odds fusion into a global belief map ([`belief::BeliefMap`]),

@@ -14,7 +14,7 @@
 
 use nav_common::dilation::IncrementalDilation;
 use nav_common::fmm::{Fmm, Order};
-use nav_common::frontier::FrontierExtractor;
+use nav_common::frontier::FrontierSet;
 use navlab_plugin_api::abi_stable::std_types::RVec;
 use navlab_plugin_api::{
     export_plugin, AgentState, Component, EpisodeInfo, ExplorationPolicy, Frontier, MapView,
@@ -100,17 +100,19 @@ impl Params for FrontierParams {
 
 pub struct FrontierExploration {
     params: FrontierParams,
-    extractor: FrontierExtractor,
-    fmm: Fmm,
-    passable: Vec<bool>,
     /// The map's obstacles grown by the body, updated from the cells that
-    /// changed since the last proposal; `raw`/`blocked` are its window.
+    /// changed since the last proposal; it logs the cells whose dilated state
+    /// flipped, for `frontier`.
     dilation: IncrementalDilation,
-    blocked: Vec<bool>,
-    raw: Vec<bool>,
-    blocked_f: Vec<f32>,
-    /// The window's explored values.
-    lexp: Vec<f32>,
+    /// The frontier cells over the dilated map, updated from the cells that
+    /// changed (explored, or the dilation's flips).
+    frontier: FrontierSet,
+    flips: Vec<u32>,
+    fmm: Fmm,
+    /// The window's cells the body can stand on (the march's passable mask).
+    passable: Vec<bool>,
+    /// Window-sized: which region each frontier cell belongs to (`u32::MAX`
+    /// else), reset after each proposal.
     region_of: Vec<u32>,
     blacklist: Vec<[f32; 2]>,
     /// Origin and resolution of the last map proposed on.
@@ -124,17 +126,14 @@ impl Component for FrontierExploration {
         "frontier-based exploration (Yamauchi 1997), nearest frontier first";
     fn new(params: FrontierParams) -> Result<Self, PluginError> {
         Ok(FrontierExploration {
-            dilation: IncrementalDilation::new(params.obstacle_dilation),
+            dilation: IncrementalDilation::with_flips(params.obstacle_dilation),
             params,
-            extractor: FrontierExtractor::default(),
+            frontier: FrontierSet::default(),
+            flips: Vec::new(),
             // First order: frontier ranking needs no sub-cell accuracy, and it is
             // about twice as cheap per cell.
             fmm: Fmm::with_order(Order::First),
             passable: Vec::new(),
-            blocked: Vec::new(),
-            raw: Vec::new(),
-            blocked_f: Vec::new(),
-            lexp: Vec::new(),
             region_of: Vec::new(),
             blacklist: Vec::new(),
             last_geom: [0.0, 0.0, 1.0],
@@ -146,6 +145,7 @@ impl ExplorationPolicy for FrontierExploration {
     fn reset(&mut self, _episode: &EpisodeInfo) -> Result<(), PluginError> {
         self.blacklist.clear();
         self.dilation.clear();
+        self.frontier.clear();
         Ok(())
     }
 
@@ -185,35 +185,27 @@ impl ExplorationPolicy for FrontierExploration {
         let (x0, y0) = (x0.saturating_sub(margin), y0.saturating_sub(margin));
         let (x1, y1) = ((x1 + margin).min(w), (y1 + margin).min(h));
         let (lw, lh) = (x1 - x0, y1 - y0);
-        let ln = lw * lh;
         let global = |l: usize| (y0 + l / lw) * w + x0 + l % lw;
         // Obstacles lie inside the bounds, and the window holds the bounds plus
         // the dilation radius: its part of the whole-map dilation is what a
         // dilation of the window alone gives.
         let obstacle = map.obstacle.as_slice();
-        self.dilation.update(
-            w,
-            h,
-            [
-                cols.start as usize,
-                rows.start as usize,
-                cols.end as usize,
-                rows.end as usize,
-            ],
-            |k| obstacle[k] >= 0.5,
-        );
+        let bounds = [
+            cols.start as usize,
+            rows.start as usize,
+            cols.end as usize,
+            rows.end as usize,
+        ];
+        self.dilation.update(w, h, bounds, |k| obstacle[k] >= 0.5);
+        // Frontier regions over the dilated map, so that targets are cells the
+        // agent can stand on; only the cells that changed are looked at again.
+        self.dilation.take_flips(&mut self.flips);
+        let explored = map.explored.as_slice();
+        let dilation = &self.dilation;
+        self.frontier
+            .update(w, h, bounds, explored, |k| dilation.blocked(k), &self.flips);
         self.dilation
-            .window_into([x0, y0, x1, y1], &mut self.raw, &mut self.blocked);
-        self.lexp.clear();
-        for j in y0..y1 {
-            let row = j * w;
-            self.lexp
-                .extend_from_slice(&map.explored[row + x0..row + x1]);
-        }
-        let explored = &self.lexp;
-        self.passable.clear();
-        self.passable
-            .extend((0..ln).map(|k| explored[k] >= 0.5 && !self.blocked[k]));
+            .free_into(w, [x0, y0, x1, y1], explored, &mut self.passable);
         // The agent stands where it stands, even if dilation covered it.
         let (ai, aj) = ((ci - x0) as i64, (cj - y0) as i64);
         let r = r as i64;
@@ -224,32 +216,25 @@ impl ExplorationPolicy for FrontierExploration {
                     && j >= 0
                     && (i as usize) < lw
                     && (j as usize) < lh
-                    && !self.raw[j as usize * lw + i as usize]
+                    && !self.dilation.obstacle(global(j as usize * lw + i as usize))
                 {
                     self.passable[j as usize * lw + i as usize] = true;
                 }
             }
         }
         let start = aj as usize * lw + ai as usize;
-        // Frontier regions over the dilated map, so that targets are cells the agent
-        // can stand on.
-        self.blocked_f.clear();
-        self.blocked_f
-            .extend(self.blocked.iter().map(|&b| if b { 1.0f32 } else { 0.0 }));
-        let regions = self.extractor.extract(
-            lw,
-            lh,
-            &self.blocked_f,
-            explored,
-            self.params.min_size as usize,
-            None,
-        );
-        // Which region each frontier cell belongs to.
-        self.region_of.clear();
-        self.region_of.resize(ln, u32::MAX);
+        // Centroids in the window's cells, as an extraction over the window gives.
+        let regions = self
+            .frontier
+            .regions(self.params.min_size as usize, [x0, y0]);
+        // Which region each frontier cell belongs to, by window cell (the march
+        // asks for every cell it accepts). Only the regions' cells are set, and
+        // they are reset after the march, so the rest of it is always MAX.
+        let local = |k: u32| (k as usize / w - y0) * lw + k as usize % w - x0;
+        self.region_of.resize(lw * lh, u32::MAX);
         for (r, reg) in regions.iter().enumerate() {
             for &k in &reg.cells {
-                self.region_of[k as usize] = r as u32;
+                self.region_of[local(k)] = r as u32;
             }
         }
         // Geodesic distances from the agent, marching only until the nearest
@@ -267,9 +252,11 @@ impl ExplorationPolicy for FrontierExploration {
         let mut reached = 0usize;
         let want = (self.params.max_proposals as usize).min(regions.len());
         let min_d = self.params.min_distance as f32;
+        let mut marched = Ok(());
         if want > 0 {
             let region_of = &self.region_of;
-            self.fmm
+            marched = self
+                .fmm
                 .solve_until(
                     &self.passable,
                     lw,
@@ -292,8 +279,15 @@ impl ExplorationPolicy for FrontierExploration {
                         false
                     },
                 )
-                .map_err(|e| PluginError::failed(e.to_string()))?;
+                .map(|_| ())
+                .map_err(|e| PluginError::failed(e.to_string()));
         }
+        for reg in &regions {
+            for &k in &reg.cells {
+                self.region_of[local(k)] = u32::MAX;
+            }
+        }
+        marched?;
         let mut out: Vec<Frontier> = regions
             .iter()
             .zip(&target)

@@ -298,7 +298,11 @@ impl Fmm {
                     continue;
                 }
                 let state = &self.state;
-                let t = update_by(&self.dist, |i| state[i] == KNOWN, nk, pw, h, second);
+                let t = if second {
+                    update_by(&self.dist, |i| state[i] == KNOWN, nk, pw, h, true)
+                } else {
+                    update_first(&self.dist, state, nk, pw, h)
+                };
                 if t < self.dist[nk] {
                     self.dist[nk] = t;
                     self.state[nk] = TRIAL;
@@ -421,6 +425,50 @@ fn update_by(
     t as f32
 }
 
+/// [`update_by`] for [`Order::First`] with the march's rule (accepted = KNOWN),
+/// written out: every coefficient is 1, so the products by it and the square
+/// roots of it drop out of the arithmetic. The operations left are the same ones
+/// in the same order (a product by 1.0 is exact), so the value is the same bit
+/// for bit (`update_first_is_update_by_bit_for_bit`); a march spends most of its
+/// time here.
+#[inline]
+fn update_first(dist: &[f32], state: &[u8], k: usize, pw: usize, h: f64) -> f32 {
+    let known = |i: usize| {
+        if state[i] == KNOWN {
+            dist[i] as f64
+        } else {
+            f64::INFINITY
+        }
+    };
+    // `axis`'s upwind value: the smaller accepted neighbour (a ≤ b ? a : b).
+    let upwind = |a: f64, b: f64| if a <= b { a } else { b };
+    let x = upwind(known(k - 1), known(k + 1));
+    let y = upwind(known(k - pw), known(k + pw));
+    let t = match (x.is_finite(), y.is_finite()) {
+        (true, true) => {
+            // `solve2` with ca = cb = 1: qa = 2, 4·qa = 8, 2·qa = 4.
+            let m = x.min(y);
+            let (ua, ub) = (x - m, y - m);
+            let qb = -2.0 * (ua + ub);
+            let qc = ua * ua + ub * ub - h * h;
+            let disc = qb * qb - 8.0 * qc;
+            let s = if disc < 0.0 {
+                None
+            } else {
+                Some((-qb + disc.sqrt()) / 4.0).filter(|&s| s >= ua.max(ub))
+            };
+            match s {
+                Some(s) => m + s,
+                None => (x + h).min(y + h),
+            }
+        }
+        (true, false) => x + h,
+        (false, true) => y + h,
+        (false, false) => f64::INFINITY,
+    };
+    t as f32
+}
+
 #[inline]
 fn solve1((c, v): (f64, f64), h: f64) -> f64 {
     v + h / c.sqrt()
@@ -452,6 +500,29 @@ fn solve2((ca, va): (f64, f64), (cb, vb): (f64, f64), h: f64) -> Option<f64> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    proptest::proptest! {
+        /// The written-out first-order update equals the general one on any
+        /// neighbourhood: accepted or not, equal values, one axis, far apart.
+        #[test]
+        fn update_first_is_update_by_bit_for_bit(
+            vals in proptest::collection::vec(0.0f32..3.0, 9),
+            known in proptest::collection::vec(proptest::bool::ANY, 9),
+            ties in proptest::bool::ANY,
+            h in 0.01f64..0.2,
+        ) {
+            // A 3×3 neighbourhood around cell 4 (pw = 3).
+            let mut dist = vals.clone();
+            if ties {
+                dist[3] = dist[1];
+                dist[5] = dist[1];
+            }
+            let state: Vec<u8> = known.iter().map(|&k| if k { KNOWN } else { TRIAL }).collect();
+            let a = update_by(&dist, |i| state[i] == KNOWN, 4, 3, h, false);
+            let b = update_first(&dist, &state, 4, 3, h);
+            proptest::prop_assert_eq!(a.to_bits(), b.to_bits());
+        }
+    }
 
     fn open(w: usize, h: usize) -> Vec<bool> {
         vec![true; w * h]
