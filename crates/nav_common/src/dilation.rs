@@ -267,8 +267,10 @@ mod tests {
                 1..8,
             ),
         ) {
-            let mut d = IncrementalDilation::new(r);
+            let mut d = IncrementalDilation::with_flips(r);
             let mut mask = vec![false; w * h];
+            let mut before = vec![false; w * h];
+            let mut flips = Vec::new();
             for (cells, one_by_one) in edits {
                 for (k, on) in cells {
                     let k = k % (w * h);
@@ -285,6 +287,14 @@ mod tests {
                     prop_assert_eq!(d.blocked(k), want[k], "cell {}", k);
                     prop_assert_eq!(d.obstacle(k), mask[k]);
                 }
+                // The log holds every cell whose dilated state changed.
+                d.take_flips(&mut flips);
+                for k in 0..w * h {
+                    if want[k] != before[k] {
+                        prop_assert!(flips.contains(&(k as u32)), "cell {} not logged", k);
+                    }
+                }
+                before = want;
             }
         }
     }

@@ -205,10 +205,13 @@ impl FrontierSet {
     /// `[i0, j0, i1, j1)` and every window scanned before
     /// (outside them nothing may be explored: a mapper's bounds), `blocked(k)` is
     /// the current obstacle test and `blocked_changed` every cell whose `blocked`
-    /// answer may differ from the last update's (duplicates are fine). A new map
-    /// size starts empty, so its first update must list every blocked cell — as
-    /// a dilation's log of the same map does. Returns how many frontier cells
-    /// changed.
+    /// answer may differ from the last update's (duplicates are fine; a cell
+    /// that becomes explored is recomputed anyway, so only blocked flips of
+    /// cells already explored matter). A map of a new size starts empty, and a
+    /// map-sized `explored` of another size changes nothing. A cell is explored
+    /// at 0.5 or more: a NaN is not (the extractor takes it as neither free nor
+    /// unknown; maps with NaN break the plugin contract). Returns how many
+    /// frontier cells changed.
     pub fn update(
         &mut self,
         width: usize,
@@ -305,7 +308,8 @@ impl FrontierSet {
     /// in the row-major order of their first cell, cells as map indices. The
     /// centroids are in cells relative to `origin` (i, j) and computed in those
     /// coordinates, so that they are bit for bit what an extraction over a window
-    /// starting there gives.
+    /// starting there gives — a window that holds every frontier cell and its
+    /// 4-neighbours (the explored cells and a margin of one).
     pub fn regions(&mut self, min_size: usize, origin: [usize; 2]) -> Vec<FrontierRegion> {
         let width = self.width;
         let mut regions = Vec::new();

@@ -180,12 +180,15 @@ impl Reach {
         };
         // Which cells of the box lie within the radius of some goal: per goal and
         // row, an interval of the row, summed as a difference array. It is what
-        // `within` says cell by cell (the same f32 test), at a cost of the goals
-        // times the rows of a disc instead of the goals times the box.
+        // `within` says cell by cell (the same f32 test, exact while the squared
+        // distances are below 2^24), at a cost of the goals times the rows of a
+        // disc instead of the goals times the box. Beyond that radius (over 200 m
+        // on a 5 cm grid) every cell is tested against every goal, as before.
         let bw = win[2] - win[0];
         let bh = win[3] - win[1];
-        let mut near = vec![0i32; (bw + 1) * bh];
-        for g in goals {
+        let masked = r <= MASK_RADIUS;
+        let mut near = vec![0i32; if masked { (bw + 1) * bh } else { 0 }];
+        for g in goals.iter().filter(|_| masked) {
             let (gi, gj) = (g[0] as i64, g[1] as i64);
             for j in (gj - r as i64).max(win[1] as i64)..(gj + r as i64 + 1).min(win[3] as i64) {
                 let dj = (j - gj) as f32;
@@ -209,11 +212,15 @@ impl Reach {
             let row = (j - win[1]) * (bw + 1);
             let mut cover = 0;
             for i in win[0]..win[2] {
-                cover += near[row + i - win[0]];
-                if cover == 0 {
+                let c = [i as u32, j as u32];
+                if masked {
+                    cover += near[row + i - win[0]];
+                    if cover == 0 {
+                        continue;
+                    }
+                } else if !goals.iter().any(|&g| within(c, g)) {
                     continue;
                 }
-                let c = [i as u32, j as u32];
                 let v = self.at(c);
                 if v.is_finite() && !obstacle(c[0], c[1]) {
                     cand.push((v, c));
@@ -235,8 +242,13 @@ impl Reach {
     }
 }
 
+/// Radii (cells) up to which `approach_distance` uses its interval mask: the
+/// squared distances it compares stay below 2^24, exact in f32.
+const MASK_RADIUS: usize = 2048;
+
 /// The largest `w` in `0..=max` with `w² <= room` (the f32 test of `within`, whose
-/// operands are small integers and exact), or `None` if even 0 fails.
+/// operands are integers below 2^24 for `max` ≤ [`MASK_RADIUS`], so exact), or
+/// `None` if even 0 fails.
 fn half_width(room: f32, max: i64) -> Option<i64> {
     if room.is_nan() || room < 0.0 {
         return None;
@@ -363,8 +375,8 @@ mod tests {
         let i1 = goals.iter().map(|g| g[0] as usize + 1).max()?;
         let j1 = goals.iter().map(|g| g[1] as usize + 1).max()?;
         let mut cand = Vec::new();
-        for j in j0.saturating_sub(rc).max(wj0)..(j1 + rc).min(wj1) {
-            for i in i0.saturating_sub(rc).max(wi0)..(i1 + rc).min(wi1) {
+        for j in j0.saturating_sub(rc).max(wj0)..j1.saturating_add(rc).min(wj1) {
+            for i in i0.saturating_sub(rc).max(wi0)..i1.saturating_add(rc).min(wi1) {
                 let c = [i as u32, j as u32];
                 let v = r.at(c);
                 if v.is_finite() && !obstacle(c[0], c[1]) {
@@ -391,6 +403,8 @@ mod tests {
             .map(|e| e.0)
     }
 
+    use proptest::prelude::{prop_oneof, Just};
+
     proptest::proptest! {
         /// Random clutter, goals and radii (fractional ones too, as metres over a
         /// resolution give): the interval mask answers what testing every cell of
@@ -400,7 +414,7 @@ mod tests {
             seed in 0u64..u64::MAX,
             density in 0.0f64..0.45,
             n_goals in 1usize..12,
-            radius in 0.0f32..9.0,
+            radius in prop_oneof![0.0f32..9.0, Just(3000.0f32), Just(1e12f32), Just(f32::INFINITY)],
             factor in 1usize..3,
         ) {
             let (w, h) = (40usize, 32usize);

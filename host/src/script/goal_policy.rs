@@ -131,7 +131,8 @@ pub struct DecisionState {
     /// The camera's horizontal field of view, degrees.
     pub hfov_deg: f64,
     /// What the camera has seen from how close, on the map's cells; kept only for
-    /// policies that name `seen_within` ([`GoalPolicy::uses_close_view`]).
+    /// policies that name `seen_within` and ask for it with these params
+    /// ([`GoalPolicy::uses_close_view`]).
     pub close_view: Option<Arc<CloseView>>,
 }
 
@@ -305,7 +306,8 @@ impl State {
             Some(v) => Ok(v.seen_within(&cells, range as f32)),
             None => Err(
                 "seen_within: the runtime kept no close view for this episode \
-                         (it keeps one for scripts whose text names `seen_within`)"
+                         (it keeps one for scripts whose text names `seen_within`, unless \
+                         their `uses_seen_within(params)` returns false for these params)"
                     .into(),
             ),
         }

@@ -146,6 +146,9 @@ impl ExplorationPolicy for FrontierExploration {
         self.blacklist.clear();
         self.dilation.clear();
         self.frontier.clear();
+        // All MAX after a proposal; a proposal cut short by a panic (which the
+        // plugin guard survives) must not leave its marks to the next episode.
+        self.region_of.clear();
         Ok(())
     }
 
@@ -231,6 +234,22 @@ impl ExplorationPolicy for FrontierExploration {
         // asks for every cell it accepts). Only the regions' cells are set, and
         // they are reset after the march, so the rest of it is always MAX.
         let local = |k: u32| (k as usize / w - y0) * lw + k as usize % w - x0;
+        // Frontier cells are explored, so inside the bounds and the window, as
+        // long as the mapper keeps its contract (bounds only grow, nothing
+        // explored outside them); say so rather than index out of the window.
+        let inside = |k: u32| {
+            let (i, j) = (k as usize % w, k as usize / w);
+            (x0..x1).contains(&i) && (y0..y1).contains(&j)
+        };
+        if let Some(&k) = regions.iter().flat_map(|r| &r.cells).find(|&&k| !inside(k)) {
+            return Err(PluginError::failed(format!(
+                "frontier cell ({}, {}) lies outside the map's bounds {:?}: the bounds \
+                 shrank or a cell outside them is explored",
+                k as usize % w,
+                k as usize / w,
+                map.bounds
+            )));
+        }
         self.region_of.resize(lw * lh, u32::MAX);
         for (r, reg) in regions.iter().enumerate() {
             for &k in &reg.cells {
