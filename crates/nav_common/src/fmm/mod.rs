@@ -506,20 +506,21 @@ mod tests {
         /// neighbourhood: accepted or not, equal values, one axis, far apart.
         #[test]
         fn update_first_is_update_by_bit_for_bit(
-            vals in proptest::collection::vec(0.0f32..3.0, 9),
-            known in proptest::collection::vec(proptest::bool::ANY, 9),
+            vals in proptest::collection::vec(0.0f32..3.0, 25),
+            known in proptest::collection::vec(proptest::bool::ANY, 25),
             ties in proptest::bool::ANY,
             h in 0.01f64..0.2,
         ) {
-            // A 3×3 neighbourhood around cell 4 (pw = 3).
+            // A 5×5 neighbourhood around cell 12 (pw = 5): `axis` reads two cells
+            // away, as the march's padding of two allows.
             let mut dist = vals.clone();
             if ties {
-                dist[3] = dist[1];
-                dist[5] = dist[1];
+                dist[11] = dist[7];
+                dist[13] = dist[7];
             }
             let state: Vec<u8> = known.iter().map(|&k| if k { KNOWN } else { TRIAL }).collect();
-            let a = update_by(&dist, |i| state[i] == KNOWN, 4, 3, h, false);
-            let b = update_first(&dist, &state, 4, 3, h);
+            let a = update_by(&dist, |i| state[i] == KNOWN, 12, 5, h, false);
+            let b = update_first(&dist, &state, 12, 5, h);
             proptest::prop_assert_eq!(a.to_bits(), b.to_bits());
         }
     }
