@@ -12,7 +12,7 @@
 //! obstacle cell for a fresh dilation. The result is exactly
 //! [`crate::morph::dilate_into`] of the current mask over the whole map.
 
-use crate::morph::disc_offsets;
+use crate::morph::{disc_offsets, union_window};
 
 /// The dilation of an obstacle mask, updated from the cells that changed.
 #[derive(Debug, Clone, Default)]
@@ -114,15 +114,7 @@ impl IncrementalDilation {
         if window[0] >= i1 || window[1] >= j1 {
             return 0;
         }
-        let [i0, j0, i1, j1] = match self.span {
-            Some(s) => [
-                s[0].min(window[0]),
-                s[1].min(window[1]),
-                s[2].max(i1),
-                s[3].max(j1),
-            ],
-            None => [window[0], window[1], i1, j1],
-        };
+        let [i0, j0, i1, j1] = union_window(self.span, [window[0], window[1], i1, j1]);
         self.span = Some([i0, j0, i1, j1]);
         // Row by row: the row's mask into a scratch row first (a loop without
         // branches), then one slice comparison; only a row that differs is walked

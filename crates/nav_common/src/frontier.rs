@@ -10,6 +10,8 @@
 
 use std::collections::BTreeSet;
 
+use crate::morph::union_window;
+
 /// One frontier region.
 #[derive(Debug, Clone, PartialEq)]
 pub struct FrontierRegion {
@@ -75,26 +77,14 @@ impl FrontierExtractor {
             if !self.mask[start] || self.seen[start] {
                 continue;
             }
-            let mut cells = Vec::new();
-            self.seen[start] = true;
-            self.stack.push(start as u32);
-            while let Some(k) = self.stack.pop() {
-                cells.push(k);
-                let (i, j) = ((k as usize) % width, (k as usize) / width);
-                for dj in -1i64..=1 {
-                    for di in -1i64..=1 {
-                        let (ni, nj) = (i as i64 + di, j as i64 + dj);
-                        if ni < 0 || nj < 0 || ni >= width as i64 || nj >= height as i64 {
-                            continue;
-                        }
-                        let m = nj as usize * width + ni as usize;
-                        if self.mask[m] && !self.seen[m] {
-                            self.seen[m] = true;
-                            self.stack.push(m as u32);
-                        }
-                    }
-                }
-            }
+            let cells = grow(
+                start as u32,
+                width,
+                height,
+                &self.mask,
+                &mut self.seen,
+                &mut self.stack,
+            );
             if cells.len() < min_size {
                 continue;
             }
@@ -230,15 +220,7 @@ impl FrontierSet {
         dirty.clear();
         let (i1, j1) = (window[2].min(width), window[3].min(height));
         if window[0] < i1 && window[1] < j1 {
-            let [i0, j0, i1, j1] = match self.span {
-                Some(s) => [
-                    s[0].min(window[0]),
-                    s[1].min(window[1]),
-                    s[2].max(i1),
-                    s[3].max(j1),
-                ],
-                None => [window[0], window[1], i1, j1],
-            };
+            let [i0, j0, i1, j1] = union_window(self.span, [window[0], window[1], i1, j1]);
             self.span = Some([i0, j0, i1, j1]);
             let mut row = std::mem::take(&mut self.row);
             for j in j0..j1 {
@@ -318,26 +300,14 @@ impl FrontierSet {
             if self.seen[start as usize] {
                 continue;
             }
-            let mut cells = Vec::new();
-            self.seen[start as usize] = true;
-            self.stack.push(start);
-            while let Some(k) = self.stack.pop() {
-                cells.push(k);
-                let (i, j) = ((k as usize) % width, (k as usize) / width);
-                for dj in -1i64..=1 {
-                    for di in -1i64..=1 {
-                        let (ni, nj) = (i as i64 + di, j as i64 + dj);
-                        if ni < 0 || nj < 0 || ni >= width as i64 || nj >= self.height as i64 {
-                            continue;
-                        }
-                        let m = nj as usize * width + ni as usize;
-                        if self.front[m] && !self.seen[m] {
-                            self.seen[m] = true;
-                            self.stack.push(m as u32);
-                        }
-                    }
-                }
-            }
+            let cells = grow(
+                start,
+                width,
+                self.height,
+                &self.front,
+                &mut self.seen,
+                &mut self.stack,
+            );
             if cells.len() < min_size {
                 visited.extend_from_slice(&cells);
                 continue;
@@ -377,6 +347,40 @@ impl FrontierSet {
         }
         regions
     }
+}
+
+/// The 8-connected region of `mask` cells around `start` (unseen, in `mask`),
+/// marking them in `seen`; cells in depth-first order, which both extractors
+/// share so that their regions list cells alike.
+fn grow(
+    start: u32,
+    width: usize,
+    height: usize,
+    mask: &[bool],
+    seen: &mut [bool],
+    stack: &mut Vec<u32>,
+) -> Vec<u32> {
+    let mut cells = Vec::new();
+    seen[start as usize] = true;
+    stack.push(start);
+    while let Some(k) = stack.pop() {
+        cells.push(k);
+        let (i, j) = ((k as usize) % width, (k as usize) / width);
+        for dj in -1i64..=1 {
+            for di in -1i64..=1 {
+                let (ni, nj) = (i as i64 + di, j as i64 + dj);
+                if ni < 0 || nj < 0 || ni >= width as i64 || nj >= height as i64 {
+                    continue;
+                }
+                let m = nj as usize * width + ni as usize;
+                if mask[m] && !seen[m] {
+                    seen[m] = true;
+                    stack.push(m as u32);
+                }
+            }
+        }
+    }
+    cells
 }
 
 fn dist2(k: u32, width: usize, c: [f32; 2]) -> f32 {

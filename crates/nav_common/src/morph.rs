@@ -90,6 +90,20 @@ pub fn bbox_at_least(
     (b[0] != usize::MAX).then_some(b)
 }
 
+/// The smallest window `[i0, j0, i1, j1)` holding `span` (if any) and `window`:
+/// the cells an incremental map has scanned so far.
+pub fn union_window(span: Option<[usize; 4]>, window: [usize; 4]) -> [usize; 4] {
+    match span {
+        Some(s) => [
+            s[0].min(window[0]),
+            s[1].min(window[1]),
+            s[2].max(window[2]),
+            s[3].max(window[3]),
+        ],
+        None => window,
+    }
+}
+
 /// Grows a window by `margin` cells and includes the cells `extra`, clamped.
 pub fn grow_window(
     b: [usize; 4],
