@@ -109,6 +109,24 @@ impl IncrementalDilation {
         window: [usize; 4],
         mut is_obstacle: impl FnMut(usize) -> bool,
     ) -> usize {
+        self.update_rows(width, height, window, |cells, row| {
+            row.extend(cells.map(&mut is_obstacle))
+        })
+    }
+
+    /// [`IncrementalDilation::update`] with the mask given a row at a time:
+    /// `fill_row(cells, row)` pushes onto `row` (empty) whether each cell of
+    /// `cells` (row-major indices, one row's run of the window) is an obstacle.
+    /// A caller that reads slices can write that loop without a branch per cell,
+    /// which the compiler vectorises: this scan runs over the whole window every
+    /// call. Panics if `fill_row` pushes another number of cells than `cells` holds.
+    pub fn update_rows(
+        &mut self,
+        width: usize,
+        height: usize,
+        window: [usize; 4],
+        mut fill_row: impl FnMut(std::ops::Range<usize>, &mut Vec<bool>),
+    ) -> usize {
         self.fit(width, height);
         let (i1, j1) = (window[2].min(width), window[3].min(height));
         if window[0] >= i1 || window[1] >= j1 {
@@ -124,7 +142,8 @@ impl IncrementalDilation {
         for j in j0..j1 {
             let k0 = j * width;
             row.clear();
-            row.extend((k0 + i0..k0 + i1).map(&mut is_obstacle));
+            fill_row(k0 + i0..k0 + i1, &mut row);
+            assert_eq!(row.len(), i1 - i0, "fill_row must push one value per cell");
             if row[..] == self.raw[k0 + i0..k0 + i1] {
                 continue;
             }
@@ -272,7 +291,11 @@ mod tests {
                     }
                 }
                 if !one_by_one {
-                    d.update(w, h, [0, 0, w, h], |k| mask[k]);
+                    // The row form, as the plugins call it (`update` is its
+                    // cell-by-cell wrapper, tested below).
+                    d.update_rows(w, h, [0, 0, w, h], |cells, row| {
+                        row.extend_from_slice(&mask[cells])
+                    });
                 }
                 let want = fresh(&mask, w, h, r);
                 for k in 0..w * h {
@@ -289,6 +312,15 @@ mod tests {
                 before = want;
             }
         }
+    }
+
+    #[test]
+    #[should_panic(expected = "one value per cell")]
+    fn a_row_fill_of_the_wrong_length_is_refused() {
+        let mut d = IncrementalDilation::new(1);
+        d.update_rows(6, 6, [1, 1, 5, 5], |cells, row| {
+            row.extend(cells.skip(1).map(|_| true))
+        });
     }
 
     #[test]

@@ -296,8 +296,11 @@ impl Planner for FmmPlanner {
         // Obstacles (map + collision marks), dilated: the mapper's obstacles lie
         // in its bounds, the marks near the agent's path, both inside the window.
         let collisions = &self.collisions;
-        self.dilation
-            .update(w, h, known, |k| obstacle[k] >= 0.5 || collisions[k]);
+        self.dilation.update_rows(w, h, known, |cells, row| {
+            // `|`, not `||`: no branch per cell, so the loop vectorises.
+            let (o, c) = (&obstacle[cells.clone()], &collisions[cells]);
+            row.extend(o.iter().zip(c).map(|(&o, &c)| (o >= 0.5) | c));
+        });
         self.dilation
             .window_into(win, &mut self.raw, &mut self.blocked);
         self.passable.clear();

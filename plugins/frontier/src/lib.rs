@@ -199,7 +199,9 @@ impl ExplorationPolicy for FrontierExploration {
             cols.end as usize,
             rows.end as usize,
         ];
-        self.dilation.update(w, h, bounds, |k| obstacle[k] >= 0.5);
+        self.dilation.update_rows(w, h, bounds, |cells, row| {
+            row.extend(obstacle[cells].iter().map(|&o| o >= 0.5))
+        });
         // Frontier regions over the dilated map, so that targets are cells the
         // agent can stand on; only the cells that changed are looked at again.
         self.dilation.take_flips(&mut self.flips);

@@ -133,13 +133,27 @@ impl Fmm {
 
         // The cells whose passability changed (one streaming pass; everything
         // after it costs what the march kept and redoes, not the grid).
+        // Chunks of 32 cells are compared without a branch per cell (the fold
+        // vectorises); only a chunk that differs is walked cell by cell. Most
+        // chunks of most steps do not differ.
+        const CHUNK: usize = 32;
         self.changed.clear();
         for j in 0..height {
             let base = (j + PAD) * pw + PAD;
             let row = &passable[j * width..(j + 1) * width];
-            for (i, (&now, &st)) in row.iter().zip(&self.state[base..base + width]).enumerate() {
-                if now != (st != BLOCKED) {
-                    self.changed.push((base + i) as u32);
+            let states = &self.state[base..base + width];
+            for (c, (now, st)) in row.chunks(CHUNK).zip(states.chunks(CHUNK)).enumerate() {
+                let differs = now
+                    .iter()
+                    .zip(st)
+                    .fold(false, |d, (&p, &s)| d | (p != (s != BLOCKED)));
+                if !differs {
+                    continue;
+                }
+                for (i, (&p, &s)) in now.iter().zip(st).enumerate() {
+                    if p != (s != BLOCKED) {
+                        self.changed.push((base + c * CHUNK + i) as u32);
+                    }
                 }
             }
         }
@@ -367,12 +381,14 @@ mod tests {
         /// `solve_near` of the current input in every cell, bit for bit.
         #[test]
         fn a_repair_equals_a_fresh_solve_after_random_edits(
-            w in 1usize..32,
+            // Wider than the change scan's 32-cell chunks, so that a row holds
+            // several and a last one cut short.
+            w in 1usize..80,
             h in 1usize..32,
             first_order in any::<bool>(),
-            walls in prop::collection::vec(0usize..1024, 0..200),
-            seed in (0usize..1024, 0u8..10),
-            target in 0usize..1024,
+            walls in prop::collection::vec(0usize..4096, 0..300),
+            seed in (0usize..4096, 0u8..10),
+            target in 0usize..4096,
             margin in 0u8..20,
             steps in prop::collection::vec(prop::collection::vec(edit(), 0..6), 1..8),
         ) {
