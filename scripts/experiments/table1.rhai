@@ -1,6 +1,8 @@
 // Table 1 of "Small Object Navigation with Context Information" on the unseen test
-// houses: Random, Neural SLAM + FBE and the contextual mapper + FBE, the same
-// episodes (220 big-object and 220 small-object goals) for every baseline, with two
+// houses: Random, Neural SLAM + FBE and the contextual mapper + FBE (the shipped
+// model, trained on the 8 training houses, and the same network trained on 64
+// generated houses, scripts/train64_scenes.sh), the same episodes (220 big-object
+// and 220 small-object goals) for every baseline, with two
 // bound rows that show how much room a method has: Oracle detector + FBE (Neural
 // SLAM + FBE perceiving with the perfect detector, scenes/detectors/perfect.toml:
 // the ceiling for better perception) and Commonsense prior + FBE (belief on the
@@ -31,16 +33,17 @@ let nslam = fbe + #{
     goal_policy: "detected_or_frontier",
     goal_params: retry,
 };
+let model = |card| #{ contextual_mapper: #{
+    model: `plugins/contextual_mapper/model/${card}`,
+    predict_every: 4,
+} };
 let contextual = fbe + #{
     name: "Contextual + FBE",
     mapper: "contextual_mapper",
     goal_policy: "belief_search",
     // Chosen on the validation houses (val_tuning.rhai, val_retry.rhai).
     goal_params: retry + #{ threshold: 0.1, frontier_value: 1000.0 },
-    params: #{ contextual_mapper: #{
-        model: "plugins/contextual_mapper/model/contextual.toml",
-        predict_every: 4,
-    } },
+    params: model.call("contextual.toml"),
 };
 let paper = #{ stop_rule: "paper" };
 
@@ -50,6 +53,11 @@ let paper = #{ stop_rule: "paper" };
     baselines: [
         nslam,
         contextual,
+        // The same network, budget and policy settings; 64 training layouts.
+        contextual + #{
+            name: "Contextual + FBE (64 houses)",
+            params: model.call("contextual_64.toml"),
+        },
         // Neural SLAM + FBE perceiving with the perfect detector.
         nslam + #{ name: "Oracle detector + FBE", detector: "perfect" },
         fbe + #{
