@@ -9,12 +9,13 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 V=${1:-out/val-scenes}
+COUNT=${COUNT:-4}
 NAVLAB=${NAVLAB:-target/debug/navlab}
 mkdir -p "$V"
 cp -r scenes/classes.toml scenes/affinity.toml scenes/detector.toml scenes/prior.toml \
     scenes/detectors "$V"/
 "$NAVLAB" --scenes "$V" scenes generate --settings scenes/generator/v2.toml \
-    --seed 2028 --count 4 --split train --prefix val --out "$V/train"
+    --seed 2028 --count "$COUNT" --split train --prefix val --out "$V/train"
 "$NAVLAB" --scenes "$V" episodes generate --split train --per-group 25 --seed 2029
 # The small-object subset: the set's header under a new name, then its small episodes.
 python3 - "$V/episodes/train.toml" "$V/episodes/small.toml" <<'PY'

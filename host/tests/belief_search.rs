@@ -249,6 +249,54 @@ fn flat_beliefs_explore_the_nearest_frontier_and_a_frontier_can_beat_a_weak_regi
     assert_eq!(cells.len(), 4);
 }
 
+#[test]
+fn with_frontier_belief_a_frontier_next_to_unreached_belief_wins_over_a_nearer_one() {
+    // A 5 × 5 m room; inside a solid block of wall (1.9–4.5 m square) 4 × 4 free
+    // cells of belief 0.5 (mass 8) at (3.0–3.4 m): no free cell within the view
+    // radius (1 m) is reachable, so it is no goal of its own yet. Frontier 0 is
+    // 3.5 m away, frontier 1 (at the block's west face) 5 m away.
+    let mut grid = vec![vec![b'.'; 50]; 50];
+    for (j, row) in grid.iter_mut().enumerate().take(45).skip(19) {
+        for (i, c) in row.iter_mut().enumerate().take(45).skip(19) {
+            let inside = (30..34).contains(&j) && (30..34).contains(&i);
+            *c = if inside { b'5' } else { b'#' };
+        }
+    }
+    let text: Vec<String> = grid
+        .into_iter()
+        .map(|r| String::from_utf8(r).unwrap())
+        .collect();
+    let fr = vec![([0.6, 0.2], 12, 3.5), ([1.85, 3.15], 12, 5.0)];
+    let decide = |w: f64| {
+        let params =
+            rhai::Map::from_iter([("frontier_belief".into(), rhai::Dynamic::from_float(w))]);
+        let st = DecisionState {
+            params,
+            ..state(map(&rows(&text)), [2, 2], fr.clone())
+        };
+        policy().decide(st).unwrap()
+    };
+    // Alike frontiers: the nearest (10 / 5.5 against 10 / 7).
+    assert_eq!(decide(0.0), Decision::Explore { frontier: 0 });
+    // 10 + 10 × 8 = 90 for frontier 1: 90 / 7 against 10 / 5.5.
+    assert_eq!(decide(10.0), Decision::Explore { frontier: 1 });
+    // The mass counts only within frontier_radius (2 m by default) of a frontier:
+    // the region's centre (3.2, 3.2) is 1.35 m from frontier 1, so at 1 m it adds
+    // nothing and the nearest frontier wins again.
+    let params = rhai::Map::from_iter([
+        ("frontier_belief".into(), rhai::Dynamic::from_float(10.0)),
+        ("frontier_radius".into(), rhai::Dynamic::from_float(1.0)),
+    ]);
+    let st = DecisionState {
+        params,
+        ..state(map(&rows(&text)), [2, 2], fr.clone())
+    };
+    assert_eq!(
+        policy().decide(st).unwrap(),
+        Decision::Explore { frontier: 0 }
+    );
+}
+
 /// One decide call with `reason`, sharing `memory`.
 fn step(
     m: &[&str],

@@ -15,7 +15,7 @@ let ctx = #{
     stop_rule: "verified",
     goal_policy: "belief_search",
     // As in table1.rhai (chosen on the validation houses).
-    goal_params: #{ retry_after: 30, threshold: 0.1, frontier_value: 1000.0 },
+    goal_params: #{ retry_after: 30, threshold: 0.1, frontier_value: 1000.0, frontier_belief: 3.0 },
 };
 let model = |card| #{ contextual_mapper: #{
     model: `plugins/contextual_mapper/model/${card}`,

@@ -10,7 +10,9 @@
 //      per metre, mass / (distance + d0) — mass is the sum of the belief over the
 //      region's cells, distance the geodesic path length to the nearest place it
 //      can be seen from within `view_radius` — and every frontier by
-//      frontier_value / (frontier.distance + d0). The best is the next goal: a
+//      frontier_value / (frontier.distance + d0), where with `frontier_belief`
+//      > 0 a frontier's value also counts the unsearched belief mass near it
+//      (regions not reachable yet included). The best is the next goal: a
 //      region is approached with go_to(region.cells, false, view_radius), then
 //      faced with look_at(region.x, region.y), so that the camera looks at it from
 //      within detection range; a frontier is explored.
@@ -58,6 +60,11 @@
 //                   searched (0: only the places faced count, the old rule) (0.0)
 //   seen_share      the share of a region's cells seen from within seen_range at
 //                   which the whole region counts as searched (0.5)
+//   frontier_belief what a unit of belief mass near a frontier adds to its value:
+//                   a frontier is worth frontier_value + frontier_belief x the
+//                   unsearched belief mass of the regions (reachable or not)
+//                   within frontier_radius of it (0: frontiers are alike) (0.0)
+//   frontier_radius metres around a frontier whose regions count for it (2.0)
 //   retry_after     steps for which confirmed cells the planner found unreachable
 //                   are set aside for the frontiers and regions (0: never; the
 //                   same rule as detected_or_frontier.rhai's) (0)
@@ -107,8 +114,15 @@ fn in_view(state, x, y, r) {
 // [seen_range, seen_share] (see the header).
 fn candidates(state, threshold, min_size, view_radius, revisit_radius, d0, close, searched) {
     let out = [];
+    let beyond = [];
     for r in state.belief_regions(state.goal, threshold, view_radius, min_size) {
-        if r.distance == () || near_any(r.x, r.y, searched, revisit_radius) {
+        if near_any(r.x, r.y, searched, revisit_radius) {
+            continue;
+        }
+        if r.distance == () {
+            // Not reachable yet (behind a frontier, say): what it promises counts
+            // for the frontiers near it.
+            beyond.push([r.x, r.y, r.mass]);
             continue;
         }
         if in_view(state, r.x, r.y, view_radius) {
@@ -125,7 +139,20 @@ fn candidates(state, threshold, min_size, view_radius, revisit_radius, d0, close
         }
         out.push([r.mass * unseen / (r.distance + d0), r]);
     }
-    [out, searched]
+    [out, searched, beyond]
+}
+
+// The unsearched belief mass of `places` ([x, y, mass]) within `r` metres of (x, y).
+fn mass_near(x, y, places, r) {
+    let m = 0.0;
+    for q in places {
+        let dx = q[0] - x;
+        let dy = q[1] - y;
+        if dx * dx + dy * dy < r * r {
+            m += q[2];
+        }
+    }
+    m
 }
 
 fn go_to_region(state, r, view_radius) {
@@ -166,6 +193,8 @@ fn decide(state) {
     let last_threshold = param(p, "last_threshold", 0.02);
     let retry_after = param(p, "retry_after", 0).to_int();
     let close = [param(p, "seen_range", 0.0), param(p, "seen_share", 0.5)];
+    let frontier_belief = param(p, "frontier_belief", 0.0);
+    let frontier_radius = param(p, "frontier_radius", 2.0);
     let aside = set_aside(state, retry_after);
 
     let searched = state.recall("searched");
@@ -218,10 +247,25 @@ fn decide(state) {
             best = e[1];
         }
     }
+    // What a frontier promises: frontier_value, plus (with frontier_belief > 0)
+    // the unsearched belief mass of the regions within frontier_radius of it,
+    // reachable or not — a half-seen counter in the next room pulls the
+    // exploration there (the map "guides the agent towards more promising areas").
+    let places = [];
+    if frontier_belief > 0.0 {
+        for e in regions {
+            places.push([e[1].x, e[1].y, e[1].mass]);
+        }
+        places += c[2];
+    }
     let frontiers = state.frontiers;
     let best_frontier = ();
     for f in frontiers {
-        let s = frontier_value / (f.distance + d0);
+        let v = frontier_value;
+        if frontier_belief > 0.0 {
+            v += frontier_belief * mass_near(f.x, f.y, places, frontier_radius);
+        }
+        let s = v / (f.distance + d0);
         if s > best_score {
             best_score = s;
             best_frontier = f;
