@@ -15,10 +15,8 @@ let ctx = #{
     planner: "fmm_planner",
     stop_rule: "verified",
     goal_policy: "belief_search",
-    // As in table1.rhai (chosen on the validation houses) before its learned rows
-    // took frontier_belief 3 (val_models.rhai): the recorded ablation run
-    // (RESULTS.md) used these; a rerun with frontier_belief 3 is still to do.
-    goal_params: #{ retry_after: 30, threshold: 0.1, frontier_value: 1000.0 },
+    // As in table1.rhai (chosen on the validation houses).
+    goal_params: #{ retry_after: 30, threshold: 0.1, frontier_value: 1000.0, frontier_belief: 3.0 },
 };
 let model = |card| #{ contextual_mapper: #{
     model: `plugins/contextual_mapper/model/${card}`,
