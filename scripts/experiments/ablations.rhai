@@ -1,7 +1,6 @@
 // Ablations of the contextual mapper on the unseen test houses, each row driven as
 // Table 1's Contextual + FBE (table1.rhai: belief_search with the settings chosen
-// on the validation houses, the verified stop rule, the retry rule; all but
-// frontier_belief, below): the shipped
+// on the validation houses, the verified stop rule, the retry rule): the shipped
 // model first (the reference of the paired differences), then the same network
 // trained with the same budget (scripts/train_ablations.sh) but without the context
 // input, with plain (unnormalised) BCE, and with uniform instead of priority
@@ -16,7 +15,7 @@ let ctx = #{
     stop_rule: "verified",
     goal_policy: "belief_search",
     // As in table1.rhai (chosen on the validation houses).
-    goal_params: #{ retry_after: 30, threshold: 0.1, frontier_value: 1000.0, frontier_belief: 3.0 },
+    goal_params: #{ retry_after: 30, threshold: 0.1, frontier_value: 1000.0 },
 };
 let model = |card| #{ contextual_mapper: #{
     model: `plugins/contextual_mapper/model/${card}`,

@@ -17,7 +17,7 @@
 // steps while frontiers are left). The two "paper's stop rule" rows are the same
 // baselines stopping at the first detection, as the paper does.
 // Every setting was chosen on validation houses (val_tuning.rhai, val_retry.rhai,
-// val_frontier_belief.rhai, val_models.rhai), never on these.
+// val_models.rhai, val_new_houses.rhai), never on these.
 // Neural SLAM + FBE comes first: it is the reference of the paired differences.
 // Run: navlab run scripts/experiments/table1.rhai --out out/table1
 
@@ -41,10 +41,11 @@ let contextual = fbe + #{
     name: "Contextual + FBE",
     mapper: "contextual_mapper",
     goal_policy: "belief_search",
-    // Chosen on the validation houses (val_tuning.rhai, val_retry.rhai;
-    // frontier_belief: val_frontier_belief.rhai, confirmed on 4 more houses by
-    // val_models.rhai — the commonsense prior gains nothing from it there).
-    goal_params: retry + #{ threshold: 0.1, frontier_value: 1000.0, frontier_belief: 3.0 },
+    // Chosen on the validation houses (val_tuning.rhai, val_retry.rhai).
+    // frontier_belief stays 0 (off): +0.07 on the first 8 validation houses
+    // (val_models.rhai), −0.01 on 8 more (val_new_houses.rhai), +0.03 [−0.03, 0.08]
+    // over all 16 — no gain, as seen_range and min_size.
+    goal_params: retry + #{ threshold: 0.1, frontier_value: 1000.0 },
     params: model.call("contextual.toml"),
 };
 let paper = #{ stop_rule: "paper" };
