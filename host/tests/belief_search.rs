@@ -267,9 +267,11 @@ fn with_frontier_belief_a_frontier_next_to_unreached_belief_wins_over_a_nearer_o
         .map(|r| String::from_utf8(r).unwrap())
         .collect();
     let fr = vec![([0.6, 0.2], 12, 3.5), ([1.85, 3.15], 12, 5.0)];
-    let decide = |w: f64| {
-        let params =
-            rhai::Map::from_iter([("frontier_belief".into(), rhai::Dynamic::from_float(w))]);
+    let decide = |params: &[(&str, f64)]| {
+        let params = params
+            .iter()
+            .map(|&(k, v)| (k.into(), rhai::Dynamic::from_float(v)))
+            .collect();
         let st = DecisionState {
             params,
             ..state(map(&rows(&text)), [2, 2], fr.clone())
@@ -277,22 +279,20 @@ fn with_frontier_belief_a_frontier_next_to_unreached_belief_wins_over_a_nearer_o
         policy().decide(st).unwrap()
     };
     // Alike frontiers: the nearest (10 / 5.5 against 10 / 7).
-    assert_eq!(decide(0.0), Decision::Explore { frontier: 0 });
+    assert_eq!(
+        decide(&[("frontier_belief", 0.0)]),
+        Decision::Explore { frontier: 0 }
+    );
     // 10 + 10 × 8 = 90 for frontier 1: 90 / 7 against 10 / 5.5.
-    assert_eq!(decide(10.0), Decision::Explore { frontier: 1 });
+    assert_eq!(
+        decide(&[("frontier_belief", 10.0)]),
+        Decision::Explore { frontier: 1 }
+    );
     // The mass counts only within frontier_radius (2 m by default) of a frontier:
     // the region's centre (3.2, 3.2) is 1.35 m from frontier 1, so at 1 m it adds
     // nothing and the nearest frontier wins again.
-    let params = rhai::Map::from_iter([
-        ("frontier_belief".into(), rhai::Dynamic::from_float(10.0)),
-        ("frontier_radius".into(), rhai::Dynamic::from_float(1.0)),
-    ]);
-    let st = DecisionState {
-        params,
-        ..state(map(&rows(&text)), [2, 2], fr.clone())
-    };
     assert_eq!(
-        policy().decide(st).unwrap(),
+        decide(&[("frontier_belief", 10.0), ("frontier_radius", 1.0)]),
         Decision::Explore { frontier: 0 }
     );
 }

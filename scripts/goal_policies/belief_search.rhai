@@ -114,15 +114,16 @@ fn in_view(state, x, y, r) {
 // [seen_range, seen_share] (see the header).
 fn candidates(state, threshold, min_size, view_radius, revisit_radius, d0, close, searched) {
     let out = [];
-    let beyond = [];
+    // Every unsearched region as [x, y, mass], reachable or not: what the
+    // frontiers near it promise (frontier_belief).
+    let places = [];
     for r in state.belief_regions(state.goal, threshold, view_radius, min_size) {
         if near_any(r.x, r.y, searched, revisit_radius) {
             continue;
         }
         if r.distance == () {
-            // Not reachable yet (behind a frontier, say): what it promises counts
-            // for the frontiers near it.
-            beyond.push([r.x, r.y, r.mass]);
+            // Not reachable yet (behind a frontier, say): no goal of its own.
+            places.push([r.x, r.y, r.mass]);
             continue;
         }
         if in_view(state, r.x, r.y, view_radius) {
@@ -138,8 +139,9 @@ fn candidates(state, threshold, min_size, view_radius, revisit_radius, d0, close
             unseen = 1.0 - share;
         }
         out.push([r.mass * unseen / (r.distance + d0), r]);
+        places.push([r.x, r.y, r.mass]);
     }
-    [out, searched, beyond]
+    [out, searched, places]
 }
 
 // The unsearched belief mass of `places` ([x, y, mass]) within `r` metres of (x, y).
@@ -251,13 +253,7 @@ fn decide(state) {
     // the unsearched belief mass of the regions within frontier_radius of it,
     // reachable or not — a half-seen counter in the next room pulls the
     // exploration there (the map "guides the agent towards more promising areas").
-    let places = [];
-    if frontier_belief > 0.0 {
-        for e in regions {
-            places.push([e[1].x, e[1].y, e[1].mass]);
-        }
-        places += c[2];
-    }
+    let places = c[2];
     let frontiers = state.frontiers;
     let best_frontier = ();
     for f in frontiers {
