@@ -77,8 +77,9 @@ impl MapGeom {
     pub fn cell_of(&self, x: f32, y: f32) -> Option<[u32; 2]> {
         let fi = (x - self.origin[0]) / self.res;
         let fj = (y - self.origin[1]) / self.res;
-        if fi >= 0.0 && fj >= 0.0 && fi < self.width as f32 && fj < self.height as f32 {
-            Some([fi as u32, fj as u32])
+        let (wf, hf) = (side_limit(self.width), side_limit(self.height));
+        if fi >= 0.0 && fj >= 0.0 && fi < wf && fj < hf {
+            Some([to_cell(fi), to_cell(fj)])
         } else {
             None
         }
@@ -90,6 +91,32 @@ impl MapGeom {
             self.origin[1] + (c[1] as f32 + 0.5) * self.res,
         ]
     }
+}
+
+/// The largest grid side (cells, exclusive) whose coordinates [`to_cell`] takes:
+/// 2³¹. The range checks compare against `min(side, CELL_LIMIT)`, so a coordinate
+/// that passes them fits an `i32` whatever the grid.
+const CELL_LIMIT: f32 = 2_147_483_648.0;
+
+/// The side of a grid as the range checks of a cell coordinate use it.
+#[inline]
+fn side_limit(n: usize) -> f32 {
+    (n as f32).min(CELL_LIMIT)
+}
+
+/// A cell coordinate from a coordinate in cells checked to lie in
+/// `[0, side_limit(n))`: its truncation, as `as u32` gives it, in one instruction.
+/// `as` from a float saturates, a compare-and-select sequence per value; the
+/// projection converts two per depth pixel and per ray sample.
+#[inline]
+fn to_cell(f: f32) -> u32 {
+    debug_assert!(
+        (0.0..CELL_LIMIT).contains(&f),
+        "{f} is not a cell coordinate"
+    );
+    // SAFETY: every caller has checked 0 <= f < side_limit(n) <= 2^31 (or passes
+    // 0.0), so f is finite and its truncation fits an i32.
+    unsafe { f.to_int_unchecked::<i32>() as u32 }
 }
 
 /// A half-open window of cells `[i0, i1) × [j0, j1)` of a map (empty when
@@ -223,6 +250,45 @@ impl FrameVotes {
     }
 }
 
+/// One depth frame projected once: per pixel the map cell its point falls in and
+/// its height, and per image column what the ray fill needs. The obstacle and
+/// explored votes ([`Projector::vote_points`]), the label votes
+/// (`semantic::SemanticVotes`) and the ray fill all read it, so a frame's pixels
+/// are projected once, not once per reader (each reader used to run
+/// [`Projector::for_each_point`] itself).
+#[derive(Debug, Clone, Default)]
+pub struct FramePoints {
+    /// Per pixel, row-major: the cell (i, j) of its point, or [`FramePoints::NONE`]
+    /// when the pixel has no point (depth out of range) or the point is off the map.
+    cells: Vec<[u32; 2]>,
+    /// Per pixel: the point's height above the floor (meaningless where `cells`
+    /// is `NONE`).
+    heights: Vec<f32>,
+    /// Per column: the nearest depth of a point in the obstacle band (infinite if
+    /// none) and the farthest depth of any other point (0 if none), over the
+    /// column's valid pixels, on the map or not.
+    nearest_obstacle: Vec<f32>,
+    farthest: Vec<f32>,
+    /// The frame's window ([`Projector::frame_window`] at its pose): every cell of
+    /// `cells` lies inside it.
+    pub window: CellWindow,
+}
+
+impl FramePoints {
+    /// The cell of a pixel without a point on the map.
+    pub const NONE: [u32; 2] = [u32::MAX, u32::MAX];
+
+    /// The cell of each pixel (row-major), `NONE` where there is no point.
+    pub fn cells(&self) -> &[[u32; 2]] {
+        &self.cells
+    }
+
+    /// The height above the floor of each pixel's point.
+    pub fn heights(&self) -> &[f32] {
+        &self.heights
+    }
+}
+
 impl Projector {
     pub fn new(cfg: ProjectionConfig) -> Self {
         let f = (cfg.width as f32 / 2.0) / (cfg.hfov_deg.to_radians() / 2.0).tan();
@@ -290,14 +356,69 @@ impl Projector {
         CellWindow { i0, j0, i1, j1 }
     }
 
-    /// Votes of one frame into `votes` (its buffers sized to the frame window).
-    pub fn vote(&self, depth: &[f32], pose: [f32; 3], geom: &MapGeom, votes: &mut FrameVotes) {
+    /// Projects one depth frame taken at `pose` onto `geom` into `out`: the points
+    /// [`Projector::for_each_point`] visits, each with its cell, in the same order
+    /// and by the same arithmetic (so every reader sees the points it saw).
+    pub fn project(&self, depth: &[f32], pose: [f32; 3], geom: &MapGeom, out: &mut FramePoints) {
+        let (s, c) = pose[2].sin_cos();
+        let (w, h) = (self.cfg.width, self.cfg.height);
+        let n = w * h;
+        out.cells.resize(n, FramePoints::NONE);
+        out.heights.resize(n, 0.0);
+        out.nearest_obstacle.clear();
+        out.nearest_obstacle.resize(w, f32::INFINITY);
+        out.farthest.clear();
+        out.farthest.resize(w, 0.0);
+        out.window = self.frame_window(pose, geom);
+        let (lo, hi) = (self.cfg.obstacle_min_h, self.cfg.obstacle_max_h);
+        let (wf, hf) = (side_limit(geom.width), side_limit(geom.height));
+        // `valid`'s bounds.
+        let (near, far) = (self.cfg.min_depth, self.cfg.max_depth - 1e-3);
+        for v in 0..h {
+            let rise = self.rise[v];
+            let row = &depth[v * w..(v + 1) * w];
+            let cells = &mut out.cells[v * w..(v + 1) * w];
+            let heights = &mut out.heights[v * w..(v + 1) * w];
+            let nearest = &mut out.nearest_obstacle[..w];
+            let farthest = &mut out.farthest[..w];
+            // Without a branch per pixel (selects), so that the row vectorises;
+            // the arithmetic is for_each_point's and MapGeom::cell_of's, operation
+            // for operation.
+            for u in 0..w {
+                let d = row[u];
+                let ok = d.is_finite() & (d >= near) & (d < far);
+                // forward = (c, s), right = (s, -c).
+                let lat = self.lateral[u] * d;
+                let x = pose[0] + c * d + s * lat;
+                let y = pose[1] + s * d - c * lat;
+                let ht = self.cfg.camera_height + rise * d;
+                heights[u] = ht;
+                let fi = (x - geom.origin[0]) / geom.res;
+                let fj = (y - geom.origin[1]) / geom.res;
+                let on = ok & (fi >= 0.0) & (fj >= 0.0) & (fi < wf) & (fj < hf);
+                let (i, j) = (
+                    to_cell(if on { fi } else { 0.0 }),
+                    to_cell(if on { fj } else { 0.0 }),
+                );
+                cells[u] = if on { [i, j] } else { FramePoints::NONE };
+                let band = ht >= lo && ht <= hi;
+                let n = nearest[u].min(d);
+                nearest[u] = if ok & band { n } else { nearest[u] };
+                let f = farthest[u].max(d);
+                farthest[u] = if ok & !band { f } else { farthest[u] };
+            }
+        }
+    }
+
+    /// The obstacle and explored votes of a frame projected onto `geom`
+    /// ([`Projector::project`]) into `votes` (its buffers sized to the frame window).
+    pub fn vote_points(&self, points: &FramePoints, geom: &MapGeom, votes: &mut FrameVotes) {
         for &(_, l) in &votes.touched {
             votes.obstacle[l as usize] = 0;
             votes.explored[l as usize] = 0;
         }
         votes.touched.clear();
-        votes.window = self.frame_window(pose, geom);
+        votes.window = points.window;
         votes.written = CellWindow::EMPTY;
         let (cols, rows) = votes.window.ranges();
         let need = cols.len() * rows.len();
@@ -315,24 +436,28 @@ impl Projector {
             written,
             ..
         } = votes;
-        self.for_each_point(depth, pose, |_, _, x, y, h| {
-            if let Some([i, j]) = geom.cell_of(x, y) {
-                let k = j as usize * geom.width + i as usize;
-                if i < win.i0 || i >= win.i1 || j < win.j0 || j >= win.j1 {
-                    debug_assert!(false, "point outside the frame window");
-                    return;
-                }
-                let l = (j - win.j0) as usize * ww + (i - win.i0) as usize;
-                if explored[l] == 0 {
-                    touched.push((k as u32, l as u32));
-                    written.include(i, j);
-                }
-                explored[l] = explored[l].saturating_add(1);
-                if h >= lo && h <= hi {
-                    obstacle[l] = obstacle[l].saturating_add(1);
-                }
+        let wh = win.j1.saturating_sub(win.j0);
+        for (&[i, j], &h) in points.cells.iter().zip(&points.heights) {
+            if [i, j] == FramePoints::NONE {
+                continue;
             }
-        });
+            // Inside the window by construction; one unsigned compare per axis.
+            let (li, lj) = (i.wrapping_sub(win.i0), j.wrapping_sub(win.j0));
+            if li as usize >= ww || lj >= wh {
+                debug_assert!(false, "point outside the frame window");
+                continue;
+            }
+            let k = j as usize * geom.width + i as usize;
+            let l = lj as usize * ww + li as usize;
+            if explored[l] == 0 {
+                touched.push((k as u32, l as u32));
+                written.include(i, j);
+            }
+            explored[l] = explored[l].saturating_add(1);
+            if h >= lo && h <= hi {
+                obstacle[l] = obstacle[l].saturating_add(1);
+            }
+        }
     }
 }
 
@@ -346,6 +471,8 @@ pub struct GeometricMap {
     /// 1.0 where anything was seen, else 0.0.
     pub explored: Vec<f32>,
     pub votes: FrameVotes,
+    /// The last frame, projected (what the label votes of the same frame read).
+    pub points: FramePoints,
     /// The cells written since the last reset (outside it, both maps are 0).
     pub written: CellWindow,
 }
@@ -358,6 +485,7 @@ impl GeometricMap {
             obstacle: vec![0.0; geom.len()],
             explored: vec![0.0; geom.len()],
             votes: FrameVotes::default(),
+            points: FramePoints::default(),
             written: CellWindow::EMPTY,
         }
     }
@@ -379,7 +507,9 @@ impl GeometricMap {
     /// agent's own footprint explored and free (it is standing there).
     pub fn update(&mut self, depth: &[f32], pose: [f32; 3], agent_radius: f32) {
         self.projector
-            .vote(depth, pose, &self.geom, &mut self.votes);
+            .project(depth, pose, &self.geom, &mut self.points);
+        self.projector
+            .vote_points(&self.points, &self.geom, &mut self.votes);
         let cfg = &self.projector.cfg;
         for &(k, l) in &self.votes.touched {
             let (k, l) = (k as usize, l as usize);
@@ -393,7 +523,7 @@ impl GeometricMap {
         // Touched cells may stay 0 (too few votes): a superset is still sound.
         self.written.union(&self.votes.written);
         if cfg.ray_fill {
-            self.fill_rays(depth, pose);
+            self.fill_rays(pose);
         }
         let r = (agent_radius / self.geom.res).ceil() as i64;
         if let Some(c) = self.geom.cell_of(pose[0], pose[1]) {
@@ -423,26 +553,14 @@ impl GeometricMap {
     /// For every column, marks explored the cells from the camera to the nearest
     /// obstacle-band point of that column (or its farthest point, if it has no
     /// obstacle), at half-cell steps.
-    fn fill_rays(&mut self, depth: &[f32], pose: [f32; 3]) {
+    /// The column's nearest obstacle and farthest point come from the frame's
+    /// projection (`self.points`).
+    fn fill_rays(&mut self, pose: [f32; 3]) {
         let p = &self.projector;
-        let cfg = p.cfg;
-        let (w, h) = (cfg.width, cfg.height);
         let (s, c) = pose[2].sin_cos();
-        for u in 0..w {
-            let mut nearest_obstacle = f32::INFINITY;
-            let mut farthest = 0f32;
-            for v in 0..h {
-                let d = depth[v * w + u];
-                if !p.valid(d) {
-                    continue;
-                }
-                let ht = cfg.camera_height + p.rise[v] * d;
-                if ht >= cfg.obstacle_min_h && ht <= cfg.obstacle_max_h {
-                    nearest_obstacle = nearest_obstacle.min(d);
-                } else {
-                    farthest = farthest.max(d);
-                }
-            }
+        for u in 0..p.cfg.width {
+            let nearest_obstacle = self.points.nearest_obstacle[u];
+            let farthest = self.points.farthest[u];
             // Forward depth of the free stretch; stop a cell short of the obstacle.
             let reach = if nearest_obstacle.is_finite() {
                 nearest_obstacle - self.geom.res
@@ -497,6 +615,7 @@ impl GeometricMap {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use proptest::prelude::{prop_oneof, Just};
 
     fn cfg() -> ProjectionConfig {
         ProjectionConfig {
@@ -565,5 +684,89 @@ mod tests {
         let mut n = 0;
         p.for_each_point(&depth, [0.0, 0.0, 0.0], |_, _, _, _, _| n += 1);
         assert_eq!(n, 0);
+    }
+
+    /// What the readers of a frame computed before it was projected once: each
+    /// ran `for_each_point` and `cell_of` itself, and the ray fill scanned each
+    /// column's pixels for its nearest obstacle-band depth and farthest other depth.
+    fn reference(
+        p: &Projector,
+        depth: &[f32],
+        pose: [f32; 3],
+        geom: &MapGeom,
+    ) -> (Vec<[u32; 2]>, Vec<f32>, Vec<f32>, Vec<f32>) {
+        let (w, h) = (p.cfg.width, p.cfg.height);
+        let mut cells = vec![FramePoints::NONE; w * h];
+        let mut heights = vec![f32::NAN; w * h];
+        p.for_each_point(depth, pose, |u, v, x, y, ht| {
+            heights[v * w + u] = ht;
+            if let Some(c) = geom.cell_of(x, y) {
+                cells[v * w + u] = c;
+            }
+        });
+        let (mut nearest, mut farthest) = (vec![f32::INFINITY; w], vec![0f32; w]);
+        for u in 0..w {
+            for v in 0..h {
+                let d = depth[v * w + u];
+                if !p.valid(d) {
+                    continue;
+                }
+                let ht = p.cfg.camera_height + p.rise[v] * d;
+                if ht >= p.cfg.obstacle_min_h && ht <= p.cfg.obstacle_max_h {
+                    nearest[u] = nearest[u].min(d);
+                } else {
+                    farthest[u] = farthest[u].max(d);
+                }
+            }
+        }
+        (cells, heights, nearest, farthest)
+    }
+
+    proptest::proptest! {
+        /// The one-pass projection gives every reader exactly what its own pass
+        /// gave: the same points (depths out of range, NaN and infinities dropped),
+        /// in the same cells, at the same heights bit for bit, points off the map
+        /// dropped (a small map the frame overhangs), and the same column extremes.
+        #[test]
+        fn project_is_the_per_reader_projection_bit_for_bit(
+            raw in proptest::collection::vec(0u32..1000, 32 * 24),
+            x in -3.0f32..3.0,
+            y in -3.0f32..3.0,
+            yaw in -7.0f32..7.0,
+            size in prop_oneof![Just(40usize), Just(400)],
+        ) {
+            let c = ProjectionConfig { width: 32, height: 24, ..cfg() };
+            let p = Projector::new(c);
+            // Mostly depths in and around [min, max], some special values.
+            let depth: Vec<f32> = raw
+                .iter()
+                .map(|&r| match r {
+                    0 => f32::NAN,
+                    1 => f32::INFINITY,
+                    2 => f32::NEG_INFINITY,
+                    3 => c.max_depth,
+                    4 => c.max_depth - 1e-3,
+                    5 => c.min_depth,
+                    r => r as f32 / 1000.0 * 6.0,
+                })
+                .collect();
+            let geom = MapGeom::centered(size, 0.05);
+            let mut points = FramePoints::default();
+            p.project(&depth, [x, y, yaw], &geom, &mut points);
+            let (cells, heights, nearest, farthest) = reference(&p, &depth, [x, y, yaw], &geom);
+            proptest::prop_assert_eq!(points.cells(), &cells[..]);
+            for (k, (&a, &b)) in points.heights().iter().zip(&heights).enumerate() {
+                if !b.is_nan() {
+                    proptest::prop_assert_eq!(a.to_bits(), b.to_bits(), "pixel {}", k);
+                }
+            }
+            proptest::prop_assert_eq!(&points.nearest_obstacle, &nearest);
+            proptest::prop_assert_eq!(&points.farthest, &farthest);
+            let window = p.frame_window([x, y, yaw], &geom);
+            proptest::prop_assert_eq!(points.window, window);
+            for &[i, j] in points.cells().iter().filter(|&&c| c != FramePoints::NONE) {
+                proptest::prop_assert!(i >= window.i0 && i < window.i1 && j >= window.j0 && j < window.j1);
+            }
+        }
     }
 }

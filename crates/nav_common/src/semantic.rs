@@ -6,7 +6,9 @@
 //! fall into it; the channels keep the maximum over frames. The semantic map is
 //! `channels × geom.len()`, channel-major.
 
-use crate::projection::{CellWindow, GeometricMap, MapGeom, ProjectionConfig, Projector};
+use crate::projection::{
+    CellWindow, FramePoints, GeometricMap, MapGeom, ProjectionConfig, Projector,
+};
 
 /// One frame's labelled-point counts, reused across frames (reset through the
 /// cells touched, not by clearing the whole buffer). The counts cover the frame's
@@ -54,16 +56,13 @@ impl SemanticVotes {
         self.written = CellWindow::EMPTY;
     }
 
-    /// Votes the labelled points of one frame (depth + per-pixel labels, taken at
-    /// `pose` in the map's frame) and sets the cells that reach the threshold to 1
-    /// in `semantic`.
-    #[allow(clippy::too_many_arguments)]
-    pub fn integrate(
+    /// Votes the labelled points of one frame, projected onto `geom`
+    /// ([`Projector::project`]), with `labels` the frame's per-pixel labels, and
+    /// sets the cells that reach the threshold to 1 in `semantic`.
+    pub fn integrate_points(
         &mut self,
-        projector: &Projector,
-        depth: &[f32],
+        points: &FramePoints,
         labels: &[u16],
-        pose: [f32; 3],
         geom: &MapGeom,
         rule: VoteRule<'_>,
         semantic: &mut [f32],
@@ -71,39 +70,46 @@ impl SemanticVotes {
         let n = geom.len();
         let c = rule.channels;
         debug_assert_eq!(semantic.len(), n * c);
+        debug_assert_eq!(labels.len(), points.cells().len());
         for &(_, l) in &self.touched {
             self.votes[l as usize] = 0;
         }
         self.touched.clear();
-        let win = projector.frame_window(pose, geom);
+        let win = points.window;
         let (cols, rows) = win.ranges();
         let wn = cols.len() * rows.len();
         if self.votes.len() < wn * c {
             self.votes = vec![0; wn * c];
         }
         let ww = cols.len();
-        let w = projector.cfg.width;
+        let wh = rows.len();
         let (votes, touched) = (&mut self.votes, &mut self.touched);
-        projector.for_each_point(depth, pose, |u, v, x, y, ht| {
-            let l = labels[v * w + u] as usize;
+        let cells = points.cells().iter().zip(points.heights());
+        for (&label, (&[i, j], &ht)) in labels.iter().zip(cells) {
+            let l = label as usize;
             if l == 0 || l > c || !rule.label_ok[l] || ht > rule.max_height {
-                return;
+                continue;
             }
-            if let Some([i, j]) = geom.cell_of(x, y) {
-                let k = j as usize * geom.width + i as usize;
-                if i < win.i0 || i >= win.i1 || j < win.j0 || j >= win.j1 {
-                    debug_assert!(false, "point outside the frame window");
-                    return;
-                }
-                let local = (j - win.j0) as usize * ww + (i - win.i0) as usize;
-                let idx = (l - 1) * n + k;
-                let vi = (l - 1) * wn + local;
-                if votes[vi] == 0 {
-                    touched.push((idx as u32, vi as u32));
-                }
-                votes[vi] = votes[vi].saturating_add(1);
+            if [i, j] == FramePoints::NONE {
+                continue;
             }
-        });
+            let (li, lj) = (
+                i.wrapping_sub(win.i0) as usize,
+                j.wrapping_sub(win.j0) as usize,
+            );
+            if li >= ww || lj >= wh {
+                debug_assert!(false, "point outside the frame window");
+                continue;
+            }
+            let k = j as usize * geom.width + i as usize;
+            let local = lj * ww + li;
+            let idx = (l - 1) * n + k;
+            let vi = (l - 1) * wn + local;
+            if votes[vi] == 0 {
+                touched.push((idx as u32, vi as u32));
+            }
+            votes[vi] = votes[vi].saturating_add(1);
+        }
         for &(idx, vi) in &self.touched {
             if self.votes[vi as usize] >= rule.class_votes {
                 semantic[idx as usize] = 1.0;
@@ -319,6 +325,8 @@ pub struct LabelVotes {
     pub max_height: f32,
     votes: SemanticVotes,
     label_ok: Vec<bool>,
+    /// [`LabelVotes::integrate`]'s projection of its frame, kept for the next.
+    points: FramePoints,
 }
 
 impl LabelVotes {
@@ -329,6 +337,7 @@ impl LabelVotes {
             max_height,
             votes: SemanticVotes::default(),
             label_ok: vec![true; channels + 1],
+            points: FramePoints::default(),
         }
     }
 
@@ -346,6 +355,21 @@ impl LabelVotes {
         pose: [f32; 3],
         semantic: &mut [f32],
     ) {
+        let mut points = std::mem::take(&mut self.points);
+        projector.project(depth, pose, geom, &mut points);
+        self.integrate_points(&points, geom, labels, detections, semantic);
+        self.points = points;
+    }
+
+    /// [`LabelVotes::integrate`] of a frame already projected onto `geom`.
+    pub fn integrate_points(
+        &mut self,
+        points: &FramePoints,
+        geom: &MapGeom,
+        labels: &[u16],
+        detections: impl IntoIterator<Item = (u16, f32)>,
+        semantic: &mut [f32],
+    ) {
         let c = self.label_ok.len() - 1;
         let min = self.min_confidence;
         self.label_ok.iter_mut().for_each(|v| *v = min <= 0.0);
@@ -361,7 +385,7 @@ impl LabelVotes {
             class_votes: self.class_votes,
         };
         self.votes
-            .integrate(projector, depth, labels, pose, geom, rule, semantic);
+            .integrate_points(points, labels, geom, rule, semantic);
     }
 
     /// The semantic-map indices (`channel × cells + cell`) marked by the last
@@ -492,13 +516,12 @@ impl DetectorMap {
         pose: [f32; 3],
     ) {
         self.geo.update(depth, pose, self.cfg.agent_radius);
-        self.labels.integrate(
-            &self.geo.projector,
+        // The frame the geometric map just projected: one projection per frame.
+        self.labels.integrate_points(
+            &self.geo.points,
             &self.geo.geom,
-            depth,
             labels,
             detections,
-            pose,
             &mut self.semantic,
         );
         if !self.marks.is_empty() {
@@ -600,7 +623,9 @@ mod tests {
             max_height: 1.88,
             class_votes: 1,
         };
-        v.integrate(&p, &depth, &labels, [0.0, 0.0, 0.0], &geom, rule, &mut sem);
+        let mut points = FramePoints::default();
+        p.project(&depth, [0.0, 0.0, 0.0], &geom, &mut points);
+        v.integrate_points(&points, &labels, &geom, rule, &mut sem);
         let n = geom.len();
         assert!(sem[..n].iter().all(|&x| x == 0.0));
         assert!(sem[n..].contains(&1.0));
@@ -610,15 +635,7 @@ mod tests {
             class_votes: 1000,
             ..rule
         };
-        v.integrate(
-            &p,
-            &depth,
-            &labels,
-            [0.0, 0.0, 0.0],
-            &geom,
-            never,
-            &mut sem2,
-        );
+        v.integrate_points(&points, &labels, &geom, never, &mut sem2);
         assert!(sem2.iter().all(|&x| x == 0.0));
     }
 
