@@ -233,22 +233,26 @@ impl IncrementalDilation {
         }
     }
 
-    /// Copies the window `[i0, j0, i1, j1)` out as local row-major arrays: the
-    /// mask into `raw` and the dilation into `blocked` (both cleared first).
-    pub fn window_into(&self, window: [usize; 4], raw: &mut Vec<bool>, blocked: &mut Vec<bool>) {
+    /// Whether cell (i, j) is itself an obstacle of the mask (false outside the
+    /// map the dilation was last updated on).
+    #[inline]
+    pub fn obstacle_at(&self, i: usize, j: usize) -> bool {
+        i < self.width && self.obstacle(j * self.width + i)
+    }
+
+    /// The window `[i0, j0, i1, j1)` as a local row-major array (cleared first) of
+    /// the cells not within the disc of an obstacle: the planner's passable cells
+    /// before its own additions, in one pass over the window.
+    pub fn passable_into(&self, window: [usize; 4], out: &mut Vec<bool>) {
         let [i0, j0, i1, j1] = window;
-        raw.clear();
-        blocked.clear();
-        if self.raw.is_empty() {
-            let n = (i1 - i0) * (j1 - j0);
-            raw.resize(n, false);
-            blocked.resize(n, false);
+        out.clear();
+        if self.cover.is_empty() {
+            out.resize((i1 - i0) * (j1 - j0), true);
             return;
         }
         for j in j0..j1 {
             let row = j * self.width;
-            raw.extend_from_slice(&self.raw[row + i0..row + i1]);
-            blocked.extend(self.cover[row + i0..row + i1].iter().map(|&c| c > 0));
+            out.extend(self.cover[row + i0..row + i1].iter().map(|&c| c == 0));
         }
     }
 }
@@ -337,10 +341,12 @@ mod tests {
         );
         let want = fresh(&mask, w, h, 2);
         assert!((0..w * h).all(|k| d.blocked(k) == want[k]));
-        let (mut raw, mut blocked) = (Vec::new(), Vec::new());
-        d.window_into([4, 4, 7, 7], &mut raw, &mut blocked);
-        assert_eq!(raw.iter().filter(|&&b| b).count(), 1);
-        assert!(blocked.iter().all(|&b| b), "the 3×3 around the obstacle");
+        let mut passable = Vec::new();
+        d.passable_into([4, 4, 7, 7], &mut passable);
+        assert_eq!(passable, [false; 9], "the 3×3 around the obstacle");
+        d.passable_into([2, 5, 5, 6], &mut passable);
+        assert_eq!(passable, [true, false, false]);
+        assert!(d.obstacle_at(5, 5) && !d.obstacle_at(4, 5) && !d.obstacle_at(w + 5, 0));
         // A window that shrank still clears the obstacle that left it.
         mask[5 * w + 5] = false;
         assert_eq!(d.update(w, h, [0, 0, 2, 2], |k| mask[k]), 1);

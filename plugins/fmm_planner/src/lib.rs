@@ -126,14 +126,14 @@ pub struct FmmPlanner {
     /// kept apart so that the two do not undo each other's repairs.
     fmm_fallback: Fmm,
     /// Obstacles and collision marks grown by `obstacle_dilation`, updated from
-    /// the cells that changed since the last call; `raw`/`blocked` are its window.
+    /// the cells that changed since the last call.
     dilation: IncrementalDilation,
     /// Collision marks of this episode, map-sized.
     collisions: Vec<bool>,
     /// The cells set in `collisions` this episode (cleared at reset).
     marked: Vec<u32>,
-    raw: Vec<bool>,
-    blocked: Vec<bool>,
+    /// The planning window's passable cells (`dilation.passable_into`, then the
+    /// agent's disc and the goal).
     passable: Vec<bool>,
     seeds: Vec<(usize, f32)>,
     /// Approach distances (cells) of the current goal over its box
@@ -156,6 +156,15 @@ pub struct FmmPlanner {
     last_repair: Option<RepairStats>,
 }
 
+/// A fast-marching workspace that keeps its field in its own padded grid: the
+/// planner reads a dozen values of it per step (`Fmm::value`), so the copy of the
+/// whole window a solve would otherwise write is skipped.
+fn field_workspace() -> Fmm {
+    let mut fmm = Fmm::new();
+    fmm.set_copy_field(false);
+    fmm
+}
+
 impl Component for FmmPlanner {
     type Params = PlannerParams;
     const NAME: &'static str = "fmm_planner";
@@ -166,12 +175,10 @@ impl Component for FmmPlanner {
             dilation: IncrementalDilation::new(params.obstacle_dilation),
             params,
             turn: 30f32.to_radians(),
-            fmm: Fmm::new(),
-            fmm_fallback: Fmm::new(),
+            fmm: field_workspace(),
+            fmm_fallback: field_workspace(),
             collisions: Vec::new(),
             marked: Vec::new(),
-            raw: Vec::new(),
-            blocked: Vec::new(),
             passable: Vec::new(),
             seeds: Vec::new(),
             approach: Vec::new(),
@@ -301,14 +308,11 @@ impl Planner for FmmPlanner {
             let (o, c) = (&obstacle[cells.clone()], &collisions[cells]);
             row.extend(o.iter().zip(c).map(|(&o, &c)| (o >= 0.5) | c));
         });
-        self.dilation
-            .window_into(win, &mut self.raw, &mut self.blocked);
-        self.passable.clear();
-        self.passable.extend(self.blocked.iter().map(|&b| !b));
+        self.dilation.passable_into(win, &mut self.passable);
         // The agent's own disc is passable unless an obstacle is really there.
         let ar = (self.agent_radius / res).ceil() as i64;
         for k in disc_cells(ac, ar, win) {
-            if !self.raw[k] {
+            if !self.dilation.obstacle_at(i0 + k % ww, j0 + k / ww) {
                 self.passable[k] = true;
             }
         }
@@ -332,7 +336,7 @@ impl Planner for FmmPlanner {
         let mut fallback = false;
         for sighted in [true, false] {
             if !sighted {
-                if !approach || self.fmm.field()[a].is_finite() {
+                if !approach || self.fmm.value(a).is_finite() {
                     break;
                 }
                 self.seeds.clear();
@@ -357,11 +361,11 @@ impl Planner for FmmPlanner {
             }
         }
         let field = if fallback {
-            self.fmm_fallback.field()
+            &self.fmm_fallback
         } else {
-            self.fmm.field()
+            &self.fmm
         };
-        let d_agent = field[a];
+        let d_agent = field.value(a);
         if !d_agent.is_finite() {
             return Ok(Plan {
                 action: Action::Stop,
@@ -408,7 +412,7 @@ impl Planner for FmmPlanner {
             if ei < win[0] || ej < win[1] || ei >= win[2] || ej >= win[3] {
                 continue;
             }
-            let v = field[local(ei, ej)];
+            let v = field.value(local(ei, ej));
             if !v.is_finite() || v >= d_agent - 1e-3 {
                 continue;
             }
@@ -546,8 +550,9 @@ impl FmmPlanner {
             &self.approach
         };
         for (b, &d) in distances.iter().enumerate() {
-            let k = (bx[1] + b / bw - win[1]) * ww + (bx[0] + b % bw - win[0]);
-            if d.is_finite() && !self.raw[k] {
+            let (i, j) = (bx[0] + b % bw, bx[1] + b / bw);
+            let k = (j - win[1]) * ww + (i - win[0]);
+            if d.is_finite() && !self.dilation.obstacle_at(i, j) {
                 self.passable[k] = true;
                 self.seeds.push((k, d * res));
             }
@@ -1014,8 +1019,8 @@ mod tests {
                     marched += r.marched;
                 }
                 assert_eq!((got.action, got.status), (want.action, want.status));
-                let bits = |f: &[f32]| f.iter().map(|v| v.to_bits()).collect::<Vec<_>>();
-                assert_eq!(bits(repaired.fmm.field()), bits(fresh.fmm.field()));
+                let bits = |f: &Fmm| f.values().map(f32::to_bits).collect::<Vec<_>>();
+                assert_eq!(bits(&repaired.fmm), bits(&fresh.fmm));
                 plans += 1;
                 if want.status != PlanStatus::Planning || want.action == Action::Stop {
                     break;

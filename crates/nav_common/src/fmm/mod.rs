@@ -93,8 +93,11 @@ pub struct Fmm {
     /// Min-heap of `(ordered value bits << 32) | padded index`; stale entries (cells
     /// already accepted) are skipped when popped rather than removed.
     heap: BinaryHeap<Reverse<u64>>,
-    /// Unpadded result, what [`Fmm::solve`] returns.
+    /// Unpadded result, what [`Fmm::solve`] returns (empty when `copy_field` is off).
     out: Vec<f32>,
+    /// Whether a solve writes `out` (see [`Fmm::set_copy_field`]); on unless
+    /// turned off.
+    skip_copy: bool,
     /// What a repair needs to know of the last solve.
     last: LastSolve,
     seed_scratch: Vec<(usize, f32)>,
@@ -228,7 +231,12 @@ impl Fmm {
             .ok_or(FmmError::TooLarge { width, height })?;
 
         self.out.clear();
-        self.out.resize(n, f32::INFINITY);
+        if !self.skip_copy {
+            self.out.resize(n, f32::INFINITY);
+        }
+        // Set before the early return: `value` checks indices against them.
+        self.last.width = width;
+        self.last.height = height;
         if n == 0 {
             return Ok(false);
         }
@@ -257,8 +265,6 @@ impl Fmm {
             self.state[pk] = TRIAL;
             self.heap.push(Reverse(key(v, pk)));
         }
-        self.last.width = width;
-        self.last.height = height;
         self.last.cell_size = cell_size;
         self.last.order = self.order;
         Ok(true)
@@ -312,17 +318,54 @@ impl Fmm {
         }
 
         self.out.clear();
-        self.out.resize(width * height, f32::INFINITY);
-        for j in 0..height {
-            let base = (j + PAD) * pw + PAD;
-            self.out[j * width..(j + 1) * width].copy_from_slice(&self.dist[base..base + width]);
+        if !self.skip_copy {
+            self.out.resize(width * height, f32::INFINITY);
+            for j in 0..height {
+                let base = (j + PAD) * pw + PAD;
+                self.out[j * width..(j + 1) * width]
+                    .copy_from_slice(&self.dist[base..base + width]);
+            }
         }
         accepted
     }
 
-    /// The result of the last successful [`Fmm::solve`].
+    /// The result of the last successful [`Fmm::solve`] (empty with
+    /// [`Fmm::set_copy_field`] off: read [`Fmm::value`] then).
     pub fn field(&self) -> &[f32] {
         &self.out
+    }
+
+    /// Whether solves write the whole field that [`Fmm::field`] and the solve
+    /// functions return (on by default). A caller that reads a few values per
+    /// solve ([`Fmm::value`], [`Fmm::values`]) turns it off: the march touches
+    /// what lies below its stop, but the copy costs the whole grid every solve
+    /// (the planner's window is about 25 times the cells it marches). Off, the
+    /// returned slices are empty.
+    pub fn set_copy_field(&mut self, on: bool) {
+        self.skip_copy = !on;
+        if !on {
+            self.out.clear();
+        }
+    }
+
+    /// The last solve's value at (unpadded) index `k` of its grid: what
+    /// [`Fmm::field`]`[k]` holds when the field is copied. Panics when `k` is
+    /// outside the grid.
+    #[inline]
+    pub fn value(&self, k: usize) -> f32 {
+        let (w, h) = (self.last.width, self.last.height);
+        assert!(k < w * h, "cell {k} outside the {w}x{h} grid");
+        self.dist[(k / w + PAD) * (w + 2 * PAD) + k % w + PAD]
+    }
+
+    /// The last solve's field, row by row, as [`Fmm::field`] holds it when copied.
+    pub fn values(&self) -> impl Iterator<Item = f32> + '_ {
+        let (w, h) = (self.last.width, self.last.height);
+        let pw = w + 2 * PAD;
+        (0..h).flat_map(move |j| {
+            let base = (j + PAD) * pw + PAD;
+            self.dist[base..base + w].iter().copied()
+        })
     }
 }
 
@@ -754,5 +797,54 @@ mod tests {
             }
         }
         assert!(exact > 100);
+    }
+
+    /// Without the copy, `value` and `values` read what `field` holds with it,
+    /// bit for bit, after fresh solves, stopped solves and repairs; the field
+    /// itself is then empty.
+    #[test]
+    fn values_without_the_copy_are_the_copied_field() {
+        let (w, h) = (37usize, 23usize);
+        let mut passable = vec![true; w * h];
+        for j in 3..20 {
+            passable[j * w + 18] = false;
+        }
+        let (mut with, mut without) = (Fmm::new(), Fmm::new());
+        without.set_copy_field(false);
+        let bits = |v: &mut dyn Iterator<Item = f32>| v.map(f32::to_bits).collect::<Vec<_>>();
+        for step in 0..6 {
+            // The wall grows and the seed moves: repairs keep part of the field.
+            passable[(3 + step) * w + 10] = false;
+            let seeds = [((11 + step) * w + 30, 0.0f32)];
+            let target = 11 * w + 2;
+            let want = with
+                .repair_near(&passable, w, h, 0.05, &seeds, target, 0.2)
+                .unwrap()
+                .0
+                .to_vec();
+            let (got, _) = without
+                .repair_near(&passable, w, h, 0.05, &seeds, target, 0.2)
+                .unwrap();
+            assert!(got.is_empty());
+            assert_eq!(bits(&mut without.values()), bits(&mut want.iter().copied()));
+            for k in [0, target, seeds[0].0, w * h - 1] {
+                assert_eq!(without.value(k).to_bits(), want[k].to_bits(), "cell {k}");
+            }
+        }
+        let want = with
+            .solve(&passable, w, h, 0.05, &[(5, 0.0)])
+            .unwrap()
+            .to_vec();
+        assert!(without
+            .solve(&passable, w, h, 0.05, &[(5, 0.0)])
+            .unwrap()
+            .is_empty());
+        assert_eq!(bits(&mut without.values()), bits(&mut want.iter().copied()));
+        without.set_copy_field(true);
+        let again = without.solve(&passable, w, h, 0.05, &[(5, 0.0)]).unwrap();
+        assert_eq!(
+            bits(&mut again.iter().copied()),
+            bits(&mut want.iter().copied())
+        );
     }
 }
