@@ -132,7 +132,13 @@ impl Component for FrontierExploration {
             flips: Vec::new(),
             // First order: frontier ranking needs no sub-cell accuracy, and it is
             // about twice as cheap per cell.
-            fmm: Fmm::with_order(Order::First),
+            fmm: {
+                // The march's stop callback takes the distances it needs; the
+                // field itself is never read, so no solve copies it out.
+                let mut fmm = Fmm::with_order(Order::First);
+                fmm.set_copy_field(false);
+                fmm
+            },
             passable: Vec::new(),
             region_of: Vec::new(),
             blacklist: Vec::new(),
