@@ -304,7 +304,8 @@ impl Projector {
     /// means nothing was hit within range).
     #[inline]
     pub fn valid(&self, d: f32) -> bool {
-        d.is_finite() && d >= self.cfg.min_depth && d < self.cfg.max_depth - 1e-3
+        // `&`, not `&&`: no branch, so `project`'s row loop vectorises.
+        d.is_finite() & (d >= self.cfg.min_depth) & (d < self.cfg.max_depth - 1e-3)
     }
 
     /// Calls `f(u, v, x, y, h)` for every valid pixel with its episode-frame point
@@ -372,8 +373,6 @@ impl Projector {
         out.window = self.frame_window(pose, geom);
         let (lo, hi) = (self.cfg.obstacle_min_h, self.cfg.obstacle_max_h);
         let (wf, hf) = (side_limit(geom.width), side_limit(geom.height));
-        // `valid`'s bounds.
-        let (near, far) = (self.cfg.min_depth, self.cfg.max_depth - 1e-3);
         for v in 0..h {
             let rise = self.rise[v];
             let row = &depth[v * w..(v + 1) * w];
@@ -386,7 +385,7 @@ impl Projector {
             // for operation.
             for u in 0..w {
                 let d = row[u];
-                let ok = d.is_finite() & (d >= near) & (d < far);
+                let ok = self.valid(d);
                 // forward = (c, s), right = (s, -c).
                 let lat = self.lateral[u] * d;
                 let x = pose[0] + c * d + s * lat;

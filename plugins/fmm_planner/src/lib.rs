@@ -156,15 +156,6 @@ pub struct FmmPlanner {
     last_repair: Option<RepairStats>,
 }
 
-/// A fast-marching workspace that keeps its field in its own padded grid: the
-/// planner reads a dozen values of it per step (`Fmm::value`), so the copy of the
-/// whole window a solve would otherwise write is skipped.
-fn field_workspace() -> Fmm {
-    let mut fmm = Fmm::new();
-    fmm.set_copy_field(false);
-    fmm
-}
-
 impl Component for FmmPlanner {
     type Params = PlannerParams;
     const NAME: &'static str = "fmm_planner";
@@ -175,8 +166,10 @@ impl Component for FmmPlanner {
             dilation: IncrementalDilation::new(params.obstacle_dilation),
             params,
             turn: 30f32.to_radians(),
-            fmm: field_workspace(),
-            fmm_fallback: field_workspace(),
+            // The planner reads a dozen values of each field per step
+            // (`Fmm::value`): no solve copies the whole window out.
+            fmm: Fmm::new().without_field_copy(),
+            fmm_fallback: Fmm::new().without_field_copy(),
             collisions: Vec::new(),
             marked: Vec::new(),
             passable: Vec::new(),

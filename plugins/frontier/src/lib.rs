@@ -132,13 +132,9 @@ impl Component for FrontierExploration {
             flips: Vec::new(),
             // First order: frontier ranking needs no sub-cell accuracy, and it is
             // about twice as cheap per cell.
-            fmm: {
-                // The march's stop callback takes the distances it needs; the
-                // field itself is never read, so no solve copies it out.
-                let mut fmm = Fmm::with_order(Order::First);
-                fmm.set_copy_field(false);
-                fmm
-            },
+            // The march's stop callback takes the distances it needs; the field
+            // itself is never read, so no solve copies it out.
+            fmm: Fmm::with_order(Order::First).without_field_copy(),
             passable: Vec::new(),
             region_of: Vec::new(),
             blacklist: Vec::new(),

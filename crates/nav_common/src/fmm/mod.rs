@@ -93,10 +93,9 @@ pub struct Fmm {
     /// Min-heap of `(ordered value bits << 32) | padded index`; stale entries (cells
     /// already accepted) are skipped when popped rather than removed.
     heap: BinaryHeap<Reverse<u64>>,
-    /// Unpadded result, what [`Fmm::solve`] returns (empty when `copy_field` is off).
+    /// Unpadded result, what [`Fmm::solve`] returns (empty when the copy is off).
     out: Vec<f32>,
-    /// Whether a solve writes `out` (see [`Fmm::set_copy_field`]); on unless
-    /// turned off.
+    /// Solves leave `out` empty ([`Fmm::set_copy_field`] off); false by default.
     skip_copy: bool,
     /// What a repair needs to know of the last solve.
     last: LastSolve,
@@ -346,6 +345,12 @@ impl Fmm {
         if !on {
             self.out.clear();
         }
+    }
+
+    /// This workspace with [`Fmm::set_copy_field`] off.
+    pub fn without_field_copy(mut self) -> Self {
+        self.set_copy_field(false);
+        self
     }
 
     /// The last solve's value at (unpadded) index `k` of its grid: what
