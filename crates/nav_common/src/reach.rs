@@ -32,6 +32,8 @@
 
 use crate::approach::line_of_sight;
 use crate::fmm::{Fmm, FmmError};
+use std::cmp::Reverse;
+use std::collections::BinaryHeap;
 
 /// Blocks around the start seeded with their straight-line distance.
 const START_SEEDS: i64 = 2;
@@ -227,9 +229,22 @@ impl Reach {
                 }
             }
         }
-        cand.sort_by(|a, b| a.0.total_cmp(&b.0));
+        // Nearest first, lazily: most regions are in plain view of their nearest
+        // candidates, so a heap (built in linear time, popped a few times) does
+        // what a sort of every candidate did. The answer is a value, so the order
+        // among equal values does not matter. Path lengths are >= 0, whose bits
+        // order like the numbers.
+        let mut order: BinaryHeap<Reverse<u64>> = cand
+            .iter()
+            .enumerate()
+            .map(|(p, &(v, _))| Reverse((u64::from(v.to_bits()) << 32) | p as u64))
+            .collect();
+        let least = order
+            .peek()
+            .map(|&Reverse(k)| cand[(k & 0xffff_ffff) as usize].0);
         // A viewpoint: within the radius of a goal cell, with a line of sight.
-        for &(v, c) in &cand {
+        while let Some(Reverse(k)) = order.pop() {
+            let (v, c) = cand[(k & 0xffff_ffff) as usize];
             if goals
                 .iter()
                 .any(|&g| within(c, g) && line_of_sight(c, g, &mut obstacle))
@@ -238,7 +253,7 @@ impl Reach {
             }
         }
         // None reachable: any free cell within the radius.
-        cand.first().map(|e| e.0)
+        least
     }
 }
 

@@ -257,8 +257,7 @@ impl State {
             let reach = m.reach(start)?;
             let r_cells = radius as f32 / m.resolution;
             for r in &regions {
-                let goals = r.boundary(m.width, m.height);
-                let d = m.approach_distance(&reach, &goals, r_cells)?;
+                let d = m.approach_distance(&reach, r.boundary(), r_cells)?;
                 let mut map = r.to_map(m.width);
                 map.insert(
                     "distance".into(),

@@ -61,6 +61,14 @@ pub const REACH_MAX_BLOCKS: usize = 50_000;
 /// may round a wall through space nothing has been written to).
 pub const REACH_MARGIN: usize = 24;
 
+thread_local! {
+    /// The fast-marching workspace of [`MapSnapshot::reach`], kept by each worker
+    /// thread across decisions and episodes: a fresh one per decision allocated
+    /// (and page-faulted in) the window's buffers every time. A solve's result does
+    /// not depend on what the workspace solved before (`fmm` tests).
+    static REACH_WORKSPACE: std::cell::RefCell<Fmm> = std::cell::RefCell::new(Fmm::new());
+}
+
 /// A channel read once per decision: its sparse cells and its background value.
 type CachedChannel = (SparseChannel, Option<f32>);
 
@@ -245,16 +253,11 @@ impl MapSnapshot {
             factor += 1;
         }
         let reach = self.with_both(|_, obs| {
-            Reach::solve(
-                &mut Fmm::new(),
-                w,
-                h,
-                self.resolution,
-                window,
-                factor,
-                start,
-                |i, j| obstacle_at(obs, w, i, j),
-            )
+            REACH_WORKSPACE.with_borrow_mut(|fmm| {
+                Reach::solve(fmm, w, h, self.resolution, window, factor, start, |i, j| {
+                    obstacle_at(obs, w, i, j)
+                })
+            })
         })?;
         let reach = Arc::new(reach.map_err(|e| e.to_string())?);
         *cached = Some((start, reach.clone()));
@@ -410,6 +413,8 @@ pub(super) fn obstacle_at(obs: &[f32], w: usize, i: u32, j: u32) -> bool {
 pub(super) struct Region {
     /// Row-major cell indices, ascending.
     pub(super) members: Vec<u32>,
+    /// See [`Region::boundary`].
+    boundary: Vec<[u32; 2]>,
     pub(super) max: f32,
     pub(super) mean: f32,
     /// Sum of the values.
@@ -441,34 +446,63 @@ impl Region {
     }
 
     /// The members with a 4-neighbour outside the region (or on the map's edge):
-    /// where a view of the region starts.
-    pub(super) fn boundary(&self, width: u32, height: u32) -> Vec<[u32; 2]> {
-        let inside = |i: i64, j: i64| {
-            i >= 0
-                && j >= 0
-                && i < width as i64
-                && j < height as i64
-                && self
-                    .members
-                    .binary_search(&((j * width as i64 + i) as u32))
-                    .is_ok()
-        };
-        self.members
-            .iter()
-            .map(|&k| ((k % width) as i64, (k / width) as i64))
-            .filter(|&(i, j)| {
-                !(inside(i - 1, j) && inside(i + 1, j) && inside(i, j - 1) && inside(i, j + 1))
-            })
-            .map(|(i, j)| [i as u32, j as u32])
-            .collect()
+    /// where a view of the region starts. Ascending index.
+    pub(super) fn boundary(&self) -> &[[u32; 2]] {
+        &self.boundary
+    }
+}
+
+/// Positions in a sorted cell list by cell, over the list's bounding box: what a
+/// binary search per neighbour looked up (the flood fill asks 8 per cell, the
+/// boundary 4), at one load each.
+struct CellIndex {
+    /// The box `[i0, j0, i1, j1)`, map cells.
+    bbox: [u32; 4],
+    /// Box-sized, row-major: the cell's position in the list, `u32::MAX` if absent.
+    pos: Vec<u32>,
+}
+
+impl CellIndex {
+    fn new(width: u32, cells: &[(u32, f32)]) -> CellIndex {
+        let mut bbox = [u32::MAX, u32::MAX, 0, 0];
+        for &(k, _) in cells {
+            let (i, j) = (k % width, k / width);
+            bbox = [
+                bbox[0].min(i),
+                bbox[1].min(j),
+                bbox[2].max(i + 1),
+                bbox[3].max(j + 1),
+            ];
+        }
+        if cells.is_empty() {
+            bbox = [0; 4];
+        }
+        let bw = (bbox[2] - bbox[0]) as usize;
+        let mut pos = vec![u32::MAX; bw * (bbox[3] - bbox[1]) as usize];
+        for (p, &(k, _)) in cells.iter().enumerate() {
+            let (i, j) = (k % width, k / width);
+            pos[(j - bbox[1]) as usize * bw + (i - bbox[0]) as usize] = p as u32;
+        }
+        CellIndex { bbox, pos }
+    }
+
+    /// The position of map cell `(i, j)` in the list (coordinates may be off the
+    /// map: then none).
+    #[inline]
+    fn find(&self, i: i64, j: i64) -> Option<usize> {
+        let [i0, j0, i1, j1] = self.bbox.map(i64::from);
+        if i < i0 || j < j0 || i >= i1 || j >= j1 {
+            return None;
+        }
+        let p = self.pos[((j - j0) * (i1 - i0) + (i - i0)) as usize];
+        (p != u32::MAX).then_some(p as usize)
     }
 }
 
 /// 8-connected regions of `cells` (ascending index, with their values).
 pub(super) fn regions(m: &MapSnapshot, cells: &[(u32, f32)]) -> Vec<Region> {
     let (w, h) = (m.width as i64, m.height as i64);
-    // Membership by binary search in the sorted cells; `seen` by position.
-    let find = |k: u32| cells.binary_search_by_key(&k, |e| e.0).ok();
+    let index = CellIndex::new(m.width, cells);
     let mut seen = vec![false; cells.len()];
     let mut regions = Vec::new();
     for s0 in 0..cells.len() {
@@ -490,7 +524,7 @@ pub(super) fn regions(m: &MapSnapshot, cells: &[(u32, f32)]) -> Vec<Region> {
                     if ni < 0 || nj < 0 || ni >= w || nj >= h || (di == 0 && dj == 0) {
                         continue;
                     }
-                    if let Some(q) = find((nj * w + ni) as u32) {
+                    if let Some(q) = index.find(ni, nj) {
                         if !seen[q] {
                             seen[q] = true;
                             stack.push(q);
@@ -510,8 +544,21 @@ pub(super) fn regions(m: &MapSnapshot, cells: &[(u32, f32)]) -> Vec<Region> {
             sy += (k / m.width) as f64;
         }
         let n = members.len() as f64;
+        // A 4-neighbour of a member that is in `cells` is in the same 8-connected
+        // region: membership of the region is membership of the list.
+        let inside =
+            |i: i64, j: i64| i >= 0 && j >= 0 && i < w && j < h && index.find(i, j).is_some();
+        let boundary = members
+            .iter()
+            .map(|&k| ((k % m.width) as i64, (k / m.width) as i64))
+            .filter(|&(i, j)| {
+                !(inside(i - 1, j) && inside(i + 1, j) && inside(i, j - 1) && inside(i, j + 1))
+            })
+            .map(|(i, j)| [i as u32, j as u32])
+            .collect();
         regions.push(Region {
             members,
+            boundary,
             max,
             mean,
             mass,
@@ -527,4 +574,119 @@ pub(super) fn cell_value(c: [u32; 2]) -> Dynamic {
         Dynamic::from_int(c[0] as i64),
         Dynamic::from_int(c[1] as i64),
     ])
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The regions and boundaries of a map with blobs that touch only at a corner,
+    /// touch the map's edge, and surround a hole, against the definitions cell by cell
+    /// (8-connected components by repeated merging; boundary: a 4-neighbour not in
+    /// the region or off the map).
+    #[test]
+    fn regions_and_boundaries_are_the_definitions() {
+        let rows = [
+            "##....#...", //
+            "##...###..",
+            "....#.#.#.",
+            "...#..###.",
+            "#.........",
+            "#....##..#",
+        ];
+        let (w, h) = (rows[0].len() as u32, rows.len() as u32);
+        let mut data = vec![0.0f32; (w * h) as usize];
+        for (j, r) in rows.iter().enumerate() {
+            for (i, b) in r.bytes().enumerate() {
+                if b == b'#' {
+                    data[j * w as usize + i] = 0.25 + 0.01 * (i + j) as f32;
+                }
+            }
+        }
+        let m = MapSnapshot::owned(w, h, 0.05, [0.0, 0.0], 1, data.clone());
+        let cells = m.cells_at_least(0, 0.1).expect("channel 0");
+        let got = regions(&m, &cells);
+
+        // Components by label merging until nothing changes.
+        let n = (w * h) as usize;
+        let on = |i: i64, j: i64| {
+            i >= 0
+                && j >= 0
+                && i < w as i64
+                && j < h as i64
+                && data[(j * w as i64 + i) as usize] > 0.0
+        };
+        let mut label: Vec<usize> = (0..n).collect();
+        loop {
+            let mut changed = false;
+            for k in 0..n {
+                let (i, j) = ((k as u32 % w) as i64, (k as u32 / w) as i64);
+                if !on(i, j) {
+                    continue;
+                }
+                for (di, dj) in [
+                    (-1, -1),
+                    (0, -1),
+                    (1, -1),
+                    (-1, 0),
+                    (1, 0),
+                    (-1, 1),
+                    (0, 1),
+                    (1, 1),
+                ] {
+                    if on(i + di, j + dj) {
+                        let q = ((j + dj) * w as i64 + i + di) as usize;
+                        if label[q] < label[k] {
+                            label[k] = label[q];
+                            changed = true;
+                        }
+                    }
+                }
+            }
+            if !changed {
+                break;
+            }
+        }
+        let mut want: Vec<Vec<u32>> = Vec::new();
+        for k in 0..n {
+            if data[k] > 0.0 && label[k] == k {
+                want.push(
+                    (0..n)
+                        .filter(|&q| data[q] > 0.0 && label[q] == k)
+                        .map(|q| q as u32)
+                        .collect(),
+                );
+            }
+        }
+        let mut members: Vec<Vec<u32>> = got.iter().map(|r| r.members.clone()).collect();
+        members.sort();
+        want.sort();
+        assert_eq!(members, want);
+        assert_eq!(want.len(), 5, "{want:?}");
+        for r in &got {
+            let inside = |i: i64, j: i64| {
+                i >= 0
+                    && j >= 0
+                    && i < w as i64
+                    && j < h as i64
+                    && r.members.contains(&((j * w as i64 + i) as u32))
+            };
+            let brute: Vec<[u32; 2]> = r
+                .members
+                .iter()
+                .map(|&k| ((k % w) as i64, (k / w) as i64))
+                .filter(|&(i, j)| {
+                    !(inside(i - 1, j) && inside(i + 1, j) && inside(i, j - 1) && inside(i, j + 1))
+                })
+                .map(|(i, j)| [i as u32, j as u32])
+                .collect();
+            assert_eq!(r.boundary(), &brute[..]);
+        }
+        // The blob joined at corners around the hole at (7, 2): 11 cells, of which
+        // only (6, 1) has all four 4-neighbours in it.
+        let blob = got.iter().find(|r| r.members.contains(&(w + 6))).expect("blob");
+        assert_eq!(blob.members.len(), 11);
+        assert_eq!(blob.boundary().len(), 10);
+        assert!(!blob.boundary().contains(&[6, 1]));
+    }
 }
