@@ -20,6 +20,7 @@ pub mod ffi_bridge;
 pub mod identity;
 pub mod policy_path;
 pub mod run;
+pub mod schedule;
 pub mod shard;
 pub mod stages;
 pub mod stop_rule;

@@ -2,7 +2,8 @@
 //! with records written as they finish and an interrupted run resumable.
 //!
 //! Episodes are independent tasks (baseline × episode) on a rayon pool of `--jobs`
-//! threads. Each worker keeps its own components per baseline and rebuilds them after
+//! threads, each worker taking the next task from a shared [`Schedule`] (episode
+//! order, the slowest baselines first within two episodes' reach). Each worker keeps its own components per baseline and rebuilds them after
 //! an error. Every record is a pure function of (scene, episode, baseline, seed), so
 //! the set of records does not depend on the number of jobs or the order in which
 //! tasks finish; only the order of lines in `episodes.jsonl` does.
@@ -14,10 +15,10 @@ use std::sync::{Arc, Mutex};
 use std::time::Instant;
 
 use anyhow::{bail, Context, Result};
-use rayon::prelude::*;
 
 use super::baseline::{DetectorSpec, ExperimentSpec};
 use super::episode::{self, Components, EpisodeInputs, SceneContext};
+use super::schedule::Schedule;
 use super::shard::Shard;
 use super::stages::StageTimes;
 use crate::episodes::{EpisodeSet, EpisodeSpec};
@@ -387,7 +388,7 @@ impl Prepared {
 
     /// The (baseline index, episode) tasks of this run (of its shard, when
     /// sharded), in episode order: a run cut short has every baseline on the same
-    /// episodes.
+    /// episodes (give or take the two the [`Schedule`] chooses within).
     pub fn tasks(&self) -> Vec<(usize, &EpisodeSpec)> {
         let n = self.episodes.len();
         self.episodes
@@ -430,27 +431,44 @@ impl Prepared {
             .num_threads(workers.threads)
             .build()
             .context("cannot start the worker threads")?;
-        pool.install(|| {
-            tasks.par_iter().for_each_init(
-                HashMap::<usize, Option<Components>>::new,
-                |comps, &(b, e)| {
-                    let slot = comps.entry(b).or_insert_with(|| {
-                        Components::build(&self.registry, &self.exp.baselines[b]).ok()
-                    });
-                    let (rec, errored) = self.run_with(b, e, slot.as_mut(), None, None);
-                    if errored {
-                        // A failed component may be in any state: start afresh.
-                        *slot = Components::build(&self.registry, &self.exp.baselines[b]).ok();
-                    }
-                    let mut guard = sink.lock().expect("sink lock");
-                    if guard.1.is_none() {
-                        if let Err(err) = (guard.0)(&rec) {
-                            guard.1 = Some(err);
+        // Two episodes' worth of tasks: see `schedule`.
+        let window = 2 * self.exp.baselines.len();
+        let schedule = Mutex::new(Schedule::new(
+            tasks.iter().map(|&(b, _)| b).collect(),
+            self.exp.baselines.len(),
+            window,
+        ));
+        pool.scope(|scope| {
+            for _ in 0..workers.threads {
+                scope.spawn(|_| {
+                    let mut comps = HashMap::<usize, Option<Components>>::new();
+                    loop {
+                        let next = schedule.lock().expect("schedule lock").take();
+                        let Some(t) = next else { break };
+                        let (b, e) = tasks[t];
+                        let started = Instant::now();
+                        let slot = comps.entry(b).or_insert_with(|| {
+                            Components::build(&self.registry, &self.exp.baselines[b]).ok()
+                        });
+                        let (rec, errored) = self.run_with(b, e, slot.as_mut(), None, None);
+                        if errored {
+                            // A failed component may be in any state: start afresh.
+                            *slot = Components::build(&self.registry, &self.exp.baselines[b]).ok();
                         }
+                        schedule
+                            .lock()
+                            .expect("schedule lock")
+                            .finished(t, started.elapsed().as_secs_f64());
+                        let mut guard = sink.lock().expect("sink lock");
+                        if guard.1.is_none() {
+                            if let Err(err) = (guard.0)(&rec) {
+                                guard.1 = Some(err);
+                            }
+                        }
+                        progress.tick(&rec);
                     }
-                    progress.tick(&rec);
-                },
-            )
+                });
+            }
         });
         progress.finish();
         let (_, err) = sink.into_inner().expect("sink lock");

@@ -684,7 +684,10 @@ mod tests {
         }
         // The blob joined at corners around the hole at (7, 2): 11 cells, of which
         // only (6, 1) has all four 4-neighbours in it.
-        let blob = got.iter().find(|r| r.members.contains(&(w + 6))).expect("blob");
+        let blob = got
+            .iter()
+            .find(|r| r.members.contains(&(w + 6)))
+            .expect("blob");
         assert_eq!(blob.members.len(), 11);
         assert_eq!(blob.boundary().len(), 10);
         assert!(!blob.boundary().contains(&[6, 1]));
