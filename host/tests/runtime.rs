@@ -121,6 +121,29 @@ mod resume {
     }
 }
 
+mod sink_errors {
+    use super::*;
+
+    /// A record log that fails (a full disk, say) ends the run with its error
+    /// instead of running every remaining episode for nothing.
+    #[test]
+    fn a_record_that_cannot_be_kept_stops_the_run() {
+        let scenes = root().join("scenes");
+        let prep = prepare(&scenes, &fixture("small.rhai"), opts(2, 1, 40)).unwrap();
+        assert_eq!(prep.tasks().len(), 8);
+        let mut calls = 0;
+        let err = prep
+            .run_all(&HashSet::new(), |_| {
+                calls += 1;
+                anyhow::bail!("disk full")
+            })
+            .unwrap_err();
+        // One worker: the first task's record failed, the other seven never ran.
+        assert_eq!(format!("{err:#}"), "7 of 8 tasks were not run: disk full");
+        assert_eq!(calls, 1);
+    }
+}
+
 mod bad_experiments {
     use super::*;
 

@@ -414,8 +414,10 @@ impl Prepared {
         worker_count(self.opts.jobs, pending, available_cores())
     }
 
-    /// Runs every task not in `done` on [`workers`](Self::workers) threads, calling `sink` with each record as it finishes
-    /// (from worker threads, one at a time).
+    /// Runs every task not in `done` on [`workers`](Self::workers) threads, calling
+    /// `sink` with each record as it finishes (from worker threads, one at a time).
+    /// After the sink's first error no task starts (the ones running finish
+    /// unrecorded), and that error is returned with how many tasks were not run.
     pub fn run_all(
         &self,
         done: &HashSet<(String, String)>,
@@ -431,6 +433,8 @@ impl Prepared {
             .num_threads(workers.threads)
             .build()
             .context("cannot start the worker threads")?;
+        // Tasks the schedule still held when the sink failed.
+        let not_run = std::sync::atomic::AtomicUsize::new(0);
         // Two episodes' worth of tasks: see `schedule`.
         let window = 2 * self.exp.baselines.len();
         let schedule = Mutex::new(Schedule::new(
@@ -463,6 +467,11 @@ impl Prepared {
                         if guard.1.is_none() {
                             if let Err(err) = (guard.0)(&rec) {
                                 guard.1 = Some(err);
+                                // The record could not be kept, nor could the
+                                // next ones: stop instead of running them all
+                                // for nothing (the tasks running now finish).
+                                let left = schedule.lock().expect("schedule lock").cancel();
+                                not_run.store(left, std::sync::atomic::Ordering::Relaxed);
                             }
                         }
                         progress.tick(&rec);
@@ -473,7 +482,10 @@ impl Prepared {
         progress.finish();
         let (_, err) = sink.into_inner().expect("sink lock");
         match err {
-            Some(e) => Err(e),
+            Some(e) => {
+                let left = not_run.into_inner();
+                Err(e.context(format!("{left} of {total} tasks were not run")))
+            }
             None => Ok(total),
         }
     }

@@ -69,6 +69,14 @@ impl Schedule {
         self.pending.remove(best?.0)
     }
 
+    /// Hands out no more tasks (the run cannot keep what they would give: its
+    /// record log failed). Returns how many were left.
+    pub fn cancel(&mut self) -> usize {
+        let left = self.pending.len();
+        self.pending.clear();
+        left
+    }
+
     /// Task `t` took `seconds`.
     pub fn finished(&mut self, t: usize, seconds: f64) {
         if let Some(s) = self.baseline_of.get(t).and_then(|&b| self.spent.get_mut(b)) {
@@ -123,6 +131,14 @@ mod tests {
         assert_eq!(bs, [1, 1, 2, 2, 0, 1, 2, 0, 0]);
         // The run ends on the quickest baseline.
         assert_eq!(baseline_of[*order.last().unwrap()], 0);
+    }
+
+    #[test]
+    fn a_cancelled_schedule_hands_out_nothing_more() {
+        let mut s = Schedule::new(tasks(), 3, 6);
+        assert_eq!(s.take(), Some(0));
+        assert_eq!(s.cancel(), 11);
+        assert_eq!(s.take(), None);
     }
 
     #[test]
