@@ -3,10 +3,11 @@
 //!
 //! Episodes are independent tasks (baseline × episode) on a rayon pool of `--jobs`
 //! threads, each worker taking the next task from a shared [`Schedule`] (episode
-//! order, the slowest baselines first within two episodes' reach). Each worker keeps its own components per baseline and rebuilds them after
-//! an error. Every record is a pure function of (scene, episode, baseline, seed), so
-//! the set of records does not depend on the number of jobs or the order in which
-//! tasks finish; only the order of lines in `episodes.jsonl` does.
+//! order, the slowest baselines first within two episodes' reach). Each worker
+//! keeps its own components per baseline and rebuilds them after an error. Every
+//! record is a pure function of (scene, episode, baseline, seed), so the set of
+//! records does not depend on the number of jobs or the order in which tasks
+//! finish; only the order of lines in `episodes.jsonl` does.
 
 use std::collections::{BTreeMap, BTreeSet, HashMap, HashSet};
 use std::io::IsTerminal;
@@ -450,19 +451,18 @@ impl Prepared {
                         let next = schedule.lock().expect("schedule lock").take();
                         let Some(t) = next else { break };
                         let (b, e) = tasks[t];
-                        let started = Instant::now();
                         let slot = comps.entry(b).or_insert_with(|| {
                             Components::build(&self.registry, &self.exp.baselines[b]).ok()
                         });
+                        // The episode's time, not the components' start-up.
+                        let started = Instant::now();
                         let (rec, errored) = self.run_with(b, e, slot.as_mut(), None, None);
+                        let seconds = started.elapsed().as_secs_f64();
                         if errored {
                             // A failed component may be in any state: start afresh.
                             *slot = Components::build(&self.registry, &self.exp.baselines[b]).ok();
                         }
-                        schedule
-                            .lock()
-                            .expect("schedule lock")
-                            .finished(t, started.elapsed().as_secs_f64());
+                        schedule.lock().expect("schedule lock").finished(t, seconds);
                         let mut guard = sink.lock().expect("sink lock");
                         if guard.1.is_none() {
                             if let Err(err) = (guard.0)(&rec) {
