@@ -434,8 +434,6 @@ impl Prepared {
             .num_threads(workers.threads)
             .build()
             .context("cannot start the worker threads")?;
-        // Tasks the schedule still held when the sink failed.
-        let not_run = std::sync::atomic::AtomicUsize::new(0);
         // Two episodes' worth of tasks: see `schedule`.
         let window = 2 * self.exp.baselines.len();
         let schedule = Mutex::new(Schedule::new(
@@ -470,8 +468,7 @@ impl Prepared {
                                 // The record could not be kept, nor could the
                                 // next ones: stop instead of running them all
                                 // for nothing (the tasks running now finish).
-                                let left = schedule.lock().expect("schedule lock").cancel();
-                                not_run.store(left, std::sync::atomic::Ordering::Relaxed);
+                                schedule.lock().expect("schedule lock").cancel();
                             }
                         }
                         progress.tick(&rec);
@@ -483,7 +480,7 @@ impl Prepared {
         let (_, err) = sink.into_inner().expect("sink lock");
         match err {
             Some(e) => {
-                let left = not_run.into_inner();
+                let left = schedule.into_inner().expect("schedule lock").cancelled();
                 Err(e.context(format!("{left} of {total} tasks were not run")))
             }
             None => Ok(total),

@@ -8,10 +8,9 @@
 //! most of the gap between two cores and twice one.
 //!
 //! So each worker takes, among the pending tasks less than `window` places after
-//! the first pending one, the one
-//! whose baseline has taken longest per task so far (a baseline with no finished
-//! task counts as the longest, so every baseline is measured early; ties go to the
-//! earlier task). The window is two episodes' worth of tasks: the order is still
+//! the first pending one, the one whose baseline has taken longest per task so far
+//! (a baseline with no finished task counts as the longest, so every baseline is
+//! measured early; ties go to the earlier task). The window is two episodes' worth of tasks: the order is still
 //! episode by episode, give or take two episodes, and the last tasks of the run
 //! are the quick ones. Records do not depend on the order (each is a function of
 //! its scene, episode, baseline and seed), and the run writes them sorted.
@@ -28,6 +27,8 @@ pub struct Schedule {
     /// Per baseline: seconds of its finished tasks, and how many.
     spent: Vec<(f64, u32)>,
     window: usize,
+    /// Tasks still pending when the schedule was cancelled.
+    cancelled: usize,
 }
 
 impl Schedule {
@@ -40,6 +41,7 @@ impl Schedule {
             baseline_of,
             spent: vec![(0.0, 0); baselines],
             window: window.max(1),
+            cancelled: 0,
         }
     }
 
@@ -72,9 +74,14 @@ impl Schedule {
     /// Hands out no more tasks (the run cannot keep what they would give: its
     /// record log failed). Returns how many were left.
     pub fn cancel(&mut self) -> usize {
-        let left = self.pending.len();
+        self.cancelled += self.pending.len();
         self.pending.clear();
-        left
+        self.cancelled
+    }
+
+    /// How many tasks [`Schedule::cancel`] kept from running.
+    pub fn cancelled(&self) -> usize {
+        self.cancelled
     }
 
     /// Task `t` took `seconds`.
