@@ -1,8 +1,9 @@
 #!/usr/bin/env bash
 # The contextual mapper's three ablations (issue 10, item 2), each trained with the
-# shipped model's budget and settings (plugins/contextual_mapper/model/contextual.toml:
-# the same 21,000-sample cache of train_00..train_06, 4 priority-sampling rounds of
-# 430 draws per house, batch 16, the same seeds) but one change each:
+# budget and settings of the shipped run's 4-round checkpoint
+# (plugins/contextual_mapper/model/rounds4/contextual.toml: the same 21,000-sample
+# cache of train_00..train_06, 4 priority-sampling rounds of 430 draws per house,
+# batch 16, the same seeds) but one change each:
 #   no_context  the context input zeroed (what the image alone gives)
 #   plain_bce   plain mean BCE instead of the paper's size-normalised BCE
 #   uniform     uniform instead of priority sampling

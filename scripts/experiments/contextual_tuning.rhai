@@ -17,7 +17,7 @@ let ctx = |threshold| fbe + #{
     goal_policy: "belief_search",
     goal_params: #{ threshold: threshold },
     params: #{ contextual_mapper: #{
-        model: "plugins/contextual_mapper/model/contextual.toml",
+        model: "plugins/contextual_mapper/model/rounds4/contextual.toml",
         predict_every: 4,
     } },
 };

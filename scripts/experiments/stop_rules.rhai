@@ -33,7 +33,7 @@ let verified = #{ stop_rule: "verified" };
             goal_policy: "belief_search",
             goal_params: #{ threshold: 0.1 },
             params: #{ contextual_mapper: #{
-                model: "plugins/contextual_mapper/model/contextual.toml",
+                model: "plugins/contextual_mapper/model/rounds4/contextual.toml",
                 predict_every: 4,
             } },
         },

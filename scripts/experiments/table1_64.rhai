@@ -33,7 +33,7 @@ let contextual = fbe + #{
         contextual + #{
             name: "Contextual + FBE",
             params: #{ contextual_mapper: #{
-                model: "plugins/contextual_mapper/model/contextual.toml",
+                model: "plugins/contextual_mapper/model/rounds4/contextual.toml",
                 predict_every: 4,
             } },
         },

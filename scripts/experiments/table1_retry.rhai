@@ -28,7 +28,7 @@ let fbe = #{ exploration: "frontier", planner: "fmm_planner", stop_rule: "verifi
             goal_policy: "belief_search",
             goal_params: #{ threshold: 0.1, frontier_value: 1000.0, retry_after: 30 },
             params: #{ contextual_mapper: #{
-                model: "plugins/contextual_mapper/model/contextual.toml",
+                model: "plugins/contextual_mapper/model/rounds4/contextual.toml",
                 predict_every: 4,
             } },
         },

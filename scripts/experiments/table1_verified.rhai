@@ -31,7 +31,7 @@ let verified = #{ stop_rule: "verified" };
             // Chosen on the validation houses (val_tuning.rhai).
             goal_params: #{ threshold: 0.1, frontier_value: 1000.0 },
             params: #{ contextual_mapper: #{
-                model: "plugins/contextual_mapper/model/contextual.toml",
+                model: "plugins/contextual_mapper/model/rounds4/contextual.toml",
                 predict_every: 4,
             } },
         },

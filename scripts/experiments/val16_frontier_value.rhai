@@ -13,7 +13,7 @@ let learned = |fv| fbe + #{
     goal_policy: "belief_search",
     goal_params: #{ threshold: 0.1, frontier_value: fv, retry_after: 30 },
     params: #{ contextual_mapper: #{
-        model: "plugins/contextual_mapper/model/contextual.toml",
+        model: "plugins/contextual_mapper/model/rounds4/contextual.toml",
         predict_every: 4,
     } },
 };

@@ -17,7 +17,7 @@ let contextual = |min_size| fbe + #{
         threshold: 0.1, frontier_value: 1000.0, retry_after: 30, min_size: min_size,
     },
     params: #{ contextual_mapper: #{
-        model: "plugins/contextual_mapper/model/contextual.toml",
+        model: "plugins/contextual_mapper/model/rounds4/contextual.toml",
         predict_every: 4,
     } },
 };

@@ -31,7 +31,7 @@ let contextual = |name, card| fbe + #{
             goal_policy: "detected_or_frontier",
             goal_params: #{ retry_after: 30 },
         },
-        contextual.call("Contextual + FBE", "contextual.toml"),
+        contextual.call("Contextual + FBE", "rounds4/contextual.toml"),
         contextual.call("Contextual + FBE (64 houses)", "contextual_64.toml"),
         contextual.call("uniform sampling", "ablations/uniform.toml"),
         contextual.call("no context input", "ablations/no_context.toml"),
@@ -47,7 +47,7 @@ let contextual = |name, card| fbe + #{
             goal_policy: "belief_search",
             goal_params: #{ threshold: 0.1, frontier_value: 100.0, retry_after: 30, frontier_belief: 3.0 },
         },
-        contextual.call("Contextual + FBE", "contextual.toml") + #{
+        contextual.call("Contextual + FBE", "rounds4/contextual.toml") + #{
             name: "Contextual + FBE, frontier_belief 3",
             goal_params: #{ threshold: 0.1, frontier_value: 1000.0, retry_after: 30, frontier_belief: 3.0 },
         },

@@ -12,7 +12,7 @@ let learned = |w| fbe + #{
     goal_policy: "belief_search",
     goal_params: #{ threshold: 0.1, frontier_value: 1000.0, retry_after: 30, frontier_belief: w },
     params: #{ contextual_mapper: #{
-        model: "plugins/contextual_mapper/model/contextual.toml",
+        model: "plugins/contextual_mapper/model/rounds4/contextual.toml",
         predict_every: 4,
     } },
 };

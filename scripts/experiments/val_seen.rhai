@@ -18,7 +18,7 @@ let contextual = |range, share| fbe + #{
         seen_range: range, seen_share: share,
     },
     params: #{ contextual_mapper: #{
-        model: "plugins/contextual_mapper/model/contextual.toml",
+        model: "plugins/contextual_mapper/model/rounds4/contextual.toml",
         predict_every: 4,
     } },
 };

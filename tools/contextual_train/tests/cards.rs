@@ -10,6 +10,7 @@ fn the_shipped_cards_pass_the_plugins_checks() {
     let model = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../plugins/contextual_mapper/model");
     for name in [
         "contextual.toml",
+        "rounds4/contextual.toml",
         "contextual_64.toml",
         "ablations/no_context.toml",
         "ablations/plain_bce.toml",
