@@ -37,12 +37,18 @@ def load(paths):
     return recs
 
 
+def quantile(xs, p):
+    """The p-quantile of sorted xs, interpolated at h = (len - 1)·p (eval::stats's rule)."""
+    h = (len(xs) - 1) * p
+    i = int(h)
+    j = min(i + 1, len(xs) - 1)
+    return xs[i] + (h - i) * (xs[j] - xs[i])
+
+
 def interval(diffs, resamples, rng):
     m = len(diffs)
     means = sorted(sum(rng.choice(diffs) for _ in range(m)) / m for _ in range(resamples))
-    lo = means[int(0.025 * (resamples - 1))]
-    hi = means[int(round(0.975 * (resamples - 1)))]
-    return lo, hi
+    return quantile(means, 0.025), quantile(means, 0.975)
 
 
 def main():

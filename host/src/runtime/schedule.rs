@@ -10,10 +10,11 @@
 //! So each worker takes, among the pending tasks less than `window` places after
 //! the first pending one, the one whose baseline has taken longest per task so far
 //! (a baseline with no finished task counts as the longest, so every baseline is
-//! measured early; ties go to the earlier task). The window is two episodes' worth of tasks: the order is still
-//! episode by episode, give or take two episodes, and the last tasks of the run
-//! are the quick ones. Records do not depend on the order (each is a function of
-//! its scene, episode, baseline and seed), and the run writes them sorted.
+//! measured early; ties go to the earlier task). The window is two episodes' worth
+//! of tasks: the order is still episode by episode, give or take two episodes, and
+//! the last tasks of the run are the quick ones. Records do not depend on the order
+//! (each is a function of its scene, episode, baseline and seed), and the run
+//! writes them sorted.
 
 use std::collections::VecDeque;
 
