@@ -43,10 +43,9 @@
 //! `O(n log n)` for `n` passable cells. A [`Fmm`] keeps its buffers between calls,
 //! so repeated solves on same-sized grids allocate nothing.
 
-use std::cmp::Reverse;
-use std::collections::BinaryHeap;
-
+mod heap;
 mod repair;
+use heap::CellHeap;
 pub use repair::RepairStats;
 use repair::{normalized_seeds, LastSolve};
 
@@ -90,9 +89,13 @@ pub struct Fmm {
     dist: Vec<f32>,
     /// Padded cell states.
     state: Vec<u8>,
-    /// Min-heap of `(ordered value bits << 32) | padded index`; stale entries (cells
-    /// already accepted) are skipped when popped rather than removed.
-    heap: BinaryHeap<Reverse<u64>>,
+    /// Padded: an accepted cell's value, infinity for every other cell. The
+    /// upwind update reads its neighbours from here: one load, no branch on the
+    /// state (the march spent much of its time on those branches).
+    accepted_dist: Vec<f32>,
+    /// Min-heap of `(ordered value bits << 32) | padded index`, one entry per
+    /// TRIAL cell: what the march accepts from.
+    heap: CellHeap,
     /// Unpadded result, what [`Fmm::solve`] returns (empty when the copy is off).
     out: Vec<f32>,
     /// Solves leave `out` empty ([`Fmm::set_copy_field`] off); false by default.
@@ -245,6 +248,8 @@ impl Fmm {
         self.dist.resize(pn, f32::INFINITY);
         self.state.clear();
         self.state.resize(pn, BLOCKED);
+        self.accepted_dist.clear();
+        self.accepted_dist.resize(pn, f32::INFINITY);
         for j in 0..height {
             let row = &passable[j * width..(j + 1) * width];
             let base = (j + PAD) * pw + PAD;
@@ -252,7 +257,7 @@ impl Fmm {
                 *s = if p { FAR } else { BLOCKED };
             }
         }
-        self.heap.clear();
+        self.heap.reset(pn);
         self.accepted.clear();
 
         // One seed per cell, its smallest value (what `solve` documents); the
@@ -262,7 +267,7 @@ impl Fmm {
             let pk = (k / width + PAD) * pw + (k % width + PAD);
             self.dist[pk] = v;
             self.state[pk] = TRIAL;
-            self.heap.push(Reverse(key(v, pk)));
+            self.heap.push_or_decrease(key(v, pk));
         }
         self.last.cell_size = cell_size;
         self.last.order = self.order;
@@ -282,19 +287,17 @@ impl Fmm {
     ) -> usize {
         let pw = width + 2 * PAD;
         let mut accepted = 0;
-        while let Some(Reverse(item)) = self.heap.pop() {
+        while let Some(item) = self.heap.peek() {
             let k = (item & 0xffff_ffff) as usize;
-            if self.state[k] == KNOWN {
-                continue;
-            }
             // Unpadded index of the cell, for the caller's stop rule.
             let (pj, pi) = (k / pw, k % pw);
             if stop((pj - PAD) * width + (pi - PAD), self.dist[k]) {
-                // Back in the heap: a repair resets every cell left there.
-                self.heap.push(Reverse(item));
+                // Left in the heap: a repair resets every cell left there.
                 break;
             }
+            self.heap.pop();
             self.state[k] = KNOWN;
+            self.accepted_dist[k] = self.dist[k];
             self.accepted.push(k as u32);
             accepted += 1;
             for nk in [k - 1, k + 1, k - pw, k + pw] {
@@ -302,16 +305,17 @@ impl Fmm {
                 if s == KNOWN || s == BLOCKED {
                     continue;
                 }
-                let state = &self.state;
+                let ad = &self.accepted_dist;
+                let known = |i: usize| ad[i] as f64;
                 let t = if second {
-                    update_by(&self.dist, |i| state[i] == KNOWN, nk, pw, h, true)
+                    update_by(known, nk, pw, h, true)
                 } else {
-                    update_first(&self.dist, state, nk, pw, h)
+                    update_first(known, nk, pw, h)
                 };
                 if t < self.dist[nk] {
                     self.dist[nk] = t;
                     self.state[nk] = TRIAL;
-                    self.heap.push(Reverse(key(t, nk)));
+                    self.heap.push_or_decrease(key(t, nk));
                 }
             }
         }
@@ -410,22 +414,10 @@ fn key(v: f32, idx: usize) -> u64 {
 
 /// The upwind value along one axis: `(coefficient, value)` such that the axis term
 /// of the discretised equation is `coef · (T − value)²`, or `None` if no accepted
-/// neighbour lies on this axis.
+/// neighbour lies on this axis. `known(i)` is cell `i`'s value if it counts as
+/// accepted, infinity otherwise.
 #[inline]
-fn axis(
-    dist: &[f32],
-    accepted: &impl Fn(usize) -> bool,
-    k: usize,
-    step: usize,
-    second: bool,
-) -> Option<(f64, f64)> {
-    let known = |i: usize| {
-        if accepted(i) {
-            dist[i] as f64
-        } else {
-            f64::INFINITY
-        }
-    };
+fn axis(known: &impl Fn(usize) -> f64, k: usize, step: usize, second: bool) -> Option<(f64, f64)> {
     let (a, b) = (known(k - step), known(k + step));
     let (t1, far) = if a <= b {
         (a, k - 2 * step)
@@ -446,25 +438,19 @@ fn axis(
     Some((1.0, t1))
 }
 
-/// Tentative value of cell `k` from its neighbours for which `accepted` holds
-/// (the march: the cells accepted so far).
+/// Tentative value of cell `k` from its neighbours that count as accepted:
+/// `known(i)` is cell `i`'s value if it does, infinity otherwise (the march: the
+/// cells accepted so far).
 #[inline]
-fn update_by(
-    dist: &[f32],
-    accepted: impl Fn(usize) -> bool,
-    k: usize,
-    pw: usize,
-    h: f64,
-    second: bool,
-) -> f32 {
-    let x = axis(dist, &accepted, k, 1, second);
-    let y = axis(dist, &accepted, k, pw, second);
+fn update_by(known: impl Fn(usize) -> f64, k: usize, pw: usize, h: f64, second: bool) -> f32 {
+    let x = axis(&known, k, 1, second);
+    let y = axis(&known, k, pw, second);
     let t = match (x, y) {
         (Some(a), Some(b)) => solve2(a, b, h).unwrap_or_else(|| {
             // The second-order quadratic can lose its root near fronts that meet at
             // a sharp angle; first order (or one axis) is always well defined.
-            let a1 = axis(dist, &accepted, k, 1, false).unwrap_or(a);
-            let b1 = axis(dist, &accepted, k, pw, false).unwrap_or(b);
+            let a1 = axis(&known, k, 1, false).unwrap_or(a);
+            let b1 = axis(&known, k, pw, false).unwrap_or(b);
             solve2(a1, b1, h).unwrap_or_else(|| solve1(a1, h).min(solve1(b1, h)))
         }),
         (Some(a), None) | (None, Some(a)) => solve1(a, h),
@@ -473,21 +459,13 @@ fn update_by(
     t as f32
 }
 
-/// [`update_by`] for [`Order::First`] with the march's rule (accepted = KNOWN),
-/// written out: every coefficient is 1, so the products by it and the square
+/// [`update_by`] for [`Order::First`], written out: every coefficient is 1, so the products by it and the square
 /// roots of it drop out of the arithmetic. The operations left are the same ones
 /// in the same order (a product by 1.0 is exact), so the value is the same bit
 /// for bit (`update_first_is_update_by_bit_for_bit`); a march spends most of its
 /// time here.
 #[inline]
-fn update_first(dist: &[f32], state: &[u8], k: usize, pw: usize, h: f64) -> f32 {
-    let known = |i: usize| {
-        if state[i] == KNOWN {
-            dist[i] as f64
-        } else {
-            f64::INFINITY
-        }
-    };
+fn update_first(known: impl Fn(usize) -> f64, k: usize, pw: usize, h: f64) -> f32 {
     // `axis`'s upwind value: the smaller accepted neighbour (a ≤ b ? a : b).
     let upwind = |a: f64, b: f64| if a <= b { a } else { b };
     let x = upwind(known(k - 1), known(k + 1));
@@ -567,9 +545,95 @@ mod tests {
                 dist[13] = dist[7];
             }
             let state: Vec<u8> = known.iter().map(|&k| if k { KNOWN } else { TRIAL }).collect();
-            let a = update_by(&dist, |i| state[i] == KNOWN, 12, 5, h, false);
-            let b = update_first(&dist, &state, 12, 5, h);
+            let known = |i: usize| if state[i] == KNOWN { dist[i] as f64 } else { f64::INFINITY };
+            let a = update_by(known, 12, 5, h, false);
+            let b = update_first(known, 12, 5, h);
             proptest::prop_assert_eq!(a.to_bits(), b.to_bits());
+        }
+    }
+
+    /// The march as first written: a heap without decrease-key (stale entries
+    /// skipped when popped) and the upwind update reading each neighbour's state.
+    /// Unpadded, with explicit bounds checks; first or second order.
+    fn reference_march(
+        passable: &[bool],
+        w: usize,
+        h: usize,
+        cell: f32,
+        seeds: &[(usize, f32)],
+        order: Order,
+    ) -> Vec<f32> {
+        use std::cmp::Reverse;
+        use std::collections::BinaryHeap;
+        // Padded as the solver pads, so that `update_by` reads the same stencil.
+        let pw = w + 2 * PAD;
+        let pad = |k: usize| (k / w + PAD) * pw + k % w + PAD;
+        let mut dist = vec![f32::INFINITY; pw * (h + 2 * PAD)];
+        let mut state = vec![BLOCKED; dist.len()];
+        for k in 0..w * h {
+            if passable[k] {
+                state[pad(k)] = FAR;
+            }
+        }
+        let mut heap = BinaryHeap::new();
+        let mut norm = Vec::new();
+        repair::normalized_seeds(seeds, passable, &mut norm);
+        for &(k, v) in &norm {
+            dist[pad(k)] = v;
+            state[pad(k)] = TRIAL;
+            heap.push(Reverse(key(v, pad(k))));
+        }
+        while let Some(Reverse(item)) = heap.pop() {
+            let k = (item & 0xffff_ffff) as usize;
+            if state[k] == KNOWN {
+                continue;
+            }
+            state[k] = KNOWN;
+            for nk in [k - 1, k + 1, k - pw, k + pw] {
+                if state[nk] == KNOWN || state[nk] == BLOCKED {
+                    continue;
+                }
+                let known = |i: usize| {
+                    if state[i] == KNOWN {
+                        dist[i] as f64
+                    } else {
+                        f64::INFINITY
+                    }
+                };
+                let t = update_by(known, nk, pw, cell as f64, order == Order::Second);
+                if t < dist[nk] {
+                    dist[nk] = t;
+                    state[nk] = TRIAL;
+                    heap.push(Reverse(key(t, nk)));
+                }
+            }
+        }
+        (0..w * h).map(|k| dist[pad(k)]).collect()
+    }
+
+    proptest::proptest! {
+        /// The solver's march (one heap entry per cell, accepted values read
+        /// without a branch, the written-out first-order update) gives the
+        /// reference march's field bit for bit: clutter, several seeds with
+        /// offsets, both orders.
+        #[test]
+        fn the_march_is_the_reference_march_bit_for_bit(
+            w in 1usize..40,
+            h in 1usize..40,
+            blocked in proptest::collection::vec(0usize..1600, 0..400),
+            seeds in proptest::collection::vec((0usize..1600, 0.0f32..2.0), 1..5),
+            second in proptest::bool::ANY,
+        ) {
+            let mut passable = vec![true; w * h];
+            for b in blocked {
+                passable[b % (w * h)] = false;
+            }
+            let seeds: Vec<(usize, f32)> = seeds.iter().map(|&(k, v)| (k % (w * h), v)).collect();
+            let order = if second { Order::Second } else { Order::First };
+            let want = reference_march(&passable, w, h, 0.05, &seeds, order);
+            let got = Fmm::with_order(order).solve(&passable, w, h, 0.05, &seeds).unwrap().to_vec();
+            let bits = |f: &[f32]| f.iter().map(|v| v.to_bits()).collect::<Vec<_>>();
+            proptest::prop_assert_eq!(bits(&got), bits(&want));
         }
     }
 

@@ -29,7 +29,6 @@
 //! order, from the same values. From there the march is the fresh one.
 
 use super::{key, stop_near, update_by, Fmm, FmmError, Order, BLOCKED, FAR, KNOWN, PAD, TRIAL};
-use std::cmp::Reverse;
 
 /// What the last solve left in a workspace, for a repair to start from.
 #[derive(Debug, Clone, Default)]
@@ -232,16 +231,17 @@ impl Fmm {
             .unwrap_or(self.accepted.len());
         for &pk in &self.accepted[kept..] {
             self.dist[pk as usize] = f32::INFINITY;
+            self.accepted_dist[pk as usize] = f32::INFINITY;
             self.state[pk as usize] = FAR;
         }
         self.accepted.truncate(kept);
-        for Reverse(item) in self.heap.drain() {
+        for &item in self.heap.keys() {
+            // Never accepted (a cell leaves the heap when it is).
             let pk = (item & 0xffff_ffff) as usize;
-            if self.state[pk] != KNOWN {
-                self.dist[pk] = f32::INFINITY;
-                self.state[pk] = FAR;
-            }
+            self.dist[pk] = f32::INFINITY;
+            self.state[pk] = FAR;
         }
+        self.heap.clear();
         for &pk in &self.changed {
             let pk = pk as usize;
             // Newly blocked cells lie above the level, newly passable ones were
@@ -288,14 +288,15 @@ impl Fmm {
             let mut t = self.dist[x];
             for &km in &up[..n] {
                 let (dist, state) = (&self.dist, &self.state);
-                let u = update_by(
-                    dist,
-                    |i| state[i] == KNOWN && key(dist[i], i) <= km,
-                    x,
-                    pw,
-                    h,
-                    second,
-                );
+                // Accepted no later than neighbour `km`, as the fresh march had it.
+                let known = |i: usize| {
+                    if state[i] == KNOWN && key(dist[i], i) <= km {
+                        dist[i] as f64
+                    } else {
+                        f64::INFINITY
+                    }
+                };
+                let u = update_by(known, x, pw, h, second);
                 if u < t {
                     t = u;
                 }
@@ -308,13 +309,13 @@ impl Fmm {
         for &x in &self.front {
             let x = x as usize;
             if self.state[x] == TRIAL {
-                self.heap.push(Reverse(key(self.dist[x], x)));
+                self.heap.push_or_decrease(key(self.dist[x], x));
             }
         }
         for &(k, _) in &new_seeds {
             let pk = pad(k);
             if self.state[pk] == TRIAL {
-                self.heap.push(Reverse(key(self.dist[pk], pk)));
+                self.heap.push_or_decrease(key(self.dist[pk], pk));
             }
         }
         self.last.seeds.clear();
