@@ -154,6 +154,16 @@ pub struct FmmPlanner {
     /// What the last repair of the goal's field kept (`None` when the last step
     /// solved afresh by configuration).
     last_repair: Option<RepairStats>,
+    /// The march stops at the first cell above the agent's value plus this
+    /// (`Fmm::solve_near`). Zero is exact for every decision: the action reads
+    /// the field only at the agent and at step ends, and takes a step end only
+    /// when its value is below the agent's. Every cell of value below the agent's
+    /// is accepted before it, with its final value; every cell not accepted holds
+    /// a tentative value no smaller than its final one, which is no smaller than
+    /// the agent's — so a step end is taken with a zero margin exactly when it is
+    /// with an infinite one (test `a_field_stopped_at_the_agent_plans_what_the_whole_field_plans`).
+    /// A field marched 0.35 m past the agent, as before, cost a quarter more cells.
+    stop_margin: f32,
 }
 
 impl Component for FmmPlanner {
@@ -183,6 +193,7 @@ impl Component for FmmPlanner {
             forward_step: 0.25,
             stuck: 0,
             last_repair: None,
+            stop_margin: 0.0,
         })
     }
 }
@@ -321,7 +332,7 @@ impl Planner for FmmPlanner {
             }
         }
         let a = local(ac[0] as usize, ac[1] as usize);
-        let margin = self.forward_step + 2.0 * res;
+        let margin = self.stop_margin;
         // Two tries for an approach goal: the cells that see it, then — when none of
         // them can be reached (the only viewpoints sit between the furniture and a
         // wall, or behind chairs the 2-D map cannot see over) — every free cell
@@ -1026,6 +1037,103 @@ mod tests {
         assert!(
             reused > plans / 2 && kept > marched,
             "{reused} of {plans} repaired, {kept} cells kept, {marched} marched"
+        );
+    }
+
+    /// The field stopped at the agent's value (`stop_margin` 0) plans what the
+    /// field marched over the whole window plans, at every step of drives where
+    /// walls and clutter come into view (approach, stop and explore goals, from
+    /// several starts); and it marches fewer cells.
+    #[test]
+    fn a_field_stopped_at_the_agent_plans_what_the_whole_field_plans() {
+        let mut rng = 0x9e37_79b9_7f4a_7c15u64;
+        let mut clutter = vec![false; 100 * 100];
+        for c in clutter.iter_mut() {
+            rng ^= rng << 13;
+            rng ^= rng >> 7;
+            rng ^= rng << 17;
+            *c = rng.is_multiple_of(300);
+        }
+        // None on or next to the starts.
+        for (si, sj) in [(20usize, 40usize), (90, 12), (12, 92)] {
+            for j in sj - 6..sj + 6 {
+                for i in si - 6..(si + 6).min(100) {
+                    clutter[j * 100 + i] = false;
+                }
+            }
+        }
+        let world = |i: usize, j: usize| {
+            (i == 40 && (10..70).contains(&j))
+                || (j == 70 && (20..60).contains(&i))
+                || ((75..82).contains(&i) && (55..62).contains(&j))
+                || clutter[j * 100 + i]
+        };
+        let goals = [
+            Goal {
+                cells: vec![[78, 58]].into(),
+                stop_on_arrival: true,
+                approach_radius: 1.0,
+            },
+            Goal {
+                cells: vec![[90, 90]].into(),
+                stop_on_arrival: false,
+                approach_radius: 0.0,
+            },
+            Goal {
+                cells: vec![[10, 85], [11, 85]].into(),
+                stop_on_arrival: true,
+                approach_radius: 0.0,
+            },
+        ];
+        let (mut plans, mut moves, mut marched_stopped, mut marched_whole) = (0, 0, 0, 0);
+        for start in [(1.0, 2.0, 0.0), (4.5, 0.6, 1.2), (0.6, 4.6, -0.5)] {
+            let mut stopped = planner();
+            let mut whole = planner();
+            whole.stop_margin = f32::INFINITY;
+            let mut a = agent(start.0, start.1, start.2);
+            let mut o = vec![0f32; 100 * 100];
+            let e = vec![1f32; 100 * 100];
+            for goal in &goals {
+                for _ in 0..150 {
+                    let (ci, cj) = (a.pose.x / 0.05, a.pose.y / 0.05);
+                    for (k, v) in o.iter_mut().enumerate() {
+                        let (i, j) = (k % 100, k / 100);
+                        let d2 = (i as f32 + 0.5 - ci).powi(2) + (j as f32 + 0.5 - cj).powi(2);
+                        if world(i, j) && d2 <= 30.0 * 30.0 {
+                            *v = 1.0;
+                        }
+                    }
+                    let want = whole.plan(&view(&o, &e), &a, goal).unwrap();
+                    let got = stopped.plan(&view(&o, &e), &a, goal).unwrap();
+                    assert_eq!(
+                        (got.action, got.status),
+                        (want.action, want.status),
+                        "plan {plans}"
+                    );
+                    marched_stopped += stopped.last_repair.map_or(0, |r| r.marched);
+                    marched_whole += whole.last_repair.map_or(0, |r| r.marched);
+                    plans += 1;
+                    if want.status != PlanStatus::Planning || want.action == Action::Stop {
+                        break;
+                    }
+                    moves += usize::from(want.action == Action::MoveForward);
+                    let before = a.pose;
+                    step_agent(&mut a, want.action);
+                    // A step that would end in an obstacle is a bump: no move.
+                    let (i, j) = ((a.pose.x / 0.05) as usize, (a.pose.y / 0.05) as usize);
+                    if a.pose.x < 0.0 || a.pose.y < 0.0 || i >= 100 || j >= 100 || world(i, j) {
+                        a.pose = before;
+                        a.collided = true;
+                    } else {
+                        a.collided = false;
+                    }
+                }
+            }
+        }
+        assert!(plans > 100 && moves > 50, "{plans} plans, {moves} moves");
+        assert!(
+            marched_stopped < marched_whole,
+            "stopped {marched_stopped} vs whole {marched_whole} cells"
         );
     }
 
