@@ -221,14 +221,23 @@ impl Fmm {
         // Keep the accepted cells below the level: a prefix of the acceptance
         // order, which is increasing in value. The rest start over: the cells
         // accepted later, the ones left in the heap, the ones that changed.
-        let kept = self
-            .accepted
-            .iter()
-            .position(|&pk| {
-                let d = self.dist[pk as usize];
-                !(d < level && d <= limit)
-            })
-            .unwrap_or(self.accepted.len());
+        // A binary search: the predicate holds on a prefix.
+        let kept = self.accepted.partition_point(|&pk| {
+            let d = self.dist[pk as usize];
+            d < level && d <= limit
+        });
+        // The cells that can border a kept one afterwards, gathered before they
+        // are reset: at the end of any march a passable neighbour of an accepted
+        // cell is accepted or in the heap (its acceptance gave it a finite
+        // update), so a kept cell's neighbour that is not kept now was accepted
+        // later or was left in the heap. (Or was blocked and is passable now —
+        // but the level lies at or below the values of such a cell's accepted
+        // neighbours, so none of them is kept.) This costs what the march
+        // redoes, not the kept field.
+        self.front.clear();
+        self.front.extend_from_slice(&self.accepted[kept..]);
+        self.front
+            .extend(self.heap.keys().iter().map(|&item| item as u32));
         for &pk in &self.accepted[kept..] {
             self.dist[pk as usize] = f32::INFINITY;
             self.accepted_dist[pk as usize] = f32::INFINITY;
@@ -262,16 +271,17 @@ impl Fmm {
                 self.state[pk] = TRIAL;
             }
         }
-        self.front.clear();
-        for &m in &self.accepted {
-            let m = m as usize;
-            for x in [m - 1, m + 1, m - pw, m + pw] {
-                let s = self.state[x];
-                if s != KNOWN && s != BLOCKED {
-                    self.front.push(x as u32);
-                }
-            }
-        }
+        // Of those, the ones next to a kept cell that are not blocked now.
+        let state = &self.state;
+        self.front.retain(|&x| {
+            let x = x as usize;
+            let s = state[x];
+            s != KNOWN
+                && s != BLOCKED
+                && [x - 1, x + 1, x - pw, x + pw]
+                    .iter()
+                    .any(|&m| state[m] == KNOWN)
+        });
         self.front.sort_unstable();
         self.front.dedup();
         for &x in &self.front {
