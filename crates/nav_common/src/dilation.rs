@@ -26,6 +26,10 @@ pub struct IncrementalDilation {
     cover: Vec<u32>,
     /// Cells of `raw` set (so that a reset clears only them).
     set: usize,
+    /// The box `[i0, j0, i1, j1)` of every cell of `raw` set since the last
+    /// clear (updates and [`IncrementalDilation::set`] alike): what a clear
+    /// resets, with the disc's reach around it.
+    marked: Option<[usize; 4]>,
     /// The union of the windows updated so far: every cell of `raw` set by an
     /// update lies in it, so a later update scans it too, and a window that
     /// shrank (which a mapper's bounds never do) still clears what left it.
@@ -71,10 +75,27 @@ impl IncrementalDilation {
     /// Forgets every obstacle (a new episode), keeping the allocations.
     pub fn clear(&mut self) {
         if self.set > 0 {
-            self.raw.fill(false);
-            self.cover.fill(0);
+            // Only the rows the marks reached: every cover count lies within the
+            // disc's reach of a cell set. (A whole-map fill was 13 MB of stores
+            // per episode on a 1632² map.)
+            if let Some([i0, j0, i1, j1]) = self.marked {
+                let r = self
+                    .offsets
+                    .iter()
+                    .map(|&(di, dj)| di.unsigned_abs().max(dj.unsigned_abs()) as usize)
+                    .max()
+                    .unwrap_or(0);
+                let (i0, i1) = (i0.saturating_sub(r), (i1 + r).min(self.width));
+                let (j0, j1) = (j0.saturating_sub(r), (j1 + r).min(self.height));
+                for j in j0..j1 {
+                    let row = j * self.width;
+                    self.raw[row + i0..row + i1].fill(false);
+                    self.cover[row + i0..row + i1].fill(0);
+                }
+            }
             self.set = 0;
         }
+        self.marked = None;
         self.span = None;
         if let Some(f) = &mut self.flips {
             f.clear();
@@ -89,6 +110,7 @@ impl IncrementalDilation {
             self.raw = vec![false; width * height];
             self.cover = vec![0; width * height];
             self.set = 0;
+            self.marked = None;
             self.span = None;
             if let Some(f) = &mut self.flips {
                 f.clear();
@@ -172,6 +194,10 @@ impl IncrementalDilation {
         self.raw[j * w + i] = on;
         if on {
             self.set += 1;
+            self.marked = Some(match self.marked {
+                None => [i, j, i + 1, j + 1],
+                Some([i0, j0, i1, j1]) => [i0.min(i), j0.min(j), i1.max(i + 1), j1.max(j + 1)],
+            });
         } else {
             self.set -= 1;
         }
@@ -278,7 +304,11 @@ mod tests {
             h in 1usize..24,
             r in 0u32..5,
             edits in prop::collection::vec(
-                (prop::collection::vec((0usize..576, any::<bool>()), 0..40), any::<bool>()),
+                (
+                    prop::collection::vec((0usize..576, any::<bool>()), 0..40),
+                    any::<bool>(),
+                    prop::bool::weighted(0.2),
+                ),
                 1..8,
             ),
         ) {
@@ -286,7 +316,16 @@ mod tests {
             let mut mask = vec![false; w * h];
             let mut before = vec![false; w * h];
             let mut flips = Vec::new();
-            for (cells, one_by_one) in edits {
+            for (cells, one_by_one, clear_first) in edits {
+                if clear_first {
+                    // A new episode: nothing left anywhere (a clear resets only
+                    // the rows its marks reached), and nothing logged.
+                    d.clear();
+                    mask.fill(false);
+                    before.fill(false);
+                    prop_assert!((0..w * h).all(|k| !d.blocked(k) && !d.obstacle(k)));
+                    d.take_flips(&mut flips);
+                }
                 for (k, on) in cells {
                     let k = k % (w * h);
                     mask[k] = on;

@@ -161,11 +161,16 @@ pub struct FrontierSet {
 impl FrontierSet {
     /// Forgets the map (a new episode), keeping the allocations.
     pub fn clear(&mut self) {
-        if !self.cells.is_empty() || self.span.is_some() {
-            self.known.fill(false);
-            self.front.fill(false);
-            self.cells.clear();
+        // Only the span's rows: explored and frontier cells lie in it (a
+        // frontier cell is explored).
+        if let Some([i0, j0, i1, j1]) = self.span {
+            for j in j0..j1 {
+                let row = j * self.width;
+                self.known[row + i0..row + i1].fill(false);
+                self.front[row + i0..row + i1].fill(false);
+            }
         }
+        self.cells.clear();
         self.span = None;
     }
 
@@ -463,6 +468,11 @@ mod tests {
             let mut set = FrontierSet::default();
             let mut fx = FrontierExtractor::default();
             let mut flips = Vec::new();
+            // Two episodes of the same edits: the second starts from a clear,
+            // which resets only what the first reached.
+            for episode in 0..2 {
+            explored.fill(0.0);
+            obstacle.fill(false);
             for (step, cells) in edits.iter().enumerate() {
                 for &(k, what) in cells {
                     let k = k % n;
@@ -488,12 +498,13 @@ mod tests {
                 let blocked: Vec<f32> = (0..n).map(|k| dil.blocked(k) as u8 as f32).collect();
                 let want = fx.extract(w, h, &blocked, &explored, min_size, None);
                 let got = set.regions(min_size, [0, 0]);
-                proptest::prop_assert_eq!(got, want, "step {}", step);
+                proptest::prop_assert_eq!(got, want, "episode {} step {}", episode, step);
             }
             // A new episode: everything forgotten.
             set.clear();
             dil.clear();
             proptest::prop_assert!(set.is_empty());
+            }
         }
     }
 
