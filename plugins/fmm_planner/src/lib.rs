@@ -16,7 +16,9 @@
 //!   the agent and the goal, plus a margin: nothing outside can shorten a path.
 //!   It is repaired from the last step's (`Fmm::repair_near`: the cells below the
 //!   lowest value the map's changes can reach are kept, the rest marched again),
-//!   which gives exactly the field a fresh solve gives.
+//!   which gives exactly the field a fresh solve gives, and marched only until
+//!   the agent's cell is accepted: the action reads no value above the agent's
+//!   (`FmmPlanner::stop_margin`).
 //! * Arrival: the field at the agent is within `stop_distance` (approach goals and
 //!   stop goals) or `arrive_distance` (other goals: frontiers). A stop goal then
 //!   returns STOP, any other `Reached` with no move.
