@@ -162,6 +162,10 @@ pub struct ApproachScratch {
     valid: bool,
     /// Window-local: whether a cell is a goal cell.
     is_goal: Vec<bool>,
+    /// The goal cells in the window, window-local `(i, j)`, each once.
+    goal_cells: Vec<(i32, i32)>,
+    /// The disc's reach along an axis, `floor(radius)` cells.
+    reach: i32,
     /// Window-local: squared distance (cells²) to the nearest goal cell, capped
     /// just above the disc's reach.
     nearest: Vec<u32>,
@@ -203,12 +207,18 @@ impl ApproachScratch {
         self.offsets.sort_by_key(|o| o.2);
         let [i0, j0, i1, j1] = window;
         let (ww, wh) = (i1.saturating_sub(i0), j1.saturating_sub(j0));
+        self.reach = r;
         self.is_goal.clear();
         self.is_goal.resize(ww * wh, false);
+        self.goal_cells.clear();
         for g in goals {
             let (gi, gj) = (g[0] as usize, g[1] as usize);
             if gi >= i0 && gj >= j0 && gi < i1 && gj < j1 {
-                self.is_goal[(gj - j0) * ww + (gi - i0)] = true;
+                let k = (gj - j0) * ww + (gi - i0);
+                if !self.is_goal[k] {
+                    self.is_goal[k] = true;
+                    self.goal_cells.push(((gi - i0) as i32, (gj - j0) as i32));
+                }
             }
         }
         // Squared distance to the nearest goal cell, exact up to the cap: the
@@ -261,7 +271,12 @@ impl ApproachScratch {
     /// The distances of the module doc into `out` (the window's cells, set to
     /// infinity beforehand wherever they are to be computed): of every cell, or
     /// only of those of `mask`. Cell by cell, the disc's goal cells nearest first
-    /// from the nearest goal cell's distance on, until one is seen.
+    /// from the nearest goal cell's distance on, until one is seen: by walking
+    /// the disc's offsets, or — when the goal has far fewer cells than the disc
+    /// (an object of a few cells, a 1 m disc of 1,257) — by sorting the goal
+    /// cells within reach. The value is the least distance of a goal cell in
+    /// sight either way (sight is a function of the two cells), so both give
+    /// the same bits.
     fn fill(
         &self,
         mask: Option<&[bool]>,
@@ -273,6 +288,8 @@ impl ApproachScratch {
         let Some(&(_, _, max_d2)) = self.offsets.last() else {
             return;
         };
+        let by_goal_cells = self.goal_cells.len() * 4 < self.offsets.len();
+        let mut within: Vec<(u32, i32, i32)> = Vec::new();
         for lj in 0..wh {
             for li in 0..ww {
                 let k = lj * ww + li;
@@ -288,6 +305,32 @@ impl ApproachScratch {
                 }
                 let (i, j) = ((i0 + li) as u32, (j0 + lj) as u32);
                 if obstacle(i, j) {
+                    continue;
+                }
+                if by_goal_cells {
+                    // The goal cells inside the disc's offsets (the same box and
+                    // bound), nearest first.
+                    within.clear();
+                    let (li, lj) = (li as i32, lj as i32);
+                    let r = self.reach;
+                    for &(gi, gj) in &self.goal_cells {
+                        let (di, dj) = (gi - li, gj - lj);
+                        if di.abs() > r || dj.abs() > r {
+                            continue;
+                        }
+                        let d2 = (di * di + dj * dj) as u32;
+                        if d2 <= max_d2 {
+                            within.push((d2, gi, gj));
+                        }
+                    }
+                    within.sort_unstable_by_key(|c| c.0);
+                    for &(d2, gi, gj) in &within {
+                        let g = [(i0 as i32 + gi) as u32, (j0 as i32 + gj) as u32];
+                        if line_of_sight([i, j], g, &mut obstacle) {
+                            out[k] = (d2 as f32).sqrt();
+                            break;
+                        }
+                    }
                     continue;
                 }
                 let from = self.offsets.partition_point(|o| o.2 < near);
