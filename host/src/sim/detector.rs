@@ -302,31 +302,44 @@ impl Detector {
         let scale = cfg.reference_scale(width, height);
 
         // Visible pixels and bounding box per instance, in instance order (so the
-        // random draws happen in a fixed order).
-        let mut stats: BTreeMap<u32, (u32, [u16; 4])> = BTreeMap::new();
+        // random draws happen in a fixed order). Dense by instance id (ids run
+        // 1..=instance_class.len()), and a row's runs of one instance taken at
+        // once: counts and boxes do not depend on the order the pixels come in.
+        let mut stats: Vec<(u32, [u16; 4])> =
+            vec![(0, [u16::MAX, u16::MAX, 0, 0]); instance_class.len() + 1];
         for v in 0..height {
-            for u in 0..width {
-                let id = instance[v * width + u];
+            let row = &instance[v * width..(v + 1) * width];
+            let mut u = 0;
+            while u < width {
+                let id = row[u];
+                let start = u;
+                while u < width && row[u] == id {
+                    u += 1;
+                }
                 if id == 0 || id as usize > instance_class.len() {
                     continue;
                 }
-                let e = stats
-                    .entry(id)
-                    .or_insert((0, [u as u16, v as u16, u as u16, v as u16]));
-                e.0 += 1;
+                let e = &mut stats[id as usize];
+                e.0 += (u - start) as u32;
                 e.1 = [
-                    e.1[0].min(u as u16),
+                    e.1[0].min(start as u16),
                     e.1[1].min(v as u16),
-                    e.1[2].max(u as u16),
+                    e.1[2].max((u - 1) as u16),
                     e.1[3].max(v as u16),
                 ];
             }
         }
+        let stats = stats
+            .iter()
+            .enumerate()
+            .filter(|(_, s)| s.0 > 0)
+            .map(|(id, &s)| (id as u32, s));
         let noise = Normal::new(0.0, cfg.confidence.noise_std.max(1e-12)).expect("std checked");
-        let mut assigned: BTreeMap<u32, ClassId> = BTreeMap::new();
+        // The label each detected instance's pixels get, by instance id (0: none).
+        let mut assigned: Vec<u16> = Vec::new();
         out.visible
-            .extend(stats.iter().map(|(&id, &(pixels, _))| (id, pixels)));
-        for (&id, &(pixels, bbox)) in &stats {
+            .extend(stats.clone().map(|(id, (pixels, _))| (id, pixels)));
+        for (id, (pixels, bbox)) in stats {
             let p = cfg.detect_probability(pixels as f64 * scale);
             // Always draw the same number of values per instance so that one
             // instance's outcome does not shift the others' draws.
@@ -343,7 +356,10 @@ impl Detector {
             } else {
                 truth
             };
-            assigned.insert(id, class);
+            if assigned.is_empty() {
+                assigned.resize(instance_class.len() + 1, 0);
+            }
+            assigned[id as usize] = class.label();
             out.detections.push(Detection {
                 instance: id,
                 class,
@@ -353,9 +369,9 @@ impl Detector {
             });
         }
         if !assigned.is_empty() {
-            for (k, &id) in instance.iter().enumerate() {
-                if let Some(c) = assigned.get(&id) {
-                    out.labels[k] = c.label();
+            for (l, &id) in out.labels.iter_mut().zip(instance) {
+                if let Some(&c) = assigned.get(id as usize) {
+                    *l = c;
                 }
             }
         }
@@ -486,6 +502,58 @@ mod tests {
             (n2 as f64 / trials as f64 - p2).abs() < tol(p2),
             "{n2} vs {p2}"
         );
+    }
+
+    proptest::proptest! {
+        /// The per-instance pixel counts, boxes and labels are the per-pixel
+        /// definitions on frames of runs and speckle, ids out of range included:
+        /// visible = every id in 1..=n seen with its count, a detection's box its
+        /// pixels' extremes, a pixel labelled exactly when its instance is detected.
+        #[test]
+        fn counts_boxes_and_labels_are_the_per_pixel_definitions(
+            runs in proptest::collection::vec((0u32..9, 1usize..30), 1..200),
+            seed in 0u64..1000,
+        ) {
+            let (classes, mut det) = setup();
+            det.config.false_positives.per_frame = 0.0;
+            let (w, h) = (37usize, 23usize);
+            let mut inst = Vec::with_capacity(w * h);
+            'fill: loop {
+                for &(id, len) in &runs {
+                    for _ in 0..len {
+                        if inst.len() == w * h {
+                            break 'fill;
+                        }
+                        inst.push(id);
+                    }
+                }
+            }
+            let mug = classes.id("mug").unwrap();
+            // Ids 7 and 8 are out of range: 6 instances.
+            let cls = vec![mug; 6];
+            let mut out = Detections::default();
+            det.detect(w, h, &inst, &cls, seed, &mut out);
+            let mut want: std::collections::BTreeMap<u32, (u32, [u16; 4])> = Default::default();
+            for (k, &id) in inst.iter().enumerate() {
+                if id == 0 || id > 6 {
+                    continue;
+                }
+                let (u, v) = ((k % w) as u16, (k / w) as u16);
+                let e = want.entry(id).or_insert((0, [u, v, u, v]));
+                e.0 += 1;
+                e.1 = [e.1[0].min(u), e.1[1].min(v), e.1[2].max(u), e.1[3].max(v)];
+            }
+            let visible: Vec<(u32, u32)> = want.iter().map(|(&id, &(n, _))| (id, n)).collect();
+            proptest::prop_assert_eq!(&out.visible, &visible);
+            for d in &out.detections {
+                proptest::prop_assert_eq!((d.pixels, d.bbox), want[&d.instance]);
+            }
+            for (k, &id) in inst.iter().enumerate() {
+                let detected = out.detections.iter().find(|d| d.instance == id);
+                let label = detected.map_or(0, |d| d.class.label());
+                proptest::prop_assert_eq!(out.labels[k], label, "pixel {}", k);
+            }
+        }
     }
 
     #[test]
