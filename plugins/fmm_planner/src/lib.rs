@@ -973,6 +973,19 @@ mod tests {
         );
     }
 
+    /// Maps every wall cell of `world` within 1.5 m of the agent as an obstacle
+    /// of the 100 × 100 map `o` (0.05 m cells): what comes into view as it drives.
+    fn map_around(o: &mut [f32], world: &dyn Fn(usize, usize) -> bool, a: &AgentState) {
+        let (ci, cj) = (a.pose.x / 0.05, a.pose.y / 0.05);
+        for (k, v) in o.iter_mut().enumerate() {
+            let (i, j) = (k % 100, k / 100);
+            let d2 = (i as f32 + 0.5 - ci).powi(2) + (j as f32 + 0.5 - cj).powi(2);
+            if world(i, j) && d2 <= 30.0 * 30.0 {
+                *v = 1.0;
+            }
+        }
+    }
+
     /// Obstacles come into view as the agent drives (every wall cell within 1.5 m
     /// of it is mapped), toward a stop goal on a table and then toward a far cell:
     /// the planner that repairs its field plans the same actions as one that solves
@@ -1009,14 +1022,7 @@ mod tests {
         let (mut plans, mut reused, mut kept, mut marched) = (0, 0, 0, 0);
         for goal in &goals {
             for _ in 0..120 {
-                let (ci, cj) = (a.pose.x / 0.05, a.pose.y / 0.05);
-                for (k, v) in o.iter_mut().enumerate() {
-                    let (i, j) = (k % 100, k / 100);
-                    let d2 = (i as f32 + 0.5 - ci).powi(2) + (j as f32 + 0.5 - cj).powi(2);
-                    if world(i, j) && d2 <= 30.0 * 30.0 {
-                        *v = 1.0;
-                    }
-                }
+                map_around(&mut o, &world, &a);
                 let want = fresh.plan(&view(&o, &e), &a, goal).unwrap();
                 let got = repaired.plan(&view(&o, &e), &a, goal).unwrap();
                 if let Some(r) = repaired.last_repair {
@@ -1097,14 +1103,7 @@ mod tests {
             let e = vec![1f32; 100 * 100];
             for goal in &goals {
                 for _ in 0..150 {
-                    let (ci, cj) = (a.pose.x / 0.05, a.pose.y / 0.05);
-                    for (k, v) in o.iter_mut().enumerate() {
-                        let (i, j) = (k % 100, k / 100);
-                        let d2 = (i as f32 + 0.5 - ci).powi(2) + (j as f32 + 0.5 - cj).powi(2);
-                        if world(i, j) && d2 <= 30.0 * 30.0 {
-                            *v = 1.0;
-                        }
-                    }
+                    map_around(&mut o, &world, &a);
                     let want = whole.plan(&view(&o, &e), &a, goal).unwrap();
                     let got = stopped.plan(&view(&o, &e), &a, goal).unwrap();
                     assert_eq!(

@@ -90,8 +90,8 @@ pub struct Fmm {
     /// Padded cell states.
     state: Vec<u8>,
     /// Padded: an accepted cell's value, infinity for every other cell. The
-    /// upwind update reads its neighbours from here: one load, no branch on the
-    /// state (the march spent much of its time on those branches).
+    /// upwind update reads its neighbours from here: one load instead of a
+    /// branch on the state and a load.
     accepted_dist: Vec<f32>,
     /// Min-heap of `(ordered value bits << 32) | padded index`, one entry per
     /// TRIAL cell: what the march accepts from.
