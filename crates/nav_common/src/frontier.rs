@@ -471,39 +471,39 @@ mod tests {
             // Two episodes of the same edits: the second starts from a clear,
             // which resets only what the first reached.
             for episode in 0..2 {
-            explored.fill(0.0);
-            obstacle.fill(false);
-            for (step, cells) in edits.iter().enumerate() {
-                for &(k, what) in cells {
-                    let k = k % n;
-                    match what {
-                        0 => explored[k] = 1.0,
-                        1 => explored[k] = 0.0,
-                        2 => obstacle[k] = true,
-                        _ => obstacle[k] = false,
+                explored.fill(0.0);
+                obstacle.fill(false);
+                for (step, cells) in edits.iter().enumerate() {
+                    for &(k, what) in cells {
+                        let k = k % n;
+                        match what {
+                            0 => explored[k] = 1.0,
+                            1 => explored[k] = 0.0,
+                            2 => obstacle[k] = true,
+                            _ => obstacle[k] = false,
+                        }
                     }
-                }
-                // The window scanned grows with the steps, as a mapper's bounds do
-                // (cells outside it are neither explored nor obstacles).
-                let win = [0, 0, w.min(4 + 6 * step), h];
-                for k in 0..n {
-                    if k % w >= win[2] {
-                        explored[k] = 0.0;
-                        obstacle[k] = false;
+                    // The window scanned grows with the steps, as a mapper's bounds do
+                    // (cells outside it are neither explored nor obstacles).
+                    let win = [0, 0, w.min(4 + 6 * step), h];
+                    for k in 0..n {
+                        if k % w >= win[2] {
+                            explored[k] = 0.0;
+                            obstacle[k] = false;
+                        }
                     }
+                    dil.update(w, h, win, |k| obstacle[k]);
+                    dil.take_flips(&mut flips);
+                    set.update(w, h, win, &explored, |k| dil.blocked(k), &flips);
+                    let blocked: Vec<f32> = (0..n).map(|k| dil.blocked(k) as u8 as f32).collect();
+                    let want = fx.extract(w, h, &blocked, &explored, min_size, None);
+                    let got = set.regions(min_size, [0, 0]);
+                    proptest::prop_assert_eq!(got, want, "episode {} step {}", episode, step);
                 }
-                dil.update(w, h, win, |k| obstacle[k]);
-                dil.take_flips(&mut flips);
-                set.update(w, h, win, &explored, |k| dil.blocked(k), &flips);
-                let blocked: Vec<f32> = (0..n).map(|k| dil.blocked(k) as u8 as f32).collect();
-                let want = fx.extract(w, h, &blocked, &explored, min_size, None);
-                let got = set.regions(min_size, [0, 0]);
-                proptest::prop_assert_eq!(got, want, "episode {} step {}", episode, step);
-            }
-            // A new episode: everything forgotten.
-            set.clear();
-            dil.clear();
-            proptest::prop_assert!(set.is_empty());
+                // A new episode: everything forgotten.
+                set.clear();
+                dil.clear();
+                proptest::prop_assert!(set.is_empty());
             }
         }
     }
