@@ -24,6 +24,10 @@ pub struct IncrementalDilation {
     raw: Vec<bool>,
     /// Per cell, the obstacle cells of `raw` whose disc covers it.
     cover: Vec<u32>,
+    /// Per cell, `cover == 0`, kept as a byte beside the count: the planner copies
+    /// a window of it every call, and a byte per cell is a quarter of the memory
+    /// traffic of reading the counts (which is what that copy was bound by).
+    free: Vec<bool>,
     /// Cells of `raw` set (so that a reset clears only them).
     set: usize,
     /// The box `[i0, j0, i1, j1)` of every cell of `raw` set since the last
@@ -91,6 +95,7 @@ impl IncrementalDilation {
                     let row = j * self.width;
                     self.raw[row + i0..row + i1].fill(false);
                     self.cover[row + i0..row + i1].fill(0);
+                    self.free[row + i0..row + i1].fill(true);
                 }
             }
             self.set = 0;
@@ -109,6 +114,7 @@ impl IncrementalDilation {
             self.height = height;
             self.raw = vec![false; width * height];
             self.cover = vec![0; width * height];
+            self.free = vec![true; width * height];
             self.set = 0;
             self.marked = None;
             self.span = None;
@@ -213,6 +219,7 @@ impl IncrementalDilation {
             *c = if on { *c + 1 } else { *c - 1 };
             // 0 → 1 or 1 → 0: the cell's dilated state flipped.
             if *c == on as u32 {
+                self.free[k] = !on;
                 if let Some(f) = &mut self.flips {
                     f.push(k as u32);
                 }
@@ -223,7 +230,7 @@ impl IncrementalDilation {
     /// Whether cell `k` (row-major) lies within the disc of an obstacle cell.
     #[inline]
     pub fn blocked(&self, k: usize) -> bool {
-        self.cover.get(k).is_some_and(|&c| c > 0)
+        self.free.get(k).is_some_and(|&f| !f)
     }
 
     /// Whether cell `k` is itself an obstacle of the mask.
@@ -246,15 +253,15 @@ impl IncrementalDilation {
     ) {
         let [i0, j0, i1, j1] = window;
         out.clear();
-        let fitted = self.width == width && self.cover.len() == explored.len();
+        let fitted = self.width == width && self.free.len() == explored.len();
         for j in j0..j1 {
             let row = j * width;
             let e = &explored[row + i0..row + i1];
             if !fitted {
                 out.extend(e.iter().map(|&v| v >= 0.5));
             } else {
-                let c = &self.cover[row + i0..row + i1];
-                out.extend(e.iter().zip(c).map(|(&v, &c)| v >= 0.5 && c == 0));
+                let f = &self.free[row + i0..row + i1];
+                out.extend(e.iter().zip(f).map(|(&v, &f)| (v >= 0.5) & f));
             }
         }
     }
@@ -272,13 +279,13 @@ impl IncrementalDilation {
     pub fn passable_into(&self, window: [usize; 4], out: &mut Vec<bool>) {
         let [i0, j0, i1, j1] = window;
         out.clear();
-        if self.cover.is_empty() {
+        if self.free.is_empty() {
             out.resize((i1 - i0) * (j1 - j0), true);
             return;
         }
         for j in j0..j1 {
             let row = j * self.width;
-            out.extend(self.cover[row + i0..row + i1].iter().map(|&c| c == 0));
+            out.extend_from_slice(&self.free[row + i0..row + i1]);
         }
     }
 }
@@ -345,6 +352,13 @@ mod tests {
                     prop_assert_eq!(d.blocked(k), want[k], "cell {}", k);
                     prop_assert_eq!(d.obstacle(k), mask[k]);
                 }
+                // The planner's copy of the free cells (a window, row by row).
+                let win = [w / 3, h / 4, w, h];
+                let mut passable = Vec::new();
+                d.passable_into(win, &mut passable);
+                let rows = (win[1]..win[3]).flat_map(|j| (win[0]..win[2]).map(move |i| j * w + i));
+                prop_assert!(rows.zip(&passable).all(|(k, &p)| p != want[k]));
+                prop_assert_eq!(passable.len(), (win[2] - win[0]) * (win[3] - win[1]));
                 // The log holds every cell whose dilated state changed.
                 d.take_flips(&mut flips);
                 for k in 0..w * h {
