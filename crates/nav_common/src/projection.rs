@@ -460,6 +460,16 @@ impl Projector {
     }
 }
 
+/// Samples of a ray whose cells [`GeometricMap::fill_rays`] computes at once.
+const RAY_CHUNK: usize = 64;
+
+/// The cells of a chunk of ray samples, and whether each is on the map.
+struct RayChunk {
+    i: [u32; RAY_CHUNK],
+    j: [u32; RAY_CHUNK],
+    on: [bool; RAY_CHUNK],
+}
+
 /// The obstacle and explored maps of Neural SLAM / SemExp, built from depth.
 #[derive(Debug, Clone)]
 pub struct GeometricMap {
@@ -557,6 +567,11 @@ impl GeometricMap {
     fn fill_rays(&mut self, pose: [f32; 3]) {
         let p = &self.projector;
         let (s, c) = pose[2].sin_cos();
+        let mut ray = RayChunk {
+            i: [0; RAY_CHUNK],
+            j: [0; RAY_CHUNK],
+            on: [false; RAY_CHUNK],
+        };
         for u in 0..p.cfg.width {
             let nearest_obstacle = self.points.nearest_obstacle[u];
             let farthest = self.points.farthest[u];
@@ -575,14 +590,38 @@ impl GeometricMap {
             // The samples inside the (convex) map are consecutive along the
             // straight ray, so the first and the last bound them all.
             let mut ends: Option<(usize, usize)> = None;
-            for k in 1..=steps {
-                let d = reach * k as f32 / steps as f32;
-                let x = pose[0] + c * d + s * lat * d;
-                let y = pose[1] + s * d - c * lat * d;
-                if let Some(idx) = self.geom.index_of(x, y) {
-                    self.explored[idx] = 1.0;
-                    ends = Some((ends.map_or(idx, |e| e.0), idx));
+            // A chunk of samples at a time: their cells first, in a loop without a
+            // branch (so that it vectorises: three divisions per sample), then the
+            // stores. The arithmetic is `MapGeom::index_of`'s of the point at
+            // `reach · k / steps`, operation for operation.
+            let (ox, oy, res) = (self.geom.origin[0], self.geom.origin[1], self.geom.res);
+            let (wf, hf) = (side_limit(self.geom.width), side_limit(self.geom.height));
+            let steps_f = steps as f32;
+            let mut k0 = 1;
+            while k0 <= steps {
+                let n = (steps + 1 - k0).min(RAY_CHUNK);
+                let (ci, cj, on) = (&mut ray.i[..n], &mut ray.j[..n], &mut ray.on[..n]);
+                for t in 0..n {
+                    // Exact: k < 2^24 (a ray is a few hundred samples).
+                    let k = (k0 + t) as i32 as f32;
+                    let d = reach * k / steps_f;
+                    let x = pose[0] + c * d + s * lat * d;
+                    let y = pose[1] + s * d - c * lat * d;
+                    let fi = (x - ox) / res;
+                    let fj = (y - oy) / res;
+                    let ok = (fi >= 0.0) & (fj >= 0.0) & (fi < wf) & (fj < hf);
+                    ci[t] = to_cell(if ok { fi } else { 0.0 });
+                    cj[t] = to_cell(if ok { fj } else { 0.0 });
+                    on[t] = ok;
                 }
+                for t in 0..n {
+                    if on[t] {
+                        let idx = cj[t] as usize * self.geom.width + ci[t] as usize;
+                        self.explored[idx] = 1.0;
+                        ends = Some((ends.map_or(idx, |e| e.0), idx));
+                    }
+                }
+                k0 += n;
             }
             if let Some((a, b)) = ends {
                 self.written.include_index(a, self.geom.width);
@@ -766,6 +805,53 @@ mod tests {
             for &[i, j] in points.cells().iter().filter(|&&c| c != FramePoints::NONE) {
                 proptest::prop_assert!(i >= window.i0 && i < window.i1 && j >= window.j0 && j < window.j1);
             }
+        }
+
+        /// The ray fill marks exactly the cells of its samples by the definition —
+        /// the point at `reach · k / steps` along each column's ray, `index_of` of
+        /// it, every sample on the map — and its written window bounds them, on a
+        /// map the rays overhang (size 40) and one they do not.
+        #[test]
+        fn the_ray_fill_marks_the_cells_of_its_samples(
+            raw in proptest::collection::vec(0u32..1000, 32 * 24),
+            x in -3.0f32..3.0,
+            y in -3.0f32..3.0,
+            yaw in -7.0f32..7.0,
+            size in prop_oneof![Just(40usize), Just(400)],
+        ) {
+            let c = ProjectionConfig { width: 32, height: 24, ray_fill: true, ..cfg() };
+            let depth: Vec<f32> = raw
+                .iter()
+                .map(|&r| if r == 0 { c.max_depth } else { r as f32 / 1000.0 * 6.0 })
+                .collect();
+            let geom = MapGeom::centered(size, 0.05);
+            let mut map = GeometricMap::new(geom, c);
+            map.update(&depth, [x, y, yaw], 0.0);
+            // The same frame without the fill, then the fill by its definition.
+            let mut want = GeometricMap::new(geom, ProjectionConfig { ray_fill: false, ..c });
+            want.update(&depth, [x, y, yaw], 0.0);
+            let (s, co) = yaw.sin_cos();
+            let p = &want.projector;
+            for u in 0..c.width {
+                let (near, far) = (want.points.nearest_obstacle[u], want.points.farthest[u]);
+                let reach = if near.is_finite() { near - geom.res } else { far };
+                if reach <= 0.0 {
+                    continue;
+                }
+                let lat = p.lateral[u];
+                let steps = (reach * (1.0 + lat * lat).sqrt() / (geom.res * 0.5)).ceil() as usize;
+                for k in 1..=steps {
+                    let d = reach * k as f32 / steps as f32;
+                    let (px, py) = (x + co * d + s * lat * d, y + s * d - co * lat * d);
+                    if let Some(idx) = geom.index_of(px, py) {
+                        want.explored[idx] = 1.0;
+                        want.written.include_index(idx, geom.width);
+                    }
+                }
+            }
+            proptest::prop_assert_eq!(&map.explored, &want.explored);
+            proptest::prop_assert_eq!(&map.obstacle, &want.obstacle);
+            proptest::prop_assert_eq!(map.written, want.written);
         }
     }
 }
