@@ -400,9 +400,16 @@ impl Renderer {
                 let p = &self.prisms[hit.prism as usize];
                 let f = hit.face as usize;
                 let (rgb, seed, i) = (p.rgb[f], p.seed[f], cell(hit.along));
+                // Consecutive rows of a wall column often fall in one texture cell
+                // (5 cm of wall spans two or three rows at 2 m): its colour once.
+                let mut last = (i32::MIN, [0u8; 3]);
                 for v in va..vb {
                     let z = self.cam_h + t_w * self.row_slope[v];
-                    out.put(u, v, t_w, rgb, texel(i, cell(z), seed), 0);
+                    let j = cell(z);
+                    if j != last.0 {
+                        last = (j, texel_rgb(rgb, texel(i, j, seed)));
+                    }
+                    out.put_rgb(u, v, t_w, last.1, 0);
                 }
             }
             for v in vb.max(va)..h {
@@ -466,10 +473,16 @@ impl Renderer {
             let f = face as usize;
             let (rgb, seed) = (p.rgb[f], p.seed[f]);
             let i = cell(along(act.o, d, t_in, face));
+            // As for walls: one colour per texture cell of the column.
+            let mut last = (i32::MIN, [0u8; 3]);
             for v in va..vb {
                 if t_in < out.depth_at(u, v) {
                     let z = ch + t_in * self.row_slope[v];
-                    out.put(u, v, t_in, rgb, texel(i, cell(z), seed), inst);
+                    let j = cell(z);
+                    if j != last.0 {
+                        last = (j, texel_rgb(rgb, texel(i, j, seed)));
+                    }
+                    out.put_rgb(u, v, t_in, last.1, inst);
                 }
             }
         }
@@ -628,14 +641,23 @@ impl Out<'_> {
     /// Writes one pixel: depth `t`, colour `rgb` scaled by `m`/256, instance `id`.
     #[inline(always)]
     fn put(&mut self, u: usize, v: usize, t: f32, rgb: [u16; 3], m: u32, id: u32) {
+        self.put_rgb(u, v, t, texel_rgb(rgb, m), id);
+    }
+
+    /// Writes one pixel of colour `px` (what [`texel_rgb`] gave).
+    #[inline(always)]
+    fn put_rgb(&mut self, u: usize, v: usize, t: f32, px: [u8; 3], id: u32) {
         let i = v * self.w + u;
         self.depth[i] = t;
         self.instance[i] = id;
-        let px = &mut self.rgb[i * 3..i * 3 + 3];
-        for k in 0..3 {
-            px[k] = ((u32::from(rgb[k]) * m) >> 8).min(255) as u8;
-        }
+        self.rgb[i * 3..i * 3 + 3].copy_from_slice(&px);
     }
+}
+
+/// Colour `rgb` scaled by the texture multiplier `m`/256, clamped to a byte.
+#[inline(always)]
+fn texel_rgb(rgb: [u16; 3], m: u32) -> [u8; 3] {
+    rgb.map(|c| ((u32::from(c) * m) >> 8).min(255) as u8)
 }
 
 /// 2-D slab test of the ray `o + t·d` against the box |x| ≤ half[0], |y| ≤ half[1]:
@@ -1120,5 +1142,51 @@ to = [0.0, 0.0]
         };
         let e = Renderer::new(&low, &classes, high).unwrap_err().to_string();
         assert!(e.contains("below") && e.contains("1.9"), "{e}");
+    }
+
+    /// Every pixel of a set of views, as the renderer drew them when this test
+    /// was written (FNV-1a of the colours, instance ids and depth bits): a change
+    /// of how a frame is drawn — the per-cell colour reuse of the column loops,
+    /// say — must leave each byte as it was, or update these on purpose.
+    #[test]
+    fn frames_hold_the_recorded_pixels() {
+        let (classes, _, solids) = two_rooms();
+        let r = Renderer::new(&solids, &classes, CameraConfig::default()).unwrap();
+        let fnv = |h: u64, bytes: &[u8]| {
+            bytes
+                .iter()
+                .fold(h, |h, &b| (h ^ u64::from(b)).wrapping_mul(0x0100_0000_01b3))
+        };
+        const GOLDEN: [u64; 6] = [
+            0xb84670e9ac768d01,
+            0xc64533a2901824e3,
+            0x93270f5893f2fd4b,
+            0x70f59061e8334ceb,
+            0x548a7e19c08feb30,
+            0x6dd4b7dceaeec651,
+        ];
+        let mut got = Vec::new();
+        let mut objects = 0;
+        for (x, y, yaw) in [
+            (1.2, 2.7, -0.4),
+            (6.0, 1.0, 2.0),
+            (7.0, 2.0, 0.0),
+            (3.0, 3.0, 1.3),
+            (2.0, 1.5, 3.9),
+            (8.5, 3.2, -2.2),
+        ] {
+            let f = render(&r, Pose::new(x, y, yaw));
+            objects += f.instance.iter().filter(|&&id| id != 0).count();
+            let mut h = fnv(0xcbf2_9ce4_8422_2325, &f.rgb);
+            for &id in &f.instance {
+                h = fnv(h, &id.to_le_bytes());
+            }
+            for &d in &f.depth {
+                h = fnv(h, &d.to_bits().to_le_bytes());
+            }
+            got.push(h);
+        }
+        assert!(objects > 1000, "the views show furniture: {objects} pixels");
+        assert_eq!(got, GOLDEN, "{got:x?}");
     }
 }
