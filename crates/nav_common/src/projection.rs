@@ -602,7 +602,8 @@ impl GeometricMap {
                 let n = (steps + 1 - k0).min(RAY_CHUNK);
                 let (ci, cj, on) = (&mut ray.i[..n], &mut ray.j[..n], &mut ray.on[..n]);
                 for t in 0..n {
-                    // Exact: k < 2^24 (a ray is a few hundred samples).
+                    // `k as f32` of the usize k, bit for bit (k < 2^31: a ray
+                    // is a few hundred samples); from an i32 it vectorises.
                     let k = (k0 + t) as i32 as f32;
                     let d = reach * k / steps_f;
                     let x = pose[0] + c * d + s * lat * d;
