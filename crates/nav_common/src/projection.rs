@@ -567,6 +567,8 @@ impl GeometricMap {
     fn fill_rays(&mut self, pose: [f32; 3]) {
         let p = &self.projector;
         let (s, c) = pose[2].sin_cos();
+        let (ox, oy, res) = (self.geom.origin[0], self.geom.origin[1], self.geom.res);
+        let (wf, hf) = (side_limit(self.geom.width), side_limit(self.geom.height));
         let mut ray = RayChunk {
             i: [0; RAY_CHUNK],
             j: [0; RAY_CHUNK],
@@ -594,8 +596,6 @@ impl GeometricMap {
             // branch (so that it vectorises: three divisions per sample), then the
             // stores. The arithmetic is `MapGeom::index_of`'s of the point at
             // `reach · k / steps`, operation for operation.
-            let (ox, oy, res) = (self.geom.origin[0], self.geom.origin[1], self.geom.res);
-            let (wf, hf) = (side_limit(self.geom.width), side_limit(self.geom.height));
             let steps_f = steps as f32;
             let mut k0 = 1;
             while k0 <= steps {
@@ -761,6 +761,19 @@ mod tests {
         (cells, heights, nearest, farthest)
     }
 
+    /// A 32 × 24 frame's raw depth codes, a pose near the origin, and the side
+    /// of a map centred there: 40 cells (2 m, which the frame overhangs) or 400.
+    fn frame_on_map() -> impl proptest::strategy::Strategy<Value = (Vec<u32>, f32, f32, f32, usize)>
+    {
+        (
+            proptest::collection::vec(0u32..1000, 32 * 24),
+            -3.0f32..3.0,
+            -3.0f32..3.0,
+            -7.0f32..7.0,
+            prop_oneof![Just(40usize), Just(400)],
+        )
+    }
+
     proptest::proptest! {
         /// The one-pass projection gives every reader exactly what its own pass
         /// gave: the same points (depths out of range, NaN and infinities dropped),
@@ -768,11 +781,7 @@ mod tests {
         /// dropped (a small map the frame overhangs), and the same column extremes.
         #[test]
         fn project_is_the_per_reader_projection_bit_for_bit(
-            raw in proptest::collection::vec(0u32..1000, 32 * 24),
-            x in -3.0f32..3.0,
-            y in -3.0f32..3.0,
-            yaw in -7.0f32..7.0,
-            size in prop_oneof![Just(40usize), Just(400)],
+            (raw, x, y, yaw, size) in frame_on_map(),
         ) {
             let c = ProjectionConfig { width: 32, height: 24, ..cfg() };
             let p = Projector::new(c);
@@ -814,11 +823,7 @@ mod tests {
         /// map the rays overhang (size 40) and one they do not.
         #[test]
         fn the_ray_fill_marks_the_cells_of_its_samples(
-            raw in proptest::collection::vec(0u32..1000, 32 * 24),
-            x in -3.0f32..3.0,
-            y in -3.0f32..3.0,
-            yaw in -7.0f32..7.0,
-            size in prop_oneof![Just(40usize), Just(400)],
+            (raw, x, y, yaw, size) in frame_on_map(),
         ) {
             let c = ProjectionConfig { width: 32, height: 24, ray_fill: true, ..cfg() };
             let depth: Vec<f32> = raw

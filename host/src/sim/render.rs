@@ -400,16 +400,10 @@ impl Renderer {
                 let p = &self.prisms[hit.prism as usize];
                 let f = hit.face as usize;
                 let (rgb, seed, i) = (p.rgb[f], p.seed[f], cell(hit.along));
-                // Consecutive rows of a wall column often fall in one texture cell
-                // (5 cm of wall spans two or three rows at 2 m): its colour once.
-                let mut last = (i32::MIN, [0u8; 3]);
+                let mut colour = ColumnColour::new(rgb, i, seed);
                 for v in va..vb {
                     let z = self.cam_h + t_w * self.row_slope[v];
-                    let j = cell(z);
-                    if j != last.0 {
-                        last = (j, texel_rgb(rgb, texel(i, j, seed)));
-                    }
-                    out.put_rgb(u, v, t_w, last.1, 0);
+                    out.put_rgb(u, v, t_w, colour.at(cell(z)), 0);
                 }
             }
             for v in vb.max(va)..h {
@@ -473,16 +467,11 @@ impl Renderer {
             let f = face as usize;
             let (rgb, seed) = (p.rgb[f], p.seed[f]);
             let i = cell(along(act.o, d, t_in, face));
-            // As for walls: one colour per texture cell of the column.
-            let mut last = (i32::MIN, [0u8; 3]);
+            let mut colour = ColumnColour::new(rgb, i, seed);
             for v in va..vb {
                 if t_in < out.depth_at(u, v) {
                     let z = ch + t_in * self.row_slope[v];
-                    let j = cell(z);
-                    if j != last.0 {
-                        last = (j, texel_rgb(rgb, texel(i, j, seed)));
-                    }
-                    out.put_rgb(u, v, t_in, last.1, inst);
+                    out.put_rgb(u, v, t_in, colour.at(cell(z)), inst);
                 }
             }
         }
@@ -658,6 +647,39 @@ impl Out<'_> {
 #[inline(always)]
 fn texel_rgb(rgb: [u16; 3], m: u32) -> [u8; 3] {
     rgb.map(|c| ((u32::from(c) * m) >> 8).min(255) as u8)
+}
+
+/// The colours down one column of a vertical face (texture column `i`): the rows
+/// of a column often fall in one texture cell (5 cm of wall spans two or three
+/// rows at 2 m), so the last cell's colour is kept rather than hashed again.
+struct ColumnColour {
+    rgb: [u16; 3],
+    i: i32,
+    seed: u32,
+    /// The last texture row asked for and its colour; `i32::MIN` at first, which
+    /// no row is (`cell` reaches it only for heights below −10⁸ m).
+    last: (i32, [u8; 3]),
+}
+
+impl ColumnColour {
+    #[inline(always)]
+    fn new(rgb: [u16; 3], i: i32, seed: u32) -> Self {
+        ColumnColour {
+            rgb,
+            i,
+            seed,
+            last: (i32::MIN, [0; 3]),
+        }
+    }
+
+    /// The colour of texture row `j`: `texel_rgb(rgb, texel(i, j, seed))`.
+    #[inline(always)]
+    fn at(&mut self, j: i32) -> [u8; 3] {
+        if j != self.last.0 {
+            self.last = (j, texel_rgb(self.rgb, texel(self.i, j, self.seed)));
+        }
+        self.last.1
+    }
 }
 
 /// 2-D slab test of the ray `o + t·d` against the box |x| ≤ half[0], |y| ≤ half[1]:
