@@ -81,7 +81,7 @@ impl CellHeap {
         self.pos[cell(top)] = NONE;
         let last = self.keys.pop().expect("not empty");
         if !self.keys.is_empty() {
-            self.sift_down(0, last);
+            self.sift_down_bottom_up(0, last);
         }
         Some(top)
     }
@@ -103,9 +103,16 @@ impl CellHeap {
         self.pos[cell(key)] = i as u32;
     }
 
-    /// Places `key` at hole `i` or below it.
+    /// Places `key` at hole `i` or below it, the bottom-up way (Floyd): the hole
+    /// first moves down to a leaf along the smaller children, without comparing
+    /// them with `key`, and `key` then rises from there. A pop's `key` is the
+    /// heap's last entry, which belongs near the bottom: it rises a level or
+    /// two, where the top-down sift compared it at every level on the way down,
+    /// a branch that mispredicts once per pop — the top-down loop was the
+    /// hottest part of a march. Keys are unique, so the heap pops the same keys
+    /// in the same order whichever way it sifts.
     #[inline]
-    fn sift_down(&mut self, mut i: usize, key: u64) {
+    fn sift_down_bottom_up(&mut self, mut i: usize, key: u64) {
         let n = self.keys.len();
         loop {
             let mut child = 2 * i + 1;
@@ -118,15 +125,11 @@ impl CellHeap {
                 child += (self.keys[right] < self.keys[child]) as usize;
             }
             let c = self.keys[child];
-            if key <= c {
-                break;
-            }
             self.keys[i] = c;
             self.pos[cell(c)] = i as u32;
             i = child;
         }
-        self.keys[i] = key;
-        self.pos[cell(key)] = i as u32;
+        self.sift_up(i, key);
     }
 }
 
@@ -169,6 +172,14 @@ mod tests {
                     }
                 }
                 proptest::prop_assert_eq!(heap.keys().len(), by_cell.len());
+                // Every entry's position is where it sits, and it is no smaller
+                // than its parent (the heap order that the pops rely on).
+                for (i, &k) in heap.keys().iter().enumerate() {
+                    proptest::prop_assert_eq!(heap.pos[cell(k)] as usize, i);
+                    if i > 0 {
+                        proptest::prop_assert!(heap.keys()[(i - 1) / 2] < k);
+                    }
+                }
             }
             let mut rest = Vec::new();
             while let Some(k) = heap.pop() {
