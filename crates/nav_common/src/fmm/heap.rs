@@ -10,6 +10,11 @@
 //! The keys are unique (the cell index is in their low bits), so the order in
 //! which cells leave the heap is fixed by the keys alone: the same as any other
 //! min-heap given the same keys, which is what keeps a march's result bit for bit.
+//!
+//! Measured and not kept (BENCHMARKS.md, 2026-12-23, evening): a 4-ary layout,
+//! top-down and bottom-up (no gain), and a radix heap with lazy decrease-key
+//! (twice as slow: the keys are float bits over a cell index, so a front's keys
+//! share one or two buckets and each pop rescans them).
 
 /// No position: the cell is not in the heap.
 const NONE: u32 = u32::MAX;
