@@ -199,29 +199,40 @@ fn map_around(o: &mut [f32], world: &dyn Fn(usize, usize) -> bool, a: &AgentStat
     }
 }
 
+/// The drive tests' house on the 100 × 100 map: a wall along i = 40, one along
+/// j = 70, and a 7 × 7 table at (75..82, 55..62).
+fn walls_and_table(i: usize, j: usize) -> bool {
+    (i == 40 && (10..70).contains(&j))
+        || (j == 70 && (20..60).contains(&i))
+        || ((75..82).contains(&i) && (55..62).contains(&j))
+}
+
+/// A stop goal on the table of [`walls_and_table`], approached within 1 m.
+fn table_goal() -> Goal {
+    Goal {
+        cells: vec![[78, 58]].into(),
+        stop_on_arrival: true,
+        approach_radius: 1.0,
+    }
+}
+
+/// A far cell driven to without stopping (an exploration goal).
+fn far_goal() -> Goal {
+    Goal {
+        cells: vec![[90, 90]].into(),
+        stop_on_arrival: false,
+        approach_radius: 0.0,
+    }
+}
+
 /// Obstacles come into view as the agent drives (every wall cell within 1.5 m
 /// of it is mapped), toward a stop goal on a table and then toward a far cell:
 /// the planner that repairs its field plans the same actions as one that solves
 /// afresh, and holds the same field, bit for bit, at every step.
 #[test]
 fn a_repaired_field_plans_what_a_fresh_solve_plans() {
-    let world = |i: usize, j: usize| {
-        (i == 40 && (10..70).contains(&j))
-            || (j == 70 && (20..60).contains(&i))
-            || ((75..82).contains(&i) && (55..62).contains(&j))
-    };
-    let goals = [
-        Goal {
-            cells: vec![[78, 58]].into(),
-            stop_on_arrival: true,
-            approach_radius: 1.0,
-        },
-        Goal {
-            cells: vec![[90, 90]].into(),
-            stop_on_arrival: false,
-            approach_radius: 0.0,
-        },
-    ];
+    let world = walls_and_table;
+    let goals = [table_goal(), far_goal()];
     let mut fresh = FmmPlanner::new(PlannerParams {
         reuse_field: false,
         ..PlannerParams::default()
@@ -283,23 +294,10 @@ fn a_field_stopped_at_the_agent_plans_what_the_whole_field_plans() {
             }
         }
     }
-    let world = |i: usize, j: usize| {
-        (i == 40 && (10..70).contains(&j))
-            || (j == 70 && (20..60).contains(&i))
-            || ((75..82).contains(&i) && (55..62).contains(&j))
-            || clutter[j * 100 + i]
-    };
+    let world = |i: usize, j: usize| walls_and_table(i, j) || clutter[j * 100 + i];
     let goals = [
-        Goal {
-            cells: vec![[78, 58]].into(),
-            stop_on_arrival: true,
-            approach_radius: 1.0,
-        },
-        Goal {
-            cells: vec![[90, 90]].into(),
-            stop_on_arrival: false,
-            approach_radius: 0.0,
-        },
+        table_goal(),
+        far_goal(),
         Goal {
             cells: vec![[10, 85], [11, 85]].into(),
             stop_on_arrival: true,
