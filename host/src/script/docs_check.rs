@@ -13,6 +13,7 @@ use super::goal_policy::{register, DecisionState, MapSnapshot, Memory};
 
 const PAGE: &str = include_str!("../../../docs/policies.md");
 const CODE: &str = include_str!("goal_policy.rs");
+const CELLS_CODE: &str = include_str!("cells.rs");
 
 /// `state.name` (a property), `state.name(` (a query), `name(` (a decision).
 fn code_names() -> BTreeSet<String> {
@@ -44,6 +45,31 @@ fn code_names() -> BTreeSet<String> {
             "get" => out.insert(format!("state.{name}")),
             "fn" if method => out.insert(format!("state.{name}(")),
             "fn" => out.insert(format!("{name}(")),
+            _ => false,
+        };
+    }
+    out
+}
+
+/// `cells.name(` and `cells.name`: what [`super::cells::register`] names.
+fn cells_names() -> BTreeSet<String> {
+    let body = CELLS_CODE
+        .split("pub fn register(engine: &mut Engine) {")
+        .nth(1)
+        .expect("cells.rs has `register`")
+        .split("\n}\n")
+        .next()
+        .unwrap();
+    let mut out = BTreeSet::new();
+    for (kind, rest) in body
+        .split(".register_")
+        .skip(1)
+        .filter_map(|s| s.split_once("(\""))
+    {
+        let name = rest.split('"').next().unwrap();
+        match kind {
+            "get" => out.insert(format!("cells.{name}")),
+            "fn" => out.insert(format!("cells.{name}(")),
             _ => false,
         };
     }
@@ -116,8 +142,14 @@ fn code_keys(expr: &str) -> BTreeSet<String> {
 
 #[test]
 fn every_registered_name_is_documented_and_every_documented_name_exists() {
-    let (code, page) = (code_names(), page_names());
+    let (cells, page) = (cells_names(), page_names());
+    assert!(
+        cells.len() >= 8,
+        "the parser found too few names: {cells:?}"
+    );
+    let mut code = code_names();
     assert!(code.len() > 25, "the parser found too few names: {code:?}");
+    code.extend(cells);
     let undocumented: Vec<_> = code.difference(&page).collect();
     let unknown: Vec<_> = page.difference(&code).collect();
     assert!(

@@ -5,7 +5,7 @@
 //! returns one of
 //!
 //! * `go_to(cells, stop)` — approach any of `cells` (an array of `[i, j]` map cells,
-//!   or of regions from `state.regions_of`): arrive within the baseline's
+//!   or of regions from `state.regions_of`, or a region's `cells`): arrive within the baseline's
 //!   `approach_radius` (default 1 m) of a goal cell with a line of sight to it on
 //!   the map (over the furniture the object stands on, not through a wall), calling
 //!   STOP on arrival if `stop`, else deciding again. The same for stop and non-stop
@@ -36,7 +36,7 @@
 //! `prob_at(class, x, y)`, `max_prob(class)`, and the geodesic ones below.
 //!
 //! A region (from `regions_of` or `belief_regions`) is `#{cells, size, max, mean,
-//! mass, x, y}`: its cells (`[i, j]`), their count, the greatest and the mean value,
+//! mass, x, y}`: its cells (a read-only list of `[i, j]`, [`Cells`]), their count, the greatest and the mean value,
 //! `mass` (the sum of the values over its cells: the expected number of target
 //! cells in it, for a belief channel) and the centroid (episode frame).
 //!
@@ -78,6 +78,7 @@ use std::sync::{Arc, Mutex};
 
 use rhai::{Array, Dynamic, Engine, Map, Scope, AST};
 
+use super::cells::{self, Cells};
 use super::close_view::CloseView;
 use super::error::{function_spans, FnSpan, ScriptError};
 use super::map_snapshot::{cell_value, regions, Region};
@@ -274,13 +275,10 @@ impl State {
     /// of `cells` (the meaning of `belief_regions`' `distance`), or `()`.
     fn distance_to(
         &mut self,
-        cells: Array,
+        cells: Dynamic,
         radius: f64,
     ) -> Result<Dynamic, Box<rhai::EvalAltResult>> {
-        let goals = match go_to(cells, false)? {
-            Decision::GoTo { cells, .. } => cells,
-            _ => unreachable!("go_to returns GoTo"),
-        };
+        let goals = parse_cells(&cells, "distance_to")?;
         if !(radius.is_finite() && radius >= 0.0) {
             return Err(
                 format!("distance_to: the radius must be metres >= 0, got {radius}").into(),
@@ -296,7 +294,7 @@ impl State {
     }
 
     /// The share of `cells` seen from within `range` metres ([`CloseView`]).
-    fn seen_within(&mut self, cells: Array, range: f64) -> Result<f64, Box<rhai::EvalAltResult>> {
+    fn seen_within(&mut self, cells: Dynamic, range: f64) -> Result<f64, Box<rhai::EvalAltResult>> {
         let cells = parse_cells(&cells, "seen_within")?;
         if !(range.is_finite() && range >= 0.0) {
             return Err(format!("seen_within: the range must be metres >= 0, got {range}").into());
@@ -402,7 +400,7 @@ pub fn check_approach_radius(r: f64) -> Result<f32, String> {
 }
 
 fn go_to_radius(
-    cells: Array,
+    cells: Dynamic,
     stop: bool,
     radius: f64,
 ) -> Result<Decision, Box<rhai::EvalAltResult>> {
@@ -417,7 +415,7 @@ fn go_to_radius(
     }
 }
 
-fn go_to(cells: Array, stop: bool) -> Result<Decision, Box<rhai::EvalAltResult>> {
+fn go_to(cells: Dynamic, stop: bool) -> Result<Decision, Box<rhai::EvalAltResult>> {
     Ok(Decision::GoTo {
         cells: parse_cells(&cells, "go_to")?,
         stop,
@@ -425,44 +423,65 @@ fn go_to(cells: Array, stop: bool) -> Result<Decision, Box<rhai::EvalAltResult>>
     })
 }
 
-/// The cells of `[i, j]` pairs and regions (their `cells`), at least one; errors
-/// name the script function `what`.
-fn parse_cells(cells: &Array, what: &str) -> Result<Vec<[u32; 2]>, Box<rhai::EvalAltResult>> {
+/// The cells a script names: a region's `cells` ([`Cells`]), or an array of
+/// `[i, j]` pairs, regions and cell lists; at least one. Errors name the script
+/// function `what`.
+fn parse_cells(cells: &Dynamic, what: &str) -> Result<Vec<[u32; 2]>, Box<rhai::EvalAltResult>> {
     let mut out = Vec::new();
-    for d in cells {
-        if let Some(c) = parse_cell(d) {
-            out.push(c);
-        } else if let Some(m) = d.read_lock::<Map>() {
-            // A region from regions_of: take its cells.
-            let inner = m
-                .get("cells")
-                .and_then(|c| c.read_lock::<Array>().map(|a| a.clone()));
-            match inner {
-                Some(a) => {
-                    for c in &a {
-                        out.push(parse_cell(c).ok_or_else(|| {
-                            format!("{what}: a region's cells must be [i, j] pairs")
-                        })?);
-                    }
-                }
-                None => {
-                    return Err(
-                        format!("{what}: a map argument must be a region with `cells`").into(),
-                    )
-                }
-            }
-        } else {
-            return Err(format!(
-                "{what}: cells must be [i, j] pairs or regions, got a {}",
-                d.type_name()
-            )
-            .into());
+    if let Some(c) = cells.read_lock::<Cells>() {
+        out.extend_from_slice(c.as_slice());
+    } else if let Some(a) = cells.read_lock::<Array>() {
+        for d in a.iter() {
+            push_cells(d, what, &mut out)?;
         }
+    } else {
+        return Err(format!(
+            "{what}: cells must be an array of [i, j] pairs or regions, or a region's `cells`, got a {}",
+            cells.type_name()
+        )
+        .into());
     }
     if out.is_empty() {
         return Err(format!("{what}: no cells given").into());
     }
     Ok(out)
+}
+
+/// One element of a cell array: `[i, j]`, a region or a region's `cells`.
+fn push_cells(
+    d: &Dynamic,
+    what: &str,
+    out: &mut Vec<[u32; 2]>,
+) -> Result<(), Box<rhai::EvalAltResult>> {
+    if let Some(c) = parse_cell(d) {
+        out.push(c);
+    } else if let Some(c) = d.read_lock::<Cells>() {
+        out.extend_from_slice(c.as_slice());
+    } else if let Some(m) = d.read_lock::<Map>() {
+        // A region: take its cells (a `Cells`, or the pairs of a script's own map).
+        let inner = m
+            .get("cells")
+            .ok_or_else(|| format!("{what}: a map argument must be a region with `cells`"))?;
+        if let Some(c) = inner.read_lock::<Cells>() {
+            out.extend_from_slice(c.as_slice());
+        } else if let Some(a) = inner.read_lock::<Array>() {
+            for c in a.iter() {
+                out.push(
+                    parse_cell(c)
+                        .ok_or_else(|| format!("{what}: a region's cells must be [i, j] pairs"))?,
+                );
+            }
+        } else {
+            return Err(format!("{what}: a region's cells must be [i, j] pairs").into());
+        }
+    } else {
+        return Err(format!(
+            "{what}: cells must be [i, j] pairs or regions, got a {}",
+            d.type_name()
+        )
+        .into());
+    }
+    Ok(())
 }
 
 fn look_at(x: f64, y: f64) -> Result<Decision, Box<rhai::EvalAltResult>> {
@@ -490,6 +509,7 @@ fn explore(f: Map) -> Result<Decision, Box<rhai::EvalAltResult>> {
 
 /// Registers `State`, its getters and queries, and the decision constructors.
 pub fn register(engine: &mut Engine) {
+    cells::register(engine);
     engine
         .register_type_with_name::<State>("State")
         .register_type_with_name::<Decision>("Decision")
@@ -518,9 +538,10 @@ pub fn register(engine: &mut Engine) {
         )
         .register_fn("distance_to", State::distance_to)
         .register_fn("seen_within", State::seen_within)
-        .register_fn("seen_within", |s: &mut State, cells: Array, range: i64| {
-            s.seen_within(cells, range as f64)
-        })
+        .register_fn(
+            "seen_within",
+            |s: &mut State, cells: Dynamic, range: i64| s.seen_within(cells, range as f64),
+        )
         .register_fn("prob_at", State::prob_at)
         .register_fn("max_prob", State::max_prob)
         .register_fn("remember", |s: &mut State, k: &str, v: Dynamic| {
@@ -528,9 +549,9 @@ pub fn register(engine: &mut Engine) {
         })
         .register_fn("recall", |s: &mut State, k: &str| s.0.memory.recall(k))
         .register_fn("go_to", go_to)
-        .register_fn("go_to", |cells: Array| go_to(cells, true))
+        .register_fn("go_to", |cells: Dynamic| go_to(cells, true))
         .register_fn("go_to", go_to_radius)
-        .register_fn("go_to", |cells: Array, stop: bool, radius: i64| {
+        .register_fn("go_to", |cells: Dynamic, stop: bool, radius: i64| {
             go_to_radius(cells, stop, radius as f64)
         })
         .register_fn("explore", explore)
@@ -759,6 +780,27 @@ mod tests {
                 radius: None
             }
         );
+        // A region, a region's cells and pairs mix in one array, in order; a copy
+        // of a region keeps its cells.
+        let d = run("fn decide(s) { let r = s.regions_of(s.goal, 0.3); let q = r[1]; go_to([q, r[0].cells, [0, 0]], false) }")
+            .unwrap();
+        assert_eq!(
+            d,
+            Decision::GoTo {
+                cells: vec![[1, 1], [5, 5], [6, 5], [0, 0]],
+                stop: false,
+                radius: None
+            }
+        );
+        for (call, says) in [
+            ("go_to(5)", "go_to: cells must be an array of [i, j] pairs or regions, or a region's `cells`, got a i64"),
+            ("go_to([[1, 2], 5], true)", "go_to: cells must be [i, j] pairs or regions, got a i64"),
+            ("go_to([#{cells: [[1]]}], true)", "go_to: a region's cells must be [i, j] pairs"),
+            ("go_to([], true)", "go_to: no cells given"),
+        ] {
+            let e = run(&format!("fn decide(s) {{ {call} }}")).unwrap_err();
+            assert!(e.message.contains(says), "{call}: {e}");
+        }
         // A region's mass is the sum of its values.
         let d = run(
             "fn decide(s) { let r = s.regions_of(s.goal, 0.3); look_at(r[0].mass, r[1].mass) }",

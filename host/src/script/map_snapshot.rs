@@ -8,6 +8,8 @@ use nav_common::fmm::Fmm;
 use nav_common::reach::Reach;
 use rhai::{Dynamic, Map};
 
+use super::cells::Cells;
+
 /// The semantic channels of the mapper's map, as the goal script reads them.
 ///
 /// Nothing is copied up front: a channel is read (and kept, sparsely: only cells
@@ -429,12 +431,7 @@ impl Region {
         let mut r = Map::new();
         r.insert(
             "cells".into(),
-            Dynamic::from_array(
-                self.members
-                    .iter()
-                    .map(|&k| cell_value([k % width, k / width]))
-                    .collect(),
-            ),
+            Dynamic::from(Cells::from_indices(&self.members, width)),
         );
         r.insert("size".into(), Dynamic::from_int(self.members.len() as i64));
         r.insert("max".into(), Dynamic::from_float(self.max as f64));
