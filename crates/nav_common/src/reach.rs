@@ -190,11 +190,18 @@ impl Reach {
         let bh = win[3] - win[1];
         let masked = r <= MASK_RADIUS;
         let mut near = vec![0i32; if masked { (bw + 1) * bh } else { 0 }];
+        // A disc row's half width depends only on its offset from the goal's row:
+        // worked out once per offset, not once per goal and row.
+        let widths: Vec<Option<i64>> = (0..if masked { r + 1 } else { 0 })
+            .map(|d| {
+                let dj = d as f32;
+                half_width(r2 - dj * dj, r as i64)
+            })
+            .collect();
         for g in goals.iter().filter(|_| masked) {
             let (gi, gj) = (g[0] as i64, g[1] as i64);
             for j in (gj - r as i64).max(win[1] as i64)..(gj + r as i64 + 1).min(win[3] as i64) {
-                let dj = (j - gj) as f32;
-                let Some(w) = half_width(r2 - dj * dj, r as i64) else {
+                let Some(w) = widths[(j - gj).unsigned_abs() as usize] else {
                     continue;
                 };
                 let a = (gi - w).max(win[0] as i64);
