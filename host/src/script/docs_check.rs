@@ -1,7 +1,8 @@
-//! `docs/policies.md` against the code: the names a script can use (read from
-//! [`super::goal_policy::register`]'s source, so a new registration without a doc
-//! line fails here) equal the names of the page's reference tables, and the maps
-//! the page describes have exactly the keys the code builds.
+//! `docs/policies.md` against the code: the names a script can use (read from the
+//! source of [`super::goal_policy::register`] and [`super::cells::register`], so a
+//! new registration without a doc line fails here) equal the names of the page's
+//! reference tables, the operators a region's cells answer are named in their
+//! section, and the maps the page describes have exactly the keys the code builds.
 
 use std::collections::BTreeSet;
 use std::sync::Arc;
@@ -15,65 +16,79 @@ const PAGE: &str = include_str!("../../../docs/policies.md");
 const CODE: &str = include_str!("goal_policy.rs");
 const CELLS_CODE: &str = include_str!("cells.rs");
 
-/// `state.name` (a property), `state.name(` (a query), `name(` (a decision).
-fn code_names() -> BTreeSet<String> {
-    let body = CODE
+/// One `.register_KIND("name", …)` of a `register` function: its kind, name and
+/// what follows the name.
+struct Registration<'a> {
+    kind: &'a str,
+    name: &'a str,
+    after: &'a str,
+}
+
+/// The named registrations in the body of `pub fn register` in `source` (`file`
+/// for messages). rustfmt may break the line before the name. Kinds without a name
+/// a script calls (the type, its iterator and indexer) are skipped; any other kind
+/// is a panic, so that a new one cannot slip past the page.
+fn registrations<'a>(source: &'a str, file: &str) -> Vec<Registration<'a>> {
+    let body = source
         .split("pub fn register(engine: &mut Engine) {")
         .nth(1)
-        .expect("goal_policy.rs has `register`")
+        .unwrap_or_else(|| panic!("{file} has no `register`"))
         .split("\n}\n")
         .next()
         .unwrap();
-    let mut out = BTreeSet::new();
+    let mut out = Vec::new();
     for (kind, rest) in body
         .split(".register_")
         .skip(1)
         .filter_map(|s| s.split_once('('))
     {
-        let rest = rest.trim_start();
-        let Some(name) = rest.strip_prefix('"').and_then(|r| r.split('"').next()) else {
+        let kind = kind.split("::<").next().unwrap();
+        if matches!(kind, "type_with_name" | "iterator" | "indexer_get") {
             continue;
-        };
-        let after = &rest[name.len() + 2..];
-        let method = after
-            .trim_start_matches([',', ' ', '\n'])
-            .starts_with("State::")
-            || after
-                .trim_start_matches([',', ' ', '\n'])
-                .starts_with("|s: &mut State");
-        match kind {
-            "get" => out.insert(format!("state.{name}")),
-            "fn" if method => out.insert(format!("state.{name}(")),
-            "fn" => out.insert(format!("{name}(")),
-            _ => false,
-        };
+        }
+        assert!(
+            matches!(kind, "fn" | "get"),
+            "{file}: docs_check does not know `.register_{kind}`"
+        );
+        let rest = rest.trim_start();
+        let name = rest
+            .strip_prefix('"')
+            .and_then(|r| r.split('"').next())
+            .unwrap_or_else(|| panic!("{file}: `.register_{kind}` without a string name"));
+        let after = rest[name.len() + 2..].trim_start_matches([',', ' ', '\n']);
+        out.push(Registration { kind, name, after });
     }
     out
 }
 
-/// `cells.name(` and `cells.name`: what [`super::cells::register`] names.
-fn cells_names() -> BTreeSet<String> {
-    let body = CELLS_CODE
-        .split("pub fn register(engine: &mut Engine) {")
-        .nth(1)
-        .expect("cells.rs has `register`")
-        .split("\n}\n")
-        .next()
-        .unwrap();
+/// `state.name` (a property), `state.name(` (a query), `name(` (a decision).
+fn code_names() -> BTreeSet<String> {
     let mut out = BTreeSet::new();
-    for (kind, rest) in body
-        .split(".register_")
-        .skip(1)
-        .filter_map(|s| s.split_once("(\""))
-    {
-        let name = rest.split('"').next().unwrap();
-        match kind {
-            "get" => out.insert(format!("cells.{name}")),
-            "fn" => out.insert(format!("cells.{name}(")),
-            _ => false,
-        };
+    for r in registrations(CODE, "goal_policy.rs") {
+        let method = r.after.starts_with("State::") || r.after.starts_with("|s: &mut State");
+        out.insert(match (r.kind, method) {
+            ("get", _) => format!("state.{}", r.name),
+            (_, true) => format!("state.{}(", r.name),
+            (_, false) => format!("{}(", r.name),
+        });
     }
     out
+}
+
+/// What [`super::cells::register`] names: `cells.name(` and `cells.name`, and the
+/// operators apart (the page's tables list names; it describes the operators).
+fn cells_names() -> (BTreeSet<String>, BTreeSet<String>) {
+    let (mut names, mut ops) = (BTreeSet::new(), BTreeSet::new());
+    for r in registrations(CELLS_CODE, "cells.rs") {
+        if !r.name.starts_with(|c: char| c.is_ascii_alphabetic()) {
+            ops.insert(r.name.to_string());
+        } else if r.kind == "get" {
+            names.insert(format!("cells.{}", r.name));
+        } else {
+            names.insert(format!("cells.{}(", r.name));
+        }
+    }
+    (names, ops)
 }
 
 /// The first cell of every row of the page's tables that names something.
@@ -142,11 +157,23 @@ fn code_keys(expr: &str) -> BTreeSet<String> {
 
 #[test]
 fn every_registered_name_is_documented_and_every_documented_name_exists() {
-    let (cells, page) = (cells_names(), page_names());
+    let ((cells, ops), page) = (cells_names(), page_names());
     assert!(
         cells.len() >= 8,
         "the parser found too few names: {cells:?}"
     );
+    // Each operator in backticks in the section on a region's cells.
+    let section = PAGE
+        .split("## A region's cells")
+        .nth(1)
+        .and_then(|s| s.split("\n## ").next())
+        .expect("docs/policies.md has a section on a region's cells");
+    for op in &ops {
+        assert!(
+            section.contains(&format!("`{op}`")),
+            "docs/policies.md: the section on a region's cells does not name `{op}`"
+        );
+    }
     let mut code = code_names();
     assert!(code.len() > 25, "the parser found too few names: {code:?}");
     code.extend(cells);
@@ -154,7 +181,7 @@ fn every_registered_name_is_documented_and_every_documented_name_exists() {
     let unknown: Vec<_> = page.difference(&code).collect();
     assert!(
         undocumented.is_empty() && unknown.is_empty(),
-        "docs/policies.md and goal_policy::register disagree: not documented {undocumented:?}; \
+        "docs/policies.md and goal_policy::register / cells::register disagree: not documented {undocumented:?}; \
          documented but not registered {unknown:?}"
     );
 }

@@ -78,7 +78,7 @@ use std::sync::{Arc, Mutex};
 
 use rhai::{Array, Dynamic, Engine, Map, Scope, AST};
 
-use super::cells::{self, Cells};
+use super::cells::{self, cell_of, CellCount, Cells};
 use super::close_view::CloseView;
 use super::error::{function_spans, FnSpan, ScriptError};
 use super::map_snapshot::{cell_value, regions, Region};
@@ -140,13 +140,17 @@ pub struct DecisionState {
 /// Most keys a policy's memory holds.
 pub const MEMORY_KEYS: usize = 64;
 
-/// What a goal policy remembers between `decide` calls of one episode.
+/// What a goal policy remembers between `decide` calls of one episode, and the
+/// region cells its script holds ([`CellCount`]: remembered regions stay alive).
 #[derive(Debug, Clone, Default)]
-pub struct Memory(Arc<Mutex<Map>>);
+pub struct Memory {
+    map: Arc<Mutex<Map>>,
+    cells: Arc<CellCount>,
+}
 
 impl Memory {
     fn remember(&self, key: &str, value: Dynamic) -> Result<(), Box<rhai::EvalAltResult>> {
-        let mut m = self.0.lock().unwrap_or_else(|e| e.into_inner());
+        let mut m = self.map.lock().unwrap_or_else(|e| e.into_inner());
         if !m.contains_key(key) && m.len() >= MEMORY_KEYS {
             return Err(format!(
                 "remember(\"{key}\"): the memory already holds {MEMORY_KEYS} keys, the most it takes"
@@ -158,25 +162,33 @@ impl Memory {
     }
 
     fn snapshot(&self) -> Map {
-        self.0.lock().unwrap_or_else(|e| e.into_inner()).clone()
+        self.map.lock().unwrap_or_else(|e| e.into_inner()).clone()
     }
 
     fn recall(&self, key: &str) -> Dynamic {
-        let m = self.0.lock().unwrap_or_else(|e| e.into_inner());
+        let m = self.map.lock().unwrap_or_else(|e| e.into_inner());
         m.get(key).cloned().unwrap_or(Dynamic::UNIT)
     }
 }
 
+/// `state`: the decision's data, and the most region cells the script may hold
+/// (the sandbox's array limit, [`Cells`]).
 #[derive(Debug, Clone)]
-pub(super) struct State(Arc<DecisionState>);
+pub(super) struct State(Arc<DecisionState>, usize);
 
 /// `state` as a script sees it (for tests that call script functions directly).
 #[cfg(test)]
 pub(super) fn state_value(s: DecisionState) -> State {
-    State(Arc::new(s))
+    State(Arc::new(s), Limits::default().max_array_size)
 }
 
 impl State {
+    /// A region as the script gets it; `what` names the query in errors.
+    fn region_map(&self, r: &Region, what: &str) -> Result<Map, Box<rhai::EvalAltResult>> {
+        r.to_map(self.0.map.width, &self.0.memory.cells, self.1)
+            .map_err(|e| format!("{what}: {e}").into())
+    }
+
     fn class(&self, name: &str) -> Result<usize, Box<rhai::EvalAltResult>> {
         self.0
             .class_names
@@ -215,10 +227,10 @@ impl State {
         let cells = m.cells_at_least(c, threshold)?;
         let mut regions = regions(m, &cells);
         regions.sort_by(|a, b| b.max.total_cmp(&a.max));
-        Ok(regions
+        regions
             .iter()
-            .map(|r| Dynamic::from_map(r.to_map(m.width)))
-            .collect())
+            .map(|r| Ok(Dynamic::from_map(self.region_map(r, "regions_of")?)))
+            .collect()
     }
 
     /// The regions of `regions_of` inside the bounds with at least `min_size`
@@ -259,7 +271,7 @@ impl State {
             let r_cells = radius as f32 / m.resolution;
             for r in &regions {
                 let d = m.approach_distance(&reach, r.boundary(), r_cells)?;
-                let mut map = r.to_map(m.width);
+                let mut map = self.region_map(r, "belief_regions")?;
                 map.insert(
                     "distance".into(),
                     d.map_or(Dynamic::UNIT, |d| Dynamic::from_float(d as f64)),
@@ -367,18 +379,9 @@ fn detection_maps(s: &DecisionState) -> Array {
         .collect()
 }
 
-/// Parses one goal cell: `[i, j]` or `#{i, j}`.
+/// Parses one goal cell: `[i, j]`, two integers >= 0.
 fn parse_cell(d: &Dynamic) -> Option<[u32; 2]> {
-    if let Some(a) = d.read_lock::<Array>() {
-        if a.len() == 2 {
-            let i = a[0].as_int().ok()?;
-            let j = a[1].as_int().ok()?;
-            return (i >= 0 && j >= 0 && i <= u32::MAX as i64 && j <= u32::MAX as i64)
-                .then_some([i as u32, j as u32]);
-        }
-        return None;
-    }
-    None
+    d.read_lock::<Array>().and_then(|a| cell_of(&a))
 }
 
 /// Default approach radius of `go_to` goals, metres (the planner's former
@@ -431,13 +434,13 @@ fn parse_cells(cells: &Dynamic, what: &str) -> Result<Vec<[u32; 2]>, Box<rhai::E
     if let Some(c) = cells.read_lock::<Cells>() {
         out.extend_from_slice(c.as_slice());
     } else if let Some(a) = cells.read_lock::<Array>() {
-        for d in a.iter() {
-            push_cells(d, what, &mut out)?;
+        for (k, d) in a.iter().enumerate() {
+            push_cells(d, k, what, &mut out)?;
         }
     } else {
         return Err(format!(
             "{what}: cells must be an array of [i, j] pairs or regions, or a region's `cells`, got a {}",
-            cells.type_name()
+            script_type(cells)
         )
         .into());
     }
@@ -447,41 +450,60 @@ fn parse_cells(cells: &Dynamic, what: &str) -> Result<Vec<[u32; 2]>, Box<rhai::E
     Ok(out)
 }
 
-/// One element of a cell array: `[i, j]`, a region or a region's `cells`.
+/// Element `k` of a cell array: `[i, j]`, a region or a region's `cells`.
 fn push_cells(
     d: &Dynamic,
+    k: usize,
     what: &str,
     out: &mut Vec<[u32; 2]>,
 ) -> Result<(), Box<rhai::EvalAltResult>> {
+    let bad_region = || {
+        format!(
+            "{what}: element {k} is a region whose cells are not [i, j] pairs (two integers >= 0)"
+        )
+    };
     if let Some(c) = parse_cell(d) {
         out.push(c);
     } else if let Some(c) = d.read_lock::<Cells>() {
         out.extend_from_slice(c.as_slice());
     } else if let Some(m) = d.read_lock::<Map>() {
         // A region: take its cells (a `Cells`, or the pairs of a script's own map).
-        let inner = m
-            .get("cells")
-            .ok_or_else(|| format!("{what}: a map argument must be a region with `cells`"))?;
+        let inner = m.get("cells").ok_or_else(|| {
+            format!("{what}: element {k} is a map without `cells`; a map must be a region")
+        })?;
         if let Some(c) = inner.read_lock::<Cells>() {
             out.extend_from_slice(c.as_slice());
         } else if let Some(a) = inner.read_lock::<Array>() {
             for c in a.iter() {
-                out.push(
-                    parse_cell(c)
-                        .ok_or_else(|| format!("{what}: a region's cells must be [i, j] pairs"))?,
-                );
+                out.push(parse_cell(c).ok_or_else(bad_region)?);
             }
         } else {
-            return Err(format!("{what}: a region's cells must be [i, j] pairs").into());
+            return Err(bad_region().into());
         }
     } else {
         return Err(format!(
-            "{what}: cells must be [i, j] pairs or regions, got a {}",
-            d.type_name()
+            "{what}: element {k} must be [i, j] (two integers >= 0), a region or a region's `cells`, got {}",
+            match d.read_lock::<Array>() {
+                Some(a) => format!("an array of {} values", a.len()),
+                None => format!("a {}", script_type(d)),
+            }
         )
         .into());
     }
     Ok(())
+}
+
+/// The name a script knows a value's type by (rhai gives a custom type's Rust path).
+fn script_type(d: &Dynamic) -> String {
+    if d.is::<State>() {
+        "State".into()
+    } else if d.is::<Decision>() {
+        "Decision".into()
+    } else if d.is::<Cells>() {
+        "Cells".into()
+    } else {
+        d.type_name().into()
+    }
 }
 
 fn look_at(x: f64, y: f64) -> Result<Decision, Box<rhai::EvalAltResult>> {
@@ -665,7 +687,7 @@ impl GoalPolicy {
                     &self.functions,
                 )
             })?;
-        let type_name = out.type_name().to_string();
+        let type_name = script_type(&out);
         let at = self
             .functions
             .iter()
@@ -692,14 +714,17 @@ impl GoalPolicy {
                 &mut Scope::new(),
                 &self.ast,
                 "decide",
-                (State(state.clone()),),
+                (State(state.clone(), self.limits.max_array_size),),
             )
             .map_err(|e| {
                 let last = if sandbox::is_limit(&e) {
                     let mut tracing = sandbox::tracing_engine(self.limits);
                     register(&mut tracing);
                     let again = DecisionState {
-                        memory: Memory(Arc::new(Mutex::new(memory_before))),
+                        memory: Memory {
+                            map: Arc::new(Mutex::new(memory_before)),
+                            cells: state.memory.cells.clone(),
+                        },
                         ..(*state).clone()
                     };
                     sandbox::last_position(|| {
@@ -707,7 +732,7 @@ impl GoalPolicy {
                             &mut Scope::new(),
                             &self.ast,
                             "decide",
-                            (State(Arc::new(again)),),
+                            (State(Arc::new(again), self.limits.max_array_size),),
                         )
                     })
                 } else {
@@ -715,7 +740,7 @@ impl GoalPolicy {
                 };
                 ScriptError::eval(&self.path, &e, last, &self.limits, &self.functions)
             })?;
-        let type_name = out.type_name().to_string();
+        let type_name = script_type(&out);
         // The value is checked after the call has returned, so rhai has no position
         // for it; the definition of `decide` is where to look.
         let at = self
@@ -794,9 +819,15 @@ mod tests {
         );
         for (call, says) in [
             ("go_to(5)", "go_to: cells must be an array of [i, j] pairs or regions, or a region's `cells`, got a i64"),
-            ("go_to([[1, 2], 5], true)", "go_to: cells must be [i, j] pairs or regions, got a i64"),
-            ("go_to([#{cells: [[1]]}], true)", "go_to: a region's cells must be [i, j] pairs"),
+            ("go_to([[1, 2], 5], true)", "go_to: element 1 must be [i, j] (two integers >= 0), a region or a region's `cells`, got a i64"),
+            ("go_to([[1, 2, 3]], true)", "go_to: element 0 must be [i, j] (two integers >= 0), a region or a region's `cells`, got an array of 3 values"),
+            ("go_to([[-1, 2]], true)", "got an array of 2 values"),
+            ("go_to([s], true)", "element 0 must be [i, j] (two integers >= 0), a region or a region's `cells`, got a State"),
+            ("go_to([#{x: 1}], true)", "go_to: element 0 is a map without `cells`; a map must be a region"),
+            ("go_to([[0, 0], #{cells: [[1]]}], true)", "go_to: element 1 is a region whose cells are not [i, j] pairs"),
             ("go_to([], true)", "go_to: no cells given"),
+            ("s.distance_to(3, 1.0)", "distance_to: cells must be an array"),
+            ("s.regions_of(s.goal, 0.5)[0].cells", "decide returned a Cells; it must return go_to"),
         ] {
             let e = run(&format!("fn decide(s) {{ {call} }}")).unwrap_err();
             assert!(e.message.contains(says), "{call}: {e}");
@@ -873,6 +904,52 @@ mod tests {
         let e =
             run("fn decide(s) { for i in 0..100 { s.remember(`k${i}`, i); } stop() }").unwrap_err();
         assert!(e.message.contains("64 keys"), "{e}");
+    }
+
+    /// The region cells a script holds count against the array limit (rhai's own
+    /// count does not look inside a `Cells`): lists kept in a variable and in the
+    /// memory count, across calls; lists dropped do not.
+    #[test]
+    fn the_region_cells_a_script_holds_are_bounded() {
+        // The fixture's mug regions at 0.3: 2 cells and 1 cell.
+        let limits = Limits {
+            max_array_size: 7,
+            ..Limits::default()
+        };
+        let compile =
+            |src: &str| GoalPolicy::compile_with(Path::new("c.rhai"), src, limits).unwrap();
+        let ask = "let r = s.regions_of(s.goal, 0.3);";
+        // Asked again and again, dropped each time: fine.
+        let p = compile(&format!(
+            "fn decide(s) {{ for i in 0..50 {{ {ask} }} stop() }}"
+        ));
+        assert_eq!(p.decide(state()).unwrap(), Decision::Stop);
+        // Kept: two calls' regions hold 6 cells, and the third call's first region
+        // (2 cells) would make 8.
+        let p = compile(&format!(
+            "fn decide(s) {{ let keep = []; for i in 0..3 {{ {ask} keep.push(r); }} stop() }}"
+        ));
+        let e = p.decide(state()).unwrap_err();
+        assert!(
+            e.message.contains("regions_of: the script would hold 8 region cells at once, more than the sandbox's limit of 7"),
+            "{e}"
+        );
+        // Remembered: two calls keep 6, the third call's query fails.
+        let p = compile(&format!(
+            "fn decide(s) {{ {ask} let n = s.recall(\"n\"); if n == () {{ n = 0; }} s.remember(`r${{n}}`, r); s.remember(\"n\", n + 1); stop() }}"
+        ));
+        let mem = Memory::default();
+        let call = |m: &Memory| {
+            let mut st = state();
+            st.memory = m.clone();
+            p.decide(st)
+        };
+        assert!(call(&mem).is_ok() && call(&mem).is_ok());
+        assert_eq!(mem.cells.held(), 6);
+        let e = call(&mem).unwrap_err();
+        assert!(e.message.contains("would hold 8 region cells"), "{e}");
+        // Another episode's memory starts from nothing.
+        assert!(call(&Memory::default()).is_ok());
     }
 
     #[test]

@@ -8,7 +8,7 @@ use nav_common::fmm::Fmm;
 use nav_common::reach::Reach;
 use rhai::{Dynamic, Map};
 
-use super::cells::Cells;
+use super::cells::{pair, CellCount, Cells};
 
 /// The semantic channels of the mapper's map, as the goal script reads them.
 ///
@@ -427,11 +427,18 @@ pub(super) struct Region {
 }
 
 impl Region {
-    pub(super) fn to_map(&self, width: u32) -> Map {
+    /// The region as a script's map; its cells count in `count` (see
+    /// [`Cells::from_indices`]).
+    pub(super) fn to_map(
+        &self,
+        width: u32,
+        count: &Arc<CellCount>,
+        max: usize,
+    ) -> Result<Map, String> {
         let mut r = Map::new();
         r.insert(
             "cells".into(),
-            Dynamic::from(Cells::from_indices(&self.members, width)),
+            Dynamic::from(Cells::from_indices(&self.members, width, count, max)?),
         );
         r.insert("size".into(), Dynamic::from_int(self.members.len() as i64));
         r.insert("max".into(), Dynamic::from_float(self.max as f64));
@@ -439,7 +446,7 @@ impl Region {
         r.insert("mass".into(), Dynamic::from_float(self.mass));
         r.insert("x".into(), Dynamic::from_float(self.x));
         r.insert("y".into(), Dynamic::from_float(self.y));
-        r
+        Ok(r)
     }
 
     /// The members with a 4-neighbour outside the region (or on the map's edge):
@@ -567,10 +574,7 @@ pub(super) fn regions(m: &MapSnapshot, cells: &[(u32, f32)]) -> Vec<Region> {
 }
 
 pub(super) fn cell_value(c: [u32; 2]) -> Dynamic {
-    Dynamic::from_array(vec![
-        Dynamic::from_int(c[0] as i64),
-        Dynamic::from_int(c[1] as i64),
-    ])
+    Dynamic::from_array(pair(c))
 }
 
 #[cfg(test)]
