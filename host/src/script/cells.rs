@@ -96,9 +96,7 @@ impl Cells {
     }
 
     fn contains(&self, cell: &Dynamic) -> bool {
-        cell.read_lock::<Array>()
-            .and_then(|a| cell_of(&a))
-            .is_some_and(|c| self.as_slice().contains(&c))
+        cell_value_of(cell).is_some_and(|c| self.as_slice().contains(&c))
     }
 
     fn to_array(&self) -> Array {
@@ -111,11 +109,9 @@ impl Cells {
     /// Whether `a` is an array of the same cells in the same order.
     fn equals_array(&self, a: &Array) -> bool {
         a.len() == self.as_slice().len()
-            && a.iter().zip(self.as_slice()).all(|(d, &c)| {
-                d.read_lock::<Array>()
-                    .and_then(|p| cell_of(&p))
-                    .is_some_and(|p| p == c)
-            })
+            && a.iter()
+                .zip(self.as_slice())
+                .all(|(d, &c)| cell_value_of(d) == Some(c))
     }
 
     fn text(&self) -> String {
@@ -137,8 +133,13 @@ pub(super) fn pair(c: [u32; 2]) -> Array {
     ]
 }
 
+/// A script's value `[i, j]` (two integers ≥ 0) as a cell, or `None`.
+pub(super) fn cell_value_of(d: &Dynamic) -> Option<[u32; 2]> {
+    d.read_lock::<Array>().and_then(|a| cell_of(&a))
+}
+
 /// `[i, j]` (two integers ≥ 0) as a cell, or `None`.
-pub(super) fn cell_of(a: &Array) -> Option<[u32; 2]> {
+fn cell_of(a: &Array) -> Option<[u32; 2]> {
     let [i, j] = a.as_slice() else {
         return None;
     };

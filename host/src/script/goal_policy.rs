@@ -78,7 +78,7 @@ use std::sync::{Arc, Mutex};
 
 use rhai::{Array, Dynamic, Engine, Map, Scope, AST};
 
-use super::cells::{self, cell_of, CellCount, Cells};
+use super::cells::{self, cell_value_of, CellCount, Cells};
 use super::close_view::CloseView;
 use super::error::{function_spans, FnSpan, ScriptError};
 use super::map_snapshot::{cell_value, regions, Region};
@@ -379,11 +379,6 @@ fn detection_maps(s: &DecisionState) -> Array {
         .collect()
 }
 
-/// Parses one goal cell: `[i, j]`, two integers >= 0.
-fn parse_cell(d: &Dynamic) -> Option<[u32; 2]> {
-    d.read_lock::<Array>().and_then(|a| cell_of(&a))
-}
-
 /// Default approach radius of `go_to` goals, metres (the planner's former
 /// `goal_radius`).
 pub const DEFAULT_APPROACH_RADIUS: f32 = 1.0;
@@ -462,7 +457,7 @@ fn push_cells(
             "{what}: element {k} is a region whose cells are not [i, j] pairs (two integers >= 0)"
         )
     };
-    if let Some(c) = parse_cell(d) {
+    if let Some(c) = cell_value_of(d) {
         out.push(c);
     } else if let Some(c) = d.read_lock::<Cells>() {
         out.extend_from_slice(c.as_slice());
@@ -475,7 +470,7 @@ fn push_cells(
             out.extend_from_slice(c.as_slice());
         } else if let Some(a) = inner.read_lock::<Array>() {
             for c in a.iter() {
-                out.push(parse_cell(c).ok_or_else(bad_region)?);
+                out.push(cell_value_of(c).ok_or_else(bad_region)?);
             }
         } else {
             return Err(bad_region().into());
