@@ -7,13 +7,13 @@
 //! over the known-free cells, nearest first; unreachable regions are dropped.
 //! Only the `max_proposals` nearest usable regions are reported: the distance
 //! field is marched only as far as they are (cells are accepted in increasing
-//! distance), which is what keeps a proposal cheap on a large map.
+//! distance), or as far as the last region it can still reach when fewer are
+//! reachable (`targets`), which is what keeps a proposal cheap on a large map.
 //! Regions the host gave up on (`reject`) are blacklisted for the episode: any
 //! later region whose target lies within `blacklist_radius` of a rejected one is
 //! not proposed again.
 
 use nav_common::dilation::IncrementalDilation;
-use nav_common::fmm::{Fmm, Order};
 use nav_common::frontier::FrontierSet;
 use navlab_plugin_api::abi_stable::std_types::RVec;
 use navlab_plugin_api::{
@@ -21,6 +21,9 @@ use navlab_plugin_api::{
     Params, PluginError,
 };
 use serde::{Deserialize, Serialize};
+use targets::{Candidate, Query, TargetSearch};
+
+mod targets;
 
 #[derive(Debug, Clone, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
@@ -108,12 +111,12 @@ pub struct FrontierExploration {
     /// changed (explored, or the dilation's flips).
     frontier: FrontierSet,
     flips: Vec<u32>,
-    fmm: Fmm,
+    /// The march from the agent that gives each region its target.
+    search: TargetSearch,
     /// The window's cells the body can stand on (the march's passable mask).
     passable: Vec<bool>,
-    /// Window-sized: which region each frontier cell belongs to (`u32::MAX`
-    /// else), reset after each proposal.
-    region_of: Vec<u32>,
+    /// The regions' cells, as the search takes them.
+    candidates: Vec<Candidate>,
     blacklist: Vec<[f32; 2]>,
     /// Origin and resolution of the last map proposed on.
     last_geom: [f32; 3],
@@ -130,13 +133,9 @@ impl Component for FrontierExploration {
             params,
             frontier: FrontierSet::default(),
             flips: Vec::new(),
-            // First order: frontier ranking needs no sub-cell accuracy, and it is
-            // about twice as cheap per cell.
-            // The march's stop callback takes the distances it needs; the field
-            // itself is never read, so no solve copies it out.
-            fmm: Fmm::with_order(Order::First).without_field_copy(),
+            search: TargetSearch::default(),
             passable: Vec::new(),
-            region_of: Vec::new(),
+            candidates: Vec::new(),
             blacklist: Vec::new(),
             last_geom: [0.0, 0.0, 1.0],
         })
@@ -148,9 +147,7 @@ impl ExplorationPolicy for FrontierExploration {
         self.blacklist.clear();
         self.dilation.clear();
         self.frontier.clear();
-        // All MAX after a proposal; a proposal cut short by a panic (which the
-        // plugin guard survives) must not leave its marks to the next episode.
-        self.region_of.clear();
+        self.search.clear();
         Ok(())
     }
 
@@ -234,9 +231,7 @@ impl ExplorationPolicy for FrontierExploration {
         let regions = self
             .frontier
             .regions(self.params.min_size as usize, [x0, y0]);
-        // Which region each frontier cell belongs to, by window cell (the march
-        // asks for every cell it accepts). Only the regions' cells are set, and
-        // they are reset after the march, so the rest of it is always MAX.
+        // A frontier cell's window cell.
         let local = |k: u32| (k as usize / w - y0) * lw + k as usize % w - x0;
         // Frontier cells are explored, so inside the bounds and the window, as
         // long as the mapper keeps its contract (bounds only grow, nothing
@@ -254,63 +249,40 @@ impl ExplorationPolicy for FrontierExploration {
                 map.bounds
             )));
         }
-        self.region_of.resize(lw * lh, u32::MAX);
-        for (r, reg) in regions.iter().enumerate() {
-            for &k in &reg.cells {
-                self.region_of[local(k)] = r as u32;
-            }
-        }
         // Geodesic distances from the agent, marching only until the nearest
-        // `max_proposals` usable regions have been reached (cells are accepted in
-        // increasing distance, so the first usable cell of a region is its target).
+        // `max_proposals` usable regions have a target (`targets`).
         let br2 = (self.params.blacklist_radius as f32).powi(2);
         let blacklisted = |k: usize| {
+            if self.blacklist.is_empty() {
+                return false;
+            }
             let k = global(k);
             let c = map.center([(k % w) as u32, (k / w) as u32]);
             self.blacklist
                 .iter()
                 .any(|b| (b[0] - c[0]).powi(2) + (b[1] - c[1]).powi(2) <= br2)
         };
-        let mut target: Vec<Option<(u32, f32)>> = vec![None; regions.len()];
-        let mut reached = 0usize;
-        let want = (self.params.max_proposals as usize).min(regions.len());
-        let min_d = self.params.min_distance as f32;
-        let mut marched = Ok(());
-        if want > 0 {
-            let region_of = &self.region_of;
-            marched = self
-                .fmm
-                .solve_until(
-                    &self.passable,
-                    lw,
-                    lh,
-                    map.resolution,
-                    &[(start, 0.0)],
-                    &mut |k, d| {
-                        if reached >= want {
-                            return true;
-                        }
-                        let r = region_of[k];
-                        if r != u32::MAX
-                            && d >= min_d
-                            && target[r as usize].is_none()
-                            && !blacklisted(k)
-                        {
-                            target[r as usize] = Some((k as u32, d));
-                            reached += 1;
-                        }
-                        false
-                    },
-                )
-                .map(|_| ())
-                .map_err(|e| PluginError::failed(e.to_string()));
-        }
-        for reg in &regions {
+        self.candidates.clear();
+        for (r, reg) in regions.iter().enumerate() {
             for &k in &reg.cells {
-                self.region_of[local(k)] = u32::MAX;
+                let l = local(k);
+                self.candidates.push((l as u32, r as u32, !blacklisted(l)));
             }
         }
-        marched?;
+        let target = self
+            .search
+            .targets(&Query {
+                passable: &self.passable,
+                width: lw,
+                height: lh,
+                cell_size: map.resolution,
+                start,
+                candidates: &self.candidates,
+                regions: regions.len(),
+                want: (self.params.max_proposals as usize).min(regions.len()),
+                min_distance: self.params.min_distance as f32,
+            })
+            .map_err(|e| PluginError::failed(e.to_string()))?;
         let mut out: Vec<Frontier> = regions
             .iter()
             .zip(&target)

@@ -1,0 +1,493 @@
+//! The proposal's target search: from the agent's cell, march geodesic distance
+//! over the passable cells until the nearest `want` regions have a target.
+//!
+//! A region's target is its first cell the march accepts (in increasing
+//! distance) that is at least `min_distance` away and not blacklisted. The march
+//! used to stop only once `want` regions had one, and fewer regions than that are
+//! usually reachable (two proposals in three on the v2 test houses), so it ran
+//! through the agent's whole component. It now also stops once every region that
+//! can still get a target has one. A region cannot when none of its usable cells
+//! (not blacklisted) lies in the agent's 4-connected component — the march never
+//! reaches it — or when all of them have been accepted closer than
+//! `min_distance`. Continuing past that point sets no target, so the targets are
+//! those of the march run to the end (`the_stop_rule_changes_no_target`).
+//!
+//! A search whose inputs equal the last one's returns the last targets without
+//! marching: an agent that stays put on an unchanged map (a stuck episode
+//! re-proposes every step) asks the same question again and again.
+
+use nav_common::fmm::{Fmm, FmmError, Order};
+
+/// A region cell's mark: its region's index, with this bit set when the cell is
+/// blacklisted (it may not be a target).
+const BLACKLISTED: u32 = 1 << 31;
+/// Not a region cell.
+const NONE: u32 = u32::MAX;
+
+/// One frontier cell of a search: window cell, region index, usable (not
+/// blacklisted).
+pub(crate) type Candidate = (u32, u32, bool);
+
+/// A region's target: window cell and geodesic distance, metres.
+pub(crate) type Target = Option<(u32, f32)>;
+
+/// What a search is asked (everything its targets depend on).
+#[derive(Debug, Clone, PartialEq)]
+pub(crate) struct Query<'a> {
+    /// The window's cells the body can stand on.
+    pub passable: &'a [bool],
+    pub width: usize,
+    pub height: usize,
+    pub cell_size: f32,
+    /// The agent's window cell.
+    pub start: usize,
+    /// Every region's cells, in the order the regions are indexed.
+    pub candidates: &'a [Candidate],
+    pub regions: usize,
+    /// At most this many regions get a target.
+    pub want: usize,
+    pub min_distance: f32,
+}
+
+/// The last search's inputs and result.
+#[derive(Debug, Clone, Default)]
+struct Last {
+    passable: Vec<bool>,
+    candidates: Vec<Candidate>,
+    /// width, height, start, regions, want, and the bits of cell size and
+    /// minimum distance.
+    scalars: [usize; 7],
+    targets: Vec<Target>,
+}
+
+#[derive(Debug, Clone)]
+pub(crate) struct TargetSearch {
+    fmm: Fmm,
+    /// Window-sized: each region cell's mark, [`NONE`] elsewhere (reset after
+    /// each search).
+    marks: Vec<u32>,
+    /// Window-sized: the passable cells the fill has not reached (set each
+    /// search).
+    open: Vec<bool>,
+    stack: Vec<u32>,
+    /// Per region: its usable cells the march can still accept.
+    live: Vec<u32>,
+    last: Option<Last>,
+}
+
+impl Default for TargetSearch {
+    fn default() -> Self {
+        TargetSearch {
+            // First order: frontier ranking needs no sub-cell accuracy, and it is
+            // about twice as cheap per cell. The stop callback takes the distances
+            // it needs; the field itself is never read, so no solve copies it out.
+            fmm: Fmm::with_order(Order::First).without_field_copy(),
+            marks: Vec::new(),
+            open: Vec::new(),
+            stack: Vec::new(),
+            live: Vec::new(),
+            last: None,
+        }
+    }
+}
+
+impl Query<'_> {
+    fn scalars(&self) -> [usize; 7] {
+        [
+            self.width,
+            self.height,
+            self.start,
+            self.regions,
+            self.want,
+            self.cell_size.to_bits() as usize,
+            self.min_distance.to_bits() as usize,
+        ]
+    }
+}
+
+impl TargetSearch {
+    /// Forgets the last search (a new episode).
+    pub(crate) fn clear(&mut self) {
+        self.last = None;
+        // All NONE after a search; one cut short by a panic (which the plugin
+        // guard survives) must not leave its marks to the next episode.
+        self.marks.clear();
+    }
+
+    /// Each region's target (`None`: not among the `want` nearest, unreachable,
+    /// or no usable cell far enough).
+    pub(crate) fn targets(&mut self, q: &Query<'_>) -> Result<Vec<Target>, FmmError> {
+        if let Some(last) = &self.last {
+            if last.scalars == q.scalars()
+                && last.passable == q.passable
+                && last.candidates == q.candidates
+            {
+                return Ok(last.targets.clone());
+            }
+        }
+        let targets = self.search(q)?;
+        let last = self.last.get_or_insert_with(Last::default);
+        last.scalars = q.scalars();
+        last.passable.clear();
+        last.passable.extend_from_slice(q.passable);
+        last.candidates.clear();
+        last.candidates.extend_from_slice(q.candidates);
+        last.targets.clone_from(&targets);
+        Ok(targets)
+    }
+
+    fn search(&mut self, q: &Query<'_>) -> Result<Vec<Target>, FmmError> {
+        let n = q.width * q.height;
+        let mut target: Vec<Target> = vec![None; q.regions];
+        if q.want == 0 || q.passable.len() != n {
+            // A size mismatch is the march's error to report.
+            if q.want > 0 {
+                self.fmm.solve_until(
+                    q.passable,
+                    q.width,
+                    q.height,
+                    q.cell_size,
+                    &[],
+                    &mut |_, _| true,
+                )?;
+            }
+            return Ok(target);
+        }
+        self.flood(q);
+        // Mark the region cells; count each region's usable cells the march can
+        // reach, and the regions that have any.
+        self.marks.resize(n, NONE);
+        self.live.clear();
+        self.live.resize(q.regions, 0);
+        for &(k, r, usable) in q.candidates {
+            let k = k as usize;
+            self.marks[k] = if usable { r } else { r | BLACKLISTED };
+            if usable && self.reachable(q.passable, k) {
+                self.live[r as usize] += 1;
+            }
+        }
+        // Regions that can still get a target (a region keeps counting once it
+        // has one).
+        let mut open = self.live.iter().filter(|&&l| l > 0).count();
+        let mut reached = 0usize;
+        let (marks, live, want, min_d) = (&self.marks, &mut self.live, q.want, q.min_distance);
+        let marched = self.fmm.solve_until(
+            q.passable,
+            q.width,
+            q.height,
+            q.cell_size,
+            &[(q.start, 0.0)],
+            &mut |k, d| {
+                if reached >= want || reached >= open {
+                    return true;
+                }
+                let m = marks[k];
+                if m == NONE || m & BLACKLISTED != 0 {
+                    return false;
+                }
+                let r = m as usize;
+                if target[r].is_some() {
+                    return false;
+                }
+                if d >= min_d {
+                    target[r] = Some((k as u32, d));
+                    reached += 1;
+                } else {
+                    live[r] -= 1;
+                    if live[r] == 0 {
+                        open -= 1;
+                    }
+                }
+                false
+            },
+        );
+        for &(k, _, _) in q.candidates {
+            self.marks[k as usize] = NONE;
+        }
+        marched?;
+        Ok(target)
+    }
+
+    /// Marks the agent's 4-connected component of passable cells: the cells the
+    /// march accepts when it runs to the end ([`TargetSearch::reachable`]). A
+    /// scanline fill over a copy of the mask, cleared as it is filled: a popped
+    /// cell's run along its row is filled at once, and the runs above and below
+    /// it are pushed once each.
+    fn flood(&mut self, q: &Query<'_>) {
+        let w = q.width;
+        let open = &mut self.open;
+        open.clear();
+        open.extend_from_slice(q.passable);
+        self.stack.clear();
+        if q.start < open.len() {
+            self.stack.push(q.start as u32);
+        }
+        while let Some(k) = self.stack.pop() {
+            let k = k as usize;
+            if !open[k] {
+                continue;
+            }
+            let row = k - k % w;
+            let l = open[row..k]
+                .iter()
+                .rposition(|&o| !o)
+                .map_or(row, |p| row + p + 1);
+            let r = open[k..row + w]
+                .iter()
+                .position(|&o| !o)
+                .map_or(row + w, |p| k + p);
+            open[l..r].fill(false);
+            let (j, span) = (row / w, l - row..r - row);
+            for nj in [j.wrapping_sub(1), j + 1] {
+                if nj >= q.height {
+                    continue;
+                }
+                let base = nj * w;
+                let mut prev = false;
+                for (i, &o) in open[base + span.start..base + span.end].iter().enumerate() {
+                    if o && !prev {
+                        self.stack.push((base + span.start + i) as u32);
+                    }
+                    prev = o;
+                }
+            }
+        }
+    }
+
+    /// After [`TargetSearch::flood`]: whether the march reaches cell `k`.
+    fn reachable(&self, passable: &[bool], k: usize) -> bool {
+        passable[k] && !self.open[k]
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The search as it was: march until `want` regions have a target (or to
+    /// the end), checking each accepted cell.
+    fn full_march(q: &Query<'_>) -> Vec<Target> {
+        let mut fmm = Fmm::with_order(Order::First).without_field_copy();
+        let mut region_of = vec![NONE; q.width * q.height];
+        let mut usable = vec![false; q.width * q.height];
+        for &(k, r, u) in q.candidates {
+            region_of[k as usize] = r;
+            usable[k as usize] = u;
+        }
+        let mut target: Vec<Target> = vec![None; q.regions];
+        let mut reached = 0;
+        let want = q.want.min(q.regions);
+        if want > 0 {
+            fmm.solve_until(
+                q.passable,
+                q.width,
+                q.height,
+                q.cell_size,
+                &[(q.start, 0.0)],
+                &mut |k, d| {
+                    if reached >= want {
+                        return true;
+                    }
+                    let r = region_of[k];
+                    if r != NONE && d >= q.min_distance && target[r as usize].is_none() && usable[k]
+                    {
+                        target[r as usize] = Some((k as u32, d));
+                        reached += 1;
+                    }
+                    false
+                },
+            )
+            .unwrap();
+        }
+        target
+    }
+
+    fn rng(seed: u64) -> impl FnMut() -> u64 {
+        let mut s = seed | 1;
+        move || {
+            s ^= s << 13;
+            s ^= s >> 7;
+            s ^= s << 17;
+            s
+        }
+    }
+
+    /// A random map: walls with gaps (components), and regions of random cells.
+    fn query_parts(seed: u64) -> (usize, usize, Vec<bool>, Vec<Candidate>, usize, usize, usize) {
+        let mut next = rng(seed);
+        let (w, h) = (8 + (next() % 30) as usize, 8 + (next() % 30) as usize);
+        let fill = next() % 40;
+        let mut passable: Vec<bool> = (0..w * h).map(|_| next() % 100 >= fill).collect();
+        // A wall across, with a gap or none: regions on its far side may be cut off.
+        let wall = (next() % w as u64) as usize;
+        let gap = next().is_multiple_of(3);
+        for j in 0..h {
+            passable[j * w + wall] = gap && j == h / 2;
+        }
+        let regions = (next() % 12) as usize;
+        let mut taken = vec![false; w * h];
+        let mut candidates = Vec::new();
+        for r in 0..regions {
+            for _ in 0..1 + next() % 6 {
+                let k = (next() % (w * h) as u64) as usize;
+                if passable[k] && !taken[k] {
+                    taken[k] = true;
+                    candidates.push((k as u32, r as u32, !next().is_multiple_of(5)));
+                }
+            }
+        }
+        let start = (next() % (w * h) as u64) as usize;
+        let want = 1 + (next() % 9) as usize;
+        (w, h, passable, candidates, regions, start, want)
+    }
+
+    #[test]
+    fn the_stop_rule_changes_no_target() {
+        let mut search = TargetSearch::default();
+        let mut stopped_early = 0;
+        for seed in 0..3000u64 {
+            let (w, h, passable, candidates, regions, start, want) = query_parts(seed);
+            let min_distance = [0.0, 0.15, 0.5][seed as usize % 3];
+            let q = Query {
+                passable: &passable,
+                width: w,
+                height: h,
+                cell_size: 0.05,
+                start,
+                candidates: &candidates,
+                regions,
+                want: want.min(regions),
+                min_distance,
+            };
+            let expected = full_march(&q);
+            let got = search.targets(&q).unwrap();
+            assert_eq!(got, expected, "seed {seed}");
+            let found = got.iter().flatten().count();
+            if found < q.want {
+                stopped_early += 1;
+            }
+        }
+        // The cases the rule is for: fewer regions reachable than wanted.
+        assert!(stopped_early > 300, "only {stopped_early} such cases");
+    }
+
+    #[test]
+    fn a_repeated_query_is_answered_again_and_a_changed_one_afresh() {
+        let (w, h, passable, candidates, regions, start, want) = query_parts(7);
+        let mut search = TargetSearch::default();
+        let q = Query {
+            passable: &passable,
+            width: w,
+            height: h,
+            cell_size: 0.05,
+            start,
+            candidates: &candidates,
+            regions,
+            want,
+            min_distance: 0.0,
+        };
+        let first = search.targets(&q).unwrap();
+        assert_eq!(search.targets(&q).unwrap(), first);
+        // Every input changed alone gives what a fresh search gives.
+        let mut other = passable.clone();
+        other.iter_mut().step_by(3).for_each(|p| *p = !*p);
+        let fewer = &candidates[..candidates.len() / 2];
+        let variants = [
+            Query {
+                passable: &other,
+                ..q.clone()
+            },
+            Query {
+                start: (start + 1) % (w * h),
+                ..q.clone()
+            },
+            Query {
+                candidates: fewer,
+                ..q.clone()
+            },
+            Query {
+                want: 1,
+                ..q.clone()
+            },
+            Query {
+                min_distance: 0.3,
+                ..q.clone()
+            },
+            Query {
+                cell_size: 0.1,
+                ..q.clone()
+            },
+            q.clone(),
+        ];
+        for (i, v) in variants.iter().enumerate() {
+            let fresh = TargetSearch::default().targets(v).unwrap();
+            assert_eq!(search.targets(v).unwrap(), fresh, "variant {i}");
+            assert_eq!(fresh, full_march(v), "variant {i}");
+        }
+    }
+
+    /// The scanline fill marks what a cell-by-cell fill over 4-neighbours marks.
+    #[test]
+    fn the_fill_is_the_4_connected_component() {
+        let mut search = TargetSearch::default();
+        for seed in 0..500u64 {
+            let (w, h, passable, _, _, start, _) = query_parts(seed);
+            let q = Query {
+                passable: &passable,
+                width: w,
+                height: h,
+                cell_size: 0.05,
+                start,
+                candidates: &[],
+                regions: 0,
+                want: 0,
+                min_distance: 0.0,
+            };
+            search.flood(&q);
+            let mut want = vec![false; w * h];
+            let mut stack = vec![start];
+            while let Some(k) = stack.pop() {
+                if !passable[k] || want[k] {
+                    continue;
+                }
+                want[k] = true;
+                let (i, j) = (k % w, k / w);
+                if i > 0 {
+                    stack.push(k - 1);
+                }
+                if i + 1 < w {
+                    stack.push(k + 1);
+                }
+                if j > 0 {
+                    stack.push(k - w);
+                }
+                if j + 1 < h {
+                    stack.push(k + w);
+                }
+            }
+            let got: Vec<bool> = (0..w * h).map(|k| search.reachable(&passable, k)).collect();
+            assert_eq!(got, want, "seed {seed}");
+        }
+    }
+
+    #[test]
+    fn a_mask_of_the_wrong_size_is_the_marchs_error() {
+        let passable = vec![true; 10];
+        let q = Query {
+            passable: &passable,
+            width: 4,
+            height: 4,
+            cell_size: 0.05,
+            start: 0,
+            candidates: &[],
+            regions: 1,
+            want: 1,
+            min_distance: 0.0,
+        };
+        let err = TargetSearch::default().targets(&q).unwrap_err();
+        assert!(
+            matches!(err, FmmError::SizeMismatch { len: 10, .. }),
+            "{err}"
+        );
+    }
+}
