@@ -312,33 +312,69 @@ mod tests {
         }
     }
 
-    /// A random map: walls with gaps (components), and regions of random cells.
-    fn query_parts(seed: u64) -> (usize, usize, Vec<bool>, Vec<Candidate>, usize, usize, usize) {
-        let mut next = rng(seed);
-        let (w, h) = (8 + (next() % 30) as usize, 8 + (next() % 30) as usize);
-        let fill = next() % 40;
-        let mut passable: Vec<bool> = (0..w * h).map(|_| next() % 100 >= fill).collect();
-        // A wall across, with a gap or none: regions on its far side may be cut off.
-        let wall = (next() % w as u64) as usize;
-        let gap = next().is_multiple_of(3);
-        for j in 0..h {
-            passable[j * w + wall] = gap && j == h / 2;
-        }
-        let regions = (next() % 12) as usize;
-        let mut taken = vec![false; w * h];
-        let mut candidates = Vec::new();
-        for r in 0..regions {
-            for _ in 0..1 + next() % 6 {
-                let k = (next() % (w * h) as u64) as usize;
-                if passable[k] && !taken[k] {
-                    taken[k] = true;
-                    candidates.push((k as u32, r as u32, !next().is_multiple_of(5)));
+    /// A random search's inputs: a map with a wall that has a gap or none (so
+    /// regions on its far side may be cut off), and regions of random cells.
+    struct Parts {
+        w: usize,
+        h: usize,
+        passable: Vec<bool>,
+        candidates: Vec<Candidate>,
+        regions: usize,
+        start: usize,
+        want: usize,
+    }
+
+    impl Parts {
+        fn random(seed: u64) -> Parts {
+            let mut next = rng(seed);
+            let (w, h) = (8 + (next() % 30) as usize, 8 + (next() % 30) as usize);
+            let fill = next() % 40;
+            let mut passable: Vec<bool> = (0..w * h).map(|_| next() % 100 >= fill).collect();
+            let wall = (next() % w as u64) as usize;
+            let gap = next().is_multiple_of(3);
+            for j in 0..h {
+                passable[j * w + wall] = gap && j == h / 2;
+            }
+            let regions = (next() % 12) as usize;
+            let mut taken = vec![false; w * h];
+            let mut candidates = Vec::new();
+            for r in 0..regions {
+                for _ in 0..1 + next() % 6 {
+                    let k = (next() % (w * h) as u64) as usize;
+                    if passable[k] && !taken[k] {
+                        taken[k] = true;
+                        candidates.push((k as u32, r as u32, !next().is_multiple_of(5)));
+                    }
                 }
             }
+            let start = (next() % (w * h) as u64) as usize;
+            let want = 1 + (next() % 9) as usize;
+            Parts {
+                w,
+                h,
+                passable,
+                candidates,
+                regions,
+                start,
+                want,
+            }
         }
-        let start = (next() % (w * h) as u64) as usize;
-        let want = 1 + (next() % 9) as usize;
-        (w, h, passable, candidates, regions, start, want)
+
+        /// The query of these parts on 5 cm cells, at most as many wanted as
+        /// there are regions (as the policy asks), no minimum distance.
+        fn query(&self) -> Query<'_> {
+            Query {
+                passable: &self.passable,
+                width: self.w,
+                height: self.h,
+                cell_size: 0.05,
+                start: self.start,
+                candidates: &self.candidates,
+                regions: self.regions,
+                want: self.want.min(self.regions),
+                min_distance: 0.0,
+            }
+        }
     }
 
     #[test]
@@ -346,18 +382,10 @@ mod tests {
         let mut search = TargetSearch::default();
         let mut stopped_early = 0;
         for seed in 0..3000u64 {
-            let (w, h, passable, candidates, regions, start, want) = query_parts(seed);
-            let min_distance = [0.0, 0.15, 0.5][seed as usize % 3];
+            let parts = Parts::random(seed);
             let q = Query {
-                passable: &passable,
-                width: w,
-                height: h,
-                cell_size: 0.05,
-                start,
-                candidates: &candidates,
-                regions,
-                want: want.min(regions),
-                min_distance,
+                min_distance: [0.0, 0.15, 0.5][seed as usize % 3],
+                ..parts.query()
             };
             let expected = full_march(&q);
             let got = search.targets(&q).unwrap();
@@ -373,19 +401,10 @@ mod tests {
 
     #[test]
     fn a_repeated_query_is_answered_again_and_a_changed_one_afresh() {
-        let (w, h, passable, candidates, regions, start, want) = query_parts(7);
+        let parts = Parts::random(7);
+        let (passable, candidates) = (&parts.passable, &parts.candidates);
         let mut search = TargetSearch::default();
-        let q = Query {
-            passable: &passable,
-            width: w,
-            height: h,
-            cell_size: 0.05,
-            start,
-            candidates: &candidates,
-            regions,
-            want,
-            min_distance: 0.0,
-        };
+        let q = parts.query();
         let first = search.targets(&q).unwrap();
         assert_eq!(search.targets(&q).unwrap(), first);
         // Every input changed alone gives what a fresh search gives.
@@ -398,7 +417,7 @@ mod tests {
                 ..q.clone()
             },
             Query {
-                start: (start + 1) % (w * h),
+                start: (parts.start + 1) % (parts.w * parts.h),
                 ..q.clone()
             },
             Query {
@@ -431,17 +450,13 @@ mod tests {
     fn the_fill_is_the_4_connected_component() {
         let mut search = TargetSearch::default();
         for seed in 0..500u64 {
-            let (w, h, passable, _, _, start, _) = query_parts(seed);
+            let parts = Parts::random(seed);
+            let (w, h, passable, start) = (parts.w, parts.h, &parts.passable, parts.start);
             let q = Query {
-                passable: &passable,
-                width: w,
-                height: h,
-                cell_size: 0.05,
-                start,
                 candidates: &[],
                 regions: 0,
                 want: 0,
-                min_distance: 0.0,
+                ..parts.query()
             };
             search.flood(&q);
             let mut want = vec![false; w * h];
@@ -465,7 +480,7 @@ mod tests {
                     stack.push(k + w);
                 }
             }
-            let got: Vec<bool> = (0..w * h).map(|k| search.reachable(&passable, k)).collect();
+            let got: Vec<bool> = (0..w * h).map(|k| search.reachable(passable, k)).collect();
             assert_eq!(got, want, "seed {seed}");
         }
     }
