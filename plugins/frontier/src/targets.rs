@@ -137,21 +137,19 @@ impl TargetSearch {
     }
 
     fn search(&mut self, q: &Query<'_>) -> Result<Vec<Target>, FmmError> {
-        let n = q.width * q.height;
         let mut target: Vec<Target> = vec![None; q.regions];
-        if q.want == 0 || q.passable.len() != n {
-            // A size mismatch is the march's error to report.
-            if q.want > 0 {
-                self.fmm.solve_until(
-                    q.passable,
-                    q.width,
-                    q.height,
-                    q.cell_size,
-                    &[],
-                    &mut |_, _| true,
-                )?;
-            }
+        if q.want == 0 {
             return Ok(target);
+        }
+        // The march's own errors for a mask that does not fit the grid, checked
+        // here because the fill and the marks index the mask first.
+        let (width, height) = (q.width, q.height);
+        let n = width
+            .checked_mul(height)
+            .ok_or(FmmError::TooLarge { width, height })?;
+        if q.passable.len() != n {
+            let len = q.passable.len();
+            return Err(FmmError::SizeMismatch { len, width, height });
         }
         self.flood(q);
         // Mark the region cells; count each region's usable cells the march can
