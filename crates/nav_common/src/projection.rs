@@ -229,11 +229,12 @@ pub struct Projector {
 /// map size.
 #[derive(Debug, Clone, Default)]
 pub struct FrameVotes {
-    /// Indexed by [`FrameVotes::local`].
-    pub obstacle: Vec<u16>,
-    pub explored: Vec<u16>,
+    /// Per local cell ([`FrameVotes::local`]), the frame's explored and obstacle
+    /// votes side by side (saturating): one cache line per point, where two
+    /// arrays cost a load from each.
+    counts: Vec<[u16; 2]>,
     /// Map cells touched this frame (each once), with their local index.
-    pub touched: Vec<(u32, u32)>,
+    touched: Vec<(u32, u32)>,
     /// This frame's window; the local index of cell (i, j) is
     /// `(j − j0) · (i1 − i0) + (i − i0)`.
     pub window: CellWindow,
@@ -247,6 +248,27 @@ impl FrameVotes {
     pub fn local(&self, i: u32, j: u32) -> usize {
         let w = &self.window;
         (j - w.j0) as usize * (w.i1 - w.i0) as usize + (i - w.i0) as usize
+    }
+
+    /// The map cells touched by the last frame, each once, in the order the
+    /// frame's pixels first touched them: `(map index, local index)`.
+    pub fn touched(&self) -> &[(u32, u32)] {
+        &self.touched
+    }
+
+    /// The last frame's explored and obstacle votes at local index `l`.
+    #[inline]
+    pub fn votes_at(&self, l: usize) -> (u16, u16) {
+        let [e, o] = self.counts[l];
+        (e, o)
+    }
+
+    /// Zeroes the last frame's counts (its touched cells').
+    fn clear(&mut self) {
+        for &(_, l) in &self.touched {
+            self.counts[l as usize] = [0; 2];
+        }
+        self.touched.clear();
     }
 }
 
@@ -412,50 +434,40 @@ impl Projector {
     /// The obstacle and explored votes of a frame projected onto `geom`
     /// ([`Projector::project`]) into `votes` (its buffers sized to the frame window).
     pub fn vote_points(&self, points: &FramePoints, geom: &MapGeom, votes: &mut FrameVotes) {
-        for &(_, l) in &votes.touched {
-            votes.obstacle[l as usize] = 0;
-            votes.explored[l as usize] = 0;
-        }
-        votes.touched.clear();
+        votes.clear();
         votes.window = points.window;
         votes.written = CellWindow::EMPTY;
         let (cols, rows) = votes.window.ranges();
         let need = cols.len() * rows.len();
-        if votes.obstacle.len() < need {
-            votes.obstacle = vec![0; need];
-            votes.explored = vec![0; need];
+        if votes.counts.len() < need {
+            votes.counts = vec![[0; 2]; need];
         }
         let (lo, hi) = (self.cfg.obstacle_min_h, self.cfg.obstacle_max_h);
         let win = votes.window;
         let ww = (win.i1 - win.i0) as usize;
-        let FrameVotes {
-            obstacle,
-            explored,
-            touched,
-            written,
-            ..
-        } = votes;
         let wh = win.j1.saturating_sub(win.j0);
+        let (counts, touched, written) =
+            (&mut votes.counts, &mut votes.touched, &mut votes.written);
         for (&[i, j], &h) in points.cells.iter().zip(&points.heights) {
-            if [i, j] == FramePoints::NONE {
-                continue;
-            }
-            // Inside the window by construction; one unsigned compare per axis.
+            // Inside the window by construction (`NONE` is not: its coordinates
+            // minus the window's origin are far beyond it); one unsigned compare
+            // per axis.
             let (li, lj) = (i.wrapping_sub(win.i0), j.wrapping_sub(win.j0));
             if li as usize >= ww || lj >= wh {
-                debug_assert!(false, "point outside the frame window");
+                debug_assert!(
+                    [i, j] == FramePoints::NONE,
+                    "point outside the frame window"
+                );
                 continue;
             }
-            let k = j as usize * geom.width + i as usize;
             let l = lj as usize * ww + li as usize;
-            if explored[l] == 0 {
-                touched.push((k as u32, l as u32));
+            let c = counts[l];
+            if c[0] == 0 {
+                touched.push(((j as usize * geom.width + i as usize) as u32, l as u32));
                 written.include(i, j);
             }
-            explored[l] = explored[l].saturating_add(1);
-            if h >= lo && h <= hi {
-                obstacle[l] = obstacle[l].saturating_add(1);
-            }
+            let band = (h >= lo) & (h <= hi);
+            counts[l] = [c[0].saturating_add(1), c[1].saturating_add(band as u16)];
         }
     }
 }
@@ -505,11 +517,7 @@ impl GeometricMap {
         self.written.fill(&mut self.obstacle, w, 0.0);
         self.written.fill(&mut self.explored, w, 0.0);
         self.written = CellWindow::EMPTY;
-        for &(_, l) in &self.votes.touched {
-            self.votes.obstacle[l as usize] = 0;
-            self.votes.explored[l as usize] = 0;
-        }
-        self.votes.touched.clear();
+        self.votes.clear();
     }
 
     /// Integrates one depth frame taken at `pose` (episode frame). Also marks the
@@ -520,12 +528,14 @@ impl GeometricMap {
         self.projector
             .vote_points(&self.points, &self.geom, &mut self.votes);
         let cfg = &self.projector.cfg;
-        for &(k, l) in &self.votes.touched {
+        let (need_e, need_o) = (cfg.explored_votes, cfg.obstacle_votes);
+        for &(k, l) in self.votes.touched() {
             let (k, l) = (k as usize, l as usize);
-            if self.votes.explored[l] >= cfg.explored_votes {
+            let (e, o) = self.votes.votes_at(l);
+            if e >= need_e {
                 self.explored[k] = 1.0;
             }
-            if self.votes.obstacle[l] >= cfg.obstacle_votes {
+            if o >= need_o {
                 self.obstacle[k] = 1.0;
             }
         }
@@ -858,6 +868,76 @@ mod tests {
             proptest::prop_assert_eq!(&map.explored, &want.explored);
             proptest::prop_assert_eq!(&map.obstacle, &want.obstacle);
             proptest::prop_assert_eq!(map.written, want.written);
+        }
+
+        /// Frame after frame, the maps are the votes by their definition: a cell
+        /// is explored once the points of one frame in it reach `explored_votes`,
+        /// an obstacle once those in the height band reach `obstacle_votes`, the
+        /// agent's disc explored and free, the maps the maximum over frames; the
+        /// written window bounds every cell a point or the disc touched. Counted
+        /// here per cell in a map from `for_each_point`, on a map the frames
+        /// overhang (size 40) and one they do not, thresholds 1 to 3.
+        #[test]
+        fn the_votes_are_the_counts_by_their_definition(
+            frames in proptest::collection::vec(frame_on_map(), 1..4),
+            need_o in 1u16..4,
+            need_e in 1u16..4,
+        ) {
+            let c = ProjectionConfig {
+                width: 32,
+                height: 24,
+                obstacle_votes: need_o,
+                explored_votes: need_e,
+                ..cfg()
+            };
+            let size = frames[0].4;
+            let geom = MapGeom::centered(size, 0.05);
+            let mut map = GeometricMap::new(geom, c);
+            let (mut explored, mut obstacle) = (vec![0f32; geom.len()], vec![0f32; geom.len()]);
+            let mut written = CellWindow::EMPTY;
+            for (raw, x, y, yaw, _) in &frames {
+                let depth: Vec<f32> = raw.iter().map(|&r| r as f32 / 1000.0 * 6.0).collect();
+                let pose = [*x, *y, *yaw];
+                let radius = 0.1;
+                map.update(&depth, pose, radius);
+                let mut votes: std::collections::HashMap<usize, (u32, u32)> = Default::default();
+                map.projector.for_each_point(&depth, pose, |_, _, px, py, ht| {
+                    if let Some(k) = geom.index_of(px, py) {
+                        let v = votes.entry(k).or_default();
+                        v.0 += 1;
+                        v.1 += (ht >= c.obstacle_min_h && ht <= c.obstacle_max_h) as u32;
+                    }
+                });
+                for (&k, &(e, o)) in &votes {
+                    written.include_index(k, geom.width);
+                    if e >= need_e as u32 {
+                        explored[k] = 1.0;
+                    }
+                    if o >= need_o as u32 {
+                        obstacle[k] = 1.0;
+                    }
+                }
+                let r = (radius / geom.res).ceil() as i64;
+                // Off a small map, the pose has no disc.
+                let ac = geom.cell_of(pose[0], pose[1]).unwrap_or([u32::MAX / 2; 2]);
+                if ac[0] < size as u32 {
+                    written.include(ac[0], ac[1]);
+                }
+                for dj in -r..=r {
+                    for di in -r..=r {
+                        let (i, j) = (ac[0] as i64 + di, ac[1] as i64 + dj);
+                        if di * di + dj * dj <= r * r && i >= 0 && j >= 0 && i < size as i64 && j < size as i64 {
+                            let k = j as usize * size + i as usize;
+                            explored[k] = 1.0;
+                            obstacle[k] = 0.0;
+                            written.include(i as u32, j as u32);
+                        }
+                    }
+                }
+                proptest::prop_assert_eq!(&map.explored, &explored);
+                proptest::prop_assert_eq!(&map.obstacle, &obstacle);
+                proptest::prop_assert_eq!(map.written, written);
+            }
         }
     }
 }
