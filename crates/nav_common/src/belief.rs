@@ -52,6 +52,9 @@ pub struct BeliefMap {
     pub logits: Vec<f32>,
     /// The cells fused since the last reset: outside it every logit is the prior.
     pub written: CellWindow,
+    /// Scratch of [`BeliefMap::fuse`]: the global cells the square covers, each
+    /// with its egocentric cell.
+    covered: Vec<(usize, usize)>,
 }
 
 impl BeliefMap {
@@ -65,6 +68,7 @@ impl BeliefMap {
             l_max,
             logits: vec![0.0; channels * geom.len()],
             written: CellWindow::EMPTY,
+            covered: Vec::new(),
         };
         b.reset();
         b
@@ -94,7 +98,14 @@ impl BeliefMap {
     /// Fuses one prediction `pred` (`channels × size × size`, the
     /// [`Anchor::BottomCentre`] frame of `pose` = [x, y, yaw], `res` metres per
     /// cell) and calls `changed(k, channel, L)` with the new log-odds of every
-    /// global cell k and channel it updated.
+    /// global cell k and channel it updated: channel by channel, the cells of a
+    /// channel in row-major order.
+    ///
+    /// Channel by channel because the maps are channel-major: a cell's channels
+    /// lie a whole map apart, and walking them per cell missed the cache once per
+    /// channel (the loads were most of the fusion's time). Each (cell, channel)
+    /// is updated once from its own values, so the order changes no value; a
+    /// caller sees the calls of each cell still in channel order.
     pub fn fuse(
         &mut self,
         pred: &[f32],
@@ -113,25 +124,30 @@ impl BeliefMap {
         let lm = self.l_max;
         self.written.include(i0 as u32, j0 as u32);
         self.written.include(i1 as u32, j1 as u32);
+        // Where each covered cell reads the prediction: once, not per channel.
+        self.covered.clear();
         for j in j0..=j1 {
             for i in i0..=i1 {
                 let c = g.center([i as u32, j as u32]);
-                let Some((r, col)) = world_to_ego_cell(
+                if let Some((r, col)) = world_to_ego_cell(
                     pose,
                     [c[0] as f64, c[1] as f64],
                     size,
                     res,
                     Anchor::BottomCentre,
-                ) else {
-                    continue;
-                };
-                let k = j * g.width + i;
-                let e = r * size + col;
-                for ch in 0..self.channels {
-                    let l = &mut self.logits[ch * n + k];
-                    *l = update(*l, pred[ch * m2 + e], self.l_prior[ch], lm);
-                    changed(k, ch, *l);
+                ) {
+                    self.covered.push((j * g.width + i, r * size + col));
                 }
+            }
+        }
+        for ch in 0..self.channels {
+            let logits = &mut self.logits[ch * n..(ch + 1) * n];
+            let pred = &pred[ch * m2..(ch + 1) * m2];
+            let lp = self.l_prior[ch];
+            for &(k, e) in &self.covered {
+                let l = &mut logits[k];
+                *l = update(*l, pred[e], lp, lm);
+                changed(k, ch, *l);
             }
         }
     }
@@ -233,6 +249,86 @@ mod tests {
         let n = seen.iter().filter(|&&s| s).count();
         // About the square's area in cells.
         assert!((230..=282).contains(&n), "{n}");
+    }
+
+    /// The fusion by its definition, cell by cell with every channel of a cell
+    /// in turn (how `fuse` walked the maps before it went channel by channel).
+    fn fuse_cell_by_cell(
+        b: &mut BeliefMap,
+        pred: &[f32],
+        size: usize,
+        res: f64,
+        pose: [f64; 3],
+        mut changed: impl FnMut(usize, usize, f32),
+    ) {
+        let g = b.geom;
+        let n = g.len();
+        let Some((i0, i1, j0, j1)) = b.cell_box(size, res, pose) else {
+            return;
+        };
+        b.written.include(i0 as u32, j0 as u32);
+        b.written.include(i1 as u32, j1 as u32);
+        for j in j0..=j1 {
+            for i in i0..=i1 {
+                let c = g.center([i as u32, j as u32]);
+                let p = [c[0] as f64, c[1] as f64];
+                let Some((r, col)) = world_to_ego_cell(pose, p, size, res, Anchor::BottomCentre)
+                else {
+                    continue;
+                };
+                let (k, e) = (j * g.width + i, r * size + col);
+                for ch in 0..b.channels {
+                    let l = &mut b.logits[ch * n + k];
+                    *l = update(*l, pred[ch * size * size + e], b.l_prior[ch], b.l_max);
+                    changed(k, ch, *l);
+                }
+            }
+        }
+    }
+
+    proptest::proptest! {
+        /// Predictions fused one after another, at any pose (on the map, off it,
+        /// across its edge) and any logits, give the cell-by-cell fusion's
+        /// log-odds bit for bit, the same written window, and the same calls:
+        /// each cell's channels in order, each (cell, channel) once.
+        #[test]
+        fn fusing_channel_by_channel_is_fusing_cell_by_cell(
+            preds in proptest::collection::vec(
+                (
+                    proptest::collection::vec(-8.0f32..8.0, 3 * 12 * 12),
+                    -1.5f64..1.5,
+                    -1.5f64..1.5,
+                    -7.0f64..7.0,
+                ),
+                1..4,
+            ),
+        ) {
+            let geom = MapGeom::centered(40, 0.05);
+            let prior = vec![-4.6, -2.0, 0.5];
+            let mut a = BeliefMap::new(geom, prior.clone(), 4.6);
+            let mut b = BeliefMap::new(geom, prior, 4.6);
+            for (pred, x, y, yaw) in &preds {
+                let pose = [*x, *y, *yaw];
+                let (mut calls_a, mut calls_b) = (Vec::new(), Vec::new());
+                a.fuse(pred, 12, 0.06, pose, |k, ch, l| calls_a.push((k, ch, l.to_bits())));
+                fuse_cell_by_cell(&mut b, pred, 12, 0.06, pose, |k, ch, l| {
+                    calls_b.push((k, ch, l.to_bits()))
+                });
+                let bits = |m: &BeliefMap| m.logits.iter().map(|l| l.to_bits()).collect::<Vec<_>>();
+                proptest::prop_assert_eq!(bits(&a), bits(&b));
+                proptest::prop_assert_eq!(a.written, b.written);
+                // The same calls; each cell's in channel order.
+                let per_cell = |calls: &[(usize, usize, u32)]| {
+                    let mut by: std::collections::BTreeMap<usize, Vec<(usize, u32)>> =
+                        Default::default();
+                    for &(k, ch, l) in calls {
+                        by.entry(k).or_default().push((ch, l));
+                    }
+                    by
+                };
+                proptest::prop_assert_eq!(per_cell(&calls_a), per_cell(&calls_b));
+            }
+        }
     }
 
     /// One observation from the prior gives the observation's own probability;
