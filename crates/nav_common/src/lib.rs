@@ -5,6 +5,8 @@
 //!   planner approaches goal cells standing on furniture.
 //! * [`grid`] — [`GridGeom`], a grid over the floor plane (host ground truth).
 //! * [`fmm`] — fast-marching geodesic distance fields ([`Fmm`]).
+//! * [`component`] — the 4-connected components of passable cells
+//!   ([`component::Flood`]): what a march can reach, without marching.
 //! * [`projection`] — depth → point cloud → height-binned obstacle / explored maps
 //!   ([`projection::GeometricMap`]), as Neural SLAM and SemExp build them.
 //! * [`frontier`] — frontier regions (Yamauchi 1997), afresh or kept up to date
@@ -25,6 +27,7 @@
 
 pub mod approach;
 pub mod belief;
+pub mod component;
 pub mod dilation;
 pub mod egocentric;
 pub mod fmm;

@@ -19,6 +19,10 @@
 //!   which gives exactly the field a fresh solve gives, and marched only until
 //!   the agent's cell is accepted: the action reads no value above the agent's
 //!   (`FmmPlanner::stop_margin`).
+//!   A field that left the agent unreached on the last step is first checked
+//!   for a 4-connected way from its seeds to the agent (`nav_common::component`):
+//!   without one it is not marched, and the goal is unreachable as the march
+//!   would have found.
 //! * Arrival: the field at the agent is within `stop_distance` (approach goals and
 //!   stop goals) or `arrive_distance` (other goals: frontiers). A stop goal then
 //!   returns STOP, any other `Reached` with no move.
@@ -42,6 +46,7 @@ mod tests;
 use approach::{approach_goal, ApproachKey};
 use body::{body_clear, disc_cells};
 use nav_common::approach::ApproachScratch;
+use nav_common::component::Flood;
 use nav_common::dilation::IncrementalDilation;
 use nav_common::fmm::{Fmm, RepairStats};
 use nav_common::morph::grow_window;
@@ -87,7 +92,7 @@ pub struct FmmPlanner {
     /// Consecutive calls with no clear step closer to the goal.
     stuck: u32,
     /// What the last repair of the goal's field kept (`None` when the last step
-    /// solved afresh by configuration).
+    /// solved afresh by configuration, or did not march it: no way to the agent).
     last_repair: Option<RepairStats>,
     /// The march stops at the first cell above the agent's value plus this
     /// (`Fmm::solve_near`). Zero is exact for every decision: the action reads
@@ -99,6 +104,13 @@ pub struct FmmPlanner {
     /// with an infinite one (test `a_field_stopped_at_the_agent_plans_what_the_whole_field_plans`).
     /// A field marched 0.35 m past the agent, as before, cost a quarter more cells.
     stop_margin: f32,
+    /// Whether the last solve of each field (sighted, fallback) left the
+    /// agent's cell unreached; such a field is checked with `flood` before it
+    /// is marched again.
+    cut_off: [bool; 2],
+    flood: Flood,
+    /// Off only in tests: every field marched, as before the check.
+    check_reach: bool,
 }
 
 impl Component for FmmPlanner {
@@ -129,6 +141,9 @@ impl Component for FmmPlanner {
             stuck: 0,
             last_repair: None,
             stop_margin: 0.0,
+            cut_off: [false; 2],
+            flood: Flood::default(),
+            check_reach: true,
         })
     }
 }
@@ -148,6 +163,7 @@ impl Planner for FmmPlanner {
         self.dilation.clear();
         self.fmm.forget();
         self.fmm_fallback.forget();
+        self.cut_off = [false; 2];
         self.approach_key.valid = false;
         self.stuck = 0;
         Ok(())
@@ -273,14 +289,35 @@ impl Planner for FmmPlanner {
         // wall, or behind chairs the 2-D map cannot see over) — every free cell
         // within the radius, as close as the map allows.
         let mut fallback = false;
+        // The agent's value in the field solved last (sighted, then fallback).
+        let mut d_agent = f32::INFINITY;
         for sighted in [true, false] {
             if !sighted {
-                if !approach || self.fmm.value(a).is_finite() {
+                if !approach || d_agent.is_finite() {
                     break;
                 }
                 self.seeds.clear();
                 self.approach_seeds_unsighted(&goals, goal.approach_radius / res, win, res);
                 fallback = true;
+            }
+            let f = usize::from(fallback);
+            // A field that left the agent unreached last time is checked for a
+            // way from its seeds to the agent before it is marched: when there is
+            // none, the march would accept the seeds' whole component and leave
+            // the agent at infinity, which is all the plan reads of it (an
+            // unreachable goal is re-planned step after step until the goal
+            // policy gives it up, and those marches were a tenth of the planner's
+            // time in Contextual + FBE). The field is then not marched: it holds
+            // its last solve, which the next repair starts from as before.
+            if self.cut_off[f] && self.check_reach && res.is_finite() && res > 0.0 {
+                let seeds = self.seeds.iter().filter(|s| s.1.is_finite()).map(|s| s.0);
+                if !self.flood.fill(&self.passable, ww, seeds, Some(a)) {
+                    if !fallback {
+                        self.last_repair = None;
+                    }
+                    d_agent = f32::INFINITY;
+                    continue;
+                }
             }
             let fmm = if fallback {
                 &mut self.fmm_fallback
@@ -298,13 +335,14 @@ impl Planner for FmmPlanner {
             if !fallback {
                 self.last_repair = stats;
             }
+            d_agent = fmm.value(a);
+            self.cut_off[f] = !d_agent.is_finite();
         }
         let field = if fallback {
             &self.fmm_fallback
         } else {
             &self.fmm
         };
-        let d_agent = field.value(a);
         if !d_agent.is_finite() {
             return Ok(Plan {
                 action: Action::Stop,

@@ -459,3 +459,89 @@ fn parameters_are_checked() {
         .unwrap_err();
     assert!(e.message.contains("goal_radius"), "{e}");
 }
+
+/// A room whose 1 m door (column 50, rows 45..65) opens and shuts every 7
+/// steps, with goals inside: a table against the west wall (its radius reaches
+/// past the wall, so the fallback seeds outside stay reachable with the door
+/// shut), a table deep inside (cut off with the door shut, sighted and
+/// fallback alike) and a cell to drive to. A planner that skips the march of a
+/// field with no way to the agent plans what one that marches every field
+/// plans, step for step, with both fields repaired and solved afresh; and it
+/// did skip marches.
+#[test]
+fn a_field_cut_off_from_the_agent_plans_as_before_without_its_march() {
+    let room = |open: bool| {
+        move |i: usize, j: usize| {
+            let walls = ((i == 50 || i == 90) && (30..=80).contains(&j))
+                || ((j == 30 || j == 80) && (50..=90).contains(&i));
+            let door = i == 50 && (45..65).contains(&j);
+            let tables = ((52..56).contains(&i) && (70..74).contains(&j))
+                || ((80..84).contains(&i) && (45..49).contains(&j));
+            (walls && !(open && door)) || tables
+        }
+    };
+    let approach = |cells: Vec<[u32; 2]>| Goal {
+        cells: cells.into(),
+        stop_on_arrival: true,
+        approach_radius: 1.0,
+    };
+    let goals = [
+        approach(vec![[53, 71], [54, 72]]),
+        approach(vec![[81, 46], [82, 47]]),
+        Goal {
+            cells: vec![[70, 55]].into(),
+            stop_on_arrival: false,
+            approach_radius: 0.0,
+        },
+    ];
+    for reuse_field in [true, false] {
+        let params = PlannerParams {
+            reuse_field,
+            ..PlannerParams::default()
+        };
+        let mut checked = FmmPlanner::new(params.clone()).unwrap();
+        let mut marched = FmmPlanner::new(params).unwrap();
+        marched.check_reach = false;
+        let (mut skipped, mut unreachable, mut planning) = (0, 0, 0);
+        for goal in &goals {
+            checked.reset(&info()).unwrap();
+            marched.reset(&info()).unwrap();
+            let mut a = agent(1.0, 2.5, 0.0);
+            for t in 0..60 {
+                let world = room((t / 7) % 2 == 1);
+                let (o, e) = map(&world);
+                let want = marched.plan(&view(&o, &e), &a, goal).unwrap();
+                let got = checked.plan(&view(&o, &e), &a, goal).unwrap();
+                assert_eq!(
+                    (got.action, got.status),
+                    (want.action, want.status),
+                    "reuse {reuse_field}, step {t}"
+                );
+                // Both marches, or both skipped: `cut_off` is set alike.
+                let skip = checked.cut_off[0] && reuse_field && checked.last_repair.is_none();
+                skipped += usize::from(skip);
+                match want.status {
+                    PlanStatus::Unreachable => unreachable += 1,
+                    PlanStatus::Planning => planning += 1,
+                    PlanStatus::Reached => break,
+                }
+                let before = a.pose;
+                step_agent(&mut a, want.action);
+                let (i, j) = ((a.pose.x / 0.05) as usize, (a.pose.y / 0.05) as usize);
+                if a.pose.x < 0.0 || a.pose.y < 0.0 || i >= 100 || j >= 100 || world(i, j) {
+                    a.pose = before;
+                    a.collided = true;
+                } else {
+                    a.collided = false;
+                }
+            }
+        }
+        assert!(
+            unreachable > 5 && planning > 5,
+            "{unreachable} unreachable, {planning} planning"
+        );
+        if reuse_field {
+            assert!(skipped > 3, "{skipped} marches skipped");
+        }
+    }
+}

@@ -16,6 +16,7 @@
 //! marching: an agent that stays put on an unchanged map (a stuck episode
 //! re-proposes every step) asks the same question again and again.
 
+use nav_common::component::Flood;
 use nav_common::fmm::{Fmm, FmmError, Order};
 
 /// A region cell's mark: its region's index, with this bit set when the cell is
@@ -66,10 +67,8 @@ pub(crate) struct TargetSearch {
     /// Window-sized: each region cell's mark, [`NONE`] elsewhere (reset after
     /// each search).
     marks: Vec<u32>,
-    /// Window-sized: the passable cells the fill has not reached (set each
-    /// search).
-    open: Vec<bool>,
-    stack: Vec<u32>,
+    /// The agent's component (filled each search).
+    flood: Flood,
     /// Per region: its usable cells the march can still accept.
     live: Vec<u32>,
     last: Option<Last>,
@@ -83,8 +82,7 @@ impl Default for TargetSearch {
             // it needs; the field itself is never read, so no solve copies it out.
             fmm: Fmm::with_order(Order::First).without_field_copy(),
             marks: Vec::new(),
-            open: Vec::new(),
-            stack: Vec::new(),
+            flood: Flood::default(),
             live: Vec::new(),
             last: None,
         }
@@ -151,7 +149,9 @@ impl TargetSearch {
             let len = q.passable.len();
             return Err(FmmError::SizeMismatch { len, width, height });
         }
-        self.flood(q);
+        // The agent's 4-connected component: the cells the march accepts when it
+        // runs to the end.
+        self.flood.fill(q.passable, q.width, [q.start], None);
         // Mark the region cells; count each region's usable cells the march can
         // reach, and the regions that have any.
         self.marks.resize(n, NONE);
@@ -160,7 +160,7 @@ impl TargetSearch {
         for &(k, r, usable) in q.candidates {
             let k = k as usize;
             self.marks[k] = if usable { r } else { r | BLACKLISTED };
-            if usable && self.reachable(q.passable, k) {
+            if usable && self.flood.reached(q.passable, k) {
                 self.live[r as usize] += 1;
             }
         }
@@ -204,57 +204,6 @@ impl TargetSearch {
         }
         marched?;
         Ok(target)
-    }
-
-    /// Marks the agent's 4-connected component of passable cells: the cells the
-    /// march accepts when it runs to the end ([`TargetSearch::reachable`]). A
-    /// scanline fill over a copy of the mask, cleared as it is filled: a popped
-    /// cell's run along its row is filled at once, and the runs above and below
-    /// it are pushed once each.
-    fn flood(&mut self, q: &Query<'_>) {
-        let w = q.width;
-        let open = &mut self.open;
-        open.clear();
-        open.extend_from_slice(q.passable);
-        self.stack.clear();
-        if q.start < open.len() {
-            self.stack.push(q.start as u32);
-        }
-        while let Some(k) = self.stack.pop() {
-            let k = k as usize;
-            if !open[k] {
-                continue;
-            }
-            let row = k - k % w;
-            let l = open[row..k]
-                .iter()
-                .rposition(|&o| !o)
-                .map_or(row, |p| row + p + 1);
-            let r = open[k..row + w]
-                .iter()
-                .position(|&o| !o)
-                .map_or(row + w, |p| k + p);
-            open[l..r].fill(false);
-            let (j, span) = (row / w, l - row..r - row);
-            for nj in [j.wrapping_sub(1), j + 1] {
-                if nj >= q.height {
-                    continue;
-                }
-                let base = nj * w;
-                let mut prev = false;
-                for (i, &o) in open[base + span.start..base + span.end].iter().enumerate() {
-                    if o && !prev {
-                        self.stack.push((base + span.start + i) as u32);
-                    }
-                    prev = o;
-                }
-            }
-        }
-    }
-
-    /// After [`TargetSearch::flood`]: whether the march reaches cell `k`.
-    fn reachable(&self, passable: &[bool], k: usize) -> bool {
-        passable[k] && !self.open[k]
     }
 }
 
@@ -440,46 +389,6 @@ mod tests {
             let fresh = TargetSearch::default().targets(v).unwrap();
             assert_eq!(search.targets(v).unwrap(), fresh, "variant {i}");
             assert_eq!(fresh, full_march(v), "variant {i}");
-        }
-    }
-
-    /// The scanline fill marks what a cell-by-cell fill over 4-neighbours marks.
-    #[test]
-    fn the_fill_is_the_4_connected_component() {
-        let mut search = TargetSearch::default();
-        for seed in 0..500u64 {
-            let parts = Parts::random(seed);
-            let (w, h, passable, start) = (parts.w, parts.h, &parts.passable, parts.start);
-            let q = Query {
-                candidates: &[],
-                regions: 0,
-                want: 0,
-                ..parts.query()
-            };
-            search.flood(&q);
-            let mut want = vec![false; w * h];
-            let mut stack = vec![start];
-            while let Some(k) = stack.pop() {
-                if !passable[k] || want[k] {
-                    continue;
-                }
-                want[k] = true;
-                let (i, j) = (k % w, k / w);
-                if i > 0 {
-                    stack.push(k - 1);
-                }
-                if i + 1 < w {
-                    stack.push(k + 1);
-                }
-                if j > 0 {
-                    stack.push(k - w);
-                }
-                if j + 1 < h {
-                    stack.push(k + w);
-                }
-            }
-            let got: Vec<bool> = (0..w * h).map(|k| search.reachable(passable, k)).collect();
-            assert_eq!(got, want, "seed {seed}");
         }
     }
 
