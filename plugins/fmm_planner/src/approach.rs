@@ -100,14 +100,27 @@ impl FmmPlanner {
         res: f32,
     ) {
         let bx = approach_box(goals, radius, win);
-        nav_common::approach::approach_distances(
-            goals,
-            radius,
-            bx,
-            |_, _| false,
-            &mut self.approach_unsighted,
-            &mut self.approach_scratch,
-        );
+        // Without sight lines the distances depend on the goal cells, the radius
+        // and the box alone: kept while those stay (a goal the agent cannot see
+        // from anywhere reachable is re-planned step after step).
+        let key = &mut self.unsighted_key;
+        let same =
+            key.valid && key.radius == radius.to_bits() && key.bx == bx && key.goals == goals;
+        if !same {
+            nav_common::approach::approach_distances(
+                goals,
+                radius,
+                bx,
+                |_, _| false,
+                &mut self.approach_unsighted,
+                &mut self.approach_scratch,
+            );
+            key.valid = true;
+            key.radius = radius.to_bits();
+            key.bx = bx;
+            key.goals.clear();
+            key.goals.extend_from_slice(goals);
+        }
         // Its own buffer: the sighted distances stay what their key says.
         self.push_approach_seeds(bx, win, res, true);
     }
@@ -150,6 +163,15 @@ pub(crate) struct ApproachKey {
     radius: u32,
     bx: [usize; 4],
     obstacles: Vec<bool>,
+}
+
+/// What the fallback's distances (`approach_unsighted`) were computed for.
+#[derive(Debug, Default)]
+pub(crate) struct UnsightedKey {
+    pub(crate) valid: bool,
+    goals: Vec<[u32; 2]>,
+    radius: u32,
+    bx: [usize; 4],
 }
 
 /// What [`ApproachKey::check`] found.

@@ -43,7 +43,7 @@ mod params;
 #[cfg(test)]
 mod tests;
 
-use approach::{approach_goal, ApproachKey};
+use approach::{approach_goal, ApproachKey, UnsightedKey};
 use body::{body_clear, disc_cells};
 use nav_common::approach::ApproachScratch;
 use nav_common::component::Flood;
@@ -86,6 +86,7 @@ pub struct FmmPlanner {
     /// The fallback's distances (no line of sight asked), apart from `approach`
     /// so that a fallback step leaves the sighted ones valid.
     approach_unsighted: Vec<f32>,
+    unsighted_key: UnsightedKey,
     approach_key: ApproachKey,
     agent_radius: f32,
     forward_step: f32,
@@ -133,6 +134,7 @@ impl Component for FmmPlanner {
             seeds: Vec::new(),
             approach: Vec::new(),
             approach_unsighted: Vec::new(),
+            unsighted_key: UnsightedKey::default(),
             approach_changed: Vec::new(),
             approach_scratch: ApproachScratch::default(),
             approach_key: ApproachKey::default(),
@@ -165,6 +167,7 @@ impl Planner for FmmPlanner {
         self.fmm_fallback.forget();
         self.cut_off = [false; 2];
         self.approach_key.valid = false;
+        self.unsighted_key.valid = false;
         self.stuck = 0;
         Ok(())
     }
