@@ -100,10 +100,15 @@ pub fn approach_distances(
 /// `out` as [`approach_distances`] wrote it for the same goals, radius and window,
 /// brought up to date after the obstacle state of the cells `changed` (map
 /// coordinates, inside the window) flipped; the result is a fresh call's, bit for
-/// bit. Only the cells within `floor(radius)` cells along both axes of a changed
-/// cell are computed again: every cell a cell's value depends on — itself and the
-/// sight lines to goal cells within the radius — lies in the box spanned by it and
-/// such a goal cell, so nothing farther can have moved.
+/// bit. Every cell a cell's value depends on — itself and the sight lines to goal
+/// cells within the radius — lies in the box spanned by it and such a goal cell,
+/// so a flipped cell `x` can move only itself and the cells `c` with `x` in the
+/// box of `c` and a goal cell `g` within `floor(radius)` cells of `c` along both
+/// axes (then `g` is that near `x` too). For each such `g`, those `c` form a box:
+/// along each axis from `x` away from `g` (both ways when level with it) to
+/// `floor(radius)` cells past `g`. Those boxes are computed again; with more
+/// goal cells near a flipped cell than [`TIGHT_MASK_GOALS`], the whole box of
+/// `floor(radius)` cells around it (their union is about that box anyway).
 pub fn approach_distances_after(
     goals: &[[u32; 2]],
     radius: f32,
@@ -130,17 +135,51 @@ pub fn approach_distances_after(
     mask.clear();
     mask.resize(ww * wh, false);
     let mut any = false;
+    let mut boxes: Vec<[usize; 4]> = Vec::new();
+    let tight = scratch.goal_cells.len() <= TIGHT_MASK_GOALS && !scratch.whole_boxes;
     for &[ci, cj] in changed {
         let (ci, cj) = (ci as usize, cj as usize);
         if ci < i0 || cj < j0 || ci >= i1 || cj >= j1 {
             continue;
         }
         let (li, lj) = (ci - i0, cj - j0);
-        let (a0, a1) = (li.saturating_sub(r), (li + r + 1).min(ww));
-        for j in lj.saturating_sub(r)..(lj + r + 1).min(wh) {
-            mask[j * ww + a0..j * ww + a1].fill(true);
-        }
         any = true;
+        boxes.clear();
+        // The cell itself.
+        boxes.push([li, lj, li + 1, lj + 1]);
+        let whole = [
+            li.saturating_sub(r),
+            lj.saturating_sub(r),
+            (li + r + 1).min(ww),
+            (lj + r + 1).min(wh),
+        ];
+        if tight {
+            // Per goal cell within reach: along each axis, from x away from g to
+            // r past g (both ways when level).
+            let span = |x: usize, g: usize, n: usize| -> (usize, usize) {
+                match g.cmp(&x) {
+                    std::cmp::Ordering::Greater => (g.saturating_sub(r), x + 1),
+                    std::cmp::Ordering::Less => (x, (g + r + 1).min(n)),
+                    std::cmp::Ordering::Equal => (g.saturating_sub(r), (g + r + 1).min(n)),
+                }
+            };
+            for &(gi, gj) in &scratch.goal_cells {
+                let (gi, gj) = (gi as usize, gj as usize);
+                if gi.abs_diff(li) > r || gj.abs_diff(lj) > r {
+                    continue;
+                }
+                let (a0, a1) = span(li, gi, ww);
+                let (b0, b1) = span(lj, gj, wh);
+                boxes.push([a0, b0, a1, b1]);
+            }
+        } else {
+            boxes.push(whole);
+        }
+        for &[a0, b0, a1, b1] in &boxes {
+            for j in b0..b1 {
+                mask[j * ww + a0..j * ww + a1].fill(true);
+            }
+        }
     }
     if !any {
         return;
@@ -149,6 +188,11 @@ pub fn approach_distances_after(
     scratch.fill(Some(&mask), obstacle, out);
     scratch.mask = mask;
 }
+
+/// At most this many goal cells in a window for [`approach_distances_after`] to
+/// recompute, around a flipped cell, only the boxes its sight lines can pass
+/// through; with more it recomputes the whole box around the cell.
+pub const TIGHT_MASK_GOALS: usize = 256;
 
 /// What the approach distances of a set of goal cells depend on apart from the
 /// obstacles, kept between calls for the same goals: which cells are goal cells,
@@ -174,6 +218,9 @@ pub struct ApproachScratch {
     mask: Vec<bool>,
     /// `prepare`'s scratch: each cell's distance to the nearest goal cell of its row.
     row_near: Vec<usize>,
+    /// Tests only: recompute the whole box around every flipped cell, whatever
+    /// the goal cells (the rule for many of them).
+    whole_boxes: bool,
 }
 
 impl ApproachScratch {
@@ -557,6 +604,9 @@ mod after_edits {
             let mut out = fresh(&goals, radius, win, &obst);
             prop_assert_eq!(bits(&out), bits(&reference(&goals, radius, win, &obst)));
             let mut scratch = ApproachScratch::default();
+            // The same updates recomputing the whole box around each flipped cell.
+            let mut out_whole = out.clone();
+            let mut scratch_whole = ApproachScratch { whole_boxes: true, ..Default::default() };
             for edit in edits {
                 let mut changed = Vec::new();
                 for (i, j) in edit {
@@ -573,16 +623,18 @@ mod after_edits {
                         changed.retain(|c| c != &[i, j]);
                     }
                 }
-                approach_distances_after(
-                    &goals,
-                    radius,
-                    win,
-                    &changed,
-                    |i, j| obst[j as usize * W + i as usize],
-                    &mut out,
-                    &mut scratch,
-                );
-                prop_assert_eq!(bits(&out), bits(&reference(&goals, radius, win, &obst)));
+                for (out, scratch) in [(&mut out, &mut scratch), (&mut out_whole, &mut scratch_whole)] {
+                    approach_distances_after(
+                        &goals,
+                        radius,
+                        win,
+                        &changed,
+                        |i, j| obst[j as usize * W + i as usize],
+                        out,
+                        scratch,
+                    );
+                    prop_assert_eq!(bits(out), bits(&reference(&goals, radius, win, &obst)));
+                }
             }
         }
     }
