@@ -309,8 +309,8 @@ impl Planner for FmmPlanner {
             // none, the march would accept the seeds' whole component and leave
             // the agent at infinity, which is all the plan reads of it (an
             // unreachable goal is re-planned step after step until the goal
-            // policy gives it up, and those marches were a tenth of the planner's
-            // time in Contextual + FBE). The field is then not marched: it holds
+            // policy gives it up, and those marches were over a third of the
+            // planner's marching in Contextual + FBE). The field is then not marched: it holds
             // its last solve, which the next repair starts from as before.
             if self.cut_off[f] && self.check_reach && res.is_finite() && res > 0.0 {
                 let seeds = self.seeds.iter().filter(|s| s.1.is_finite()).map(|s| s.0);
