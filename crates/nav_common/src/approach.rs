@@ -147,12 +147,6 @@ pub fn approach_distances_after(
         boxes.clear();
         // The cell itself.
         boxes.push([li, lj, li + 1, lj + 1]);
-        let whole = [
-            li.saturating_sub(r),
-            lj.saturating_sub(r),
-            (li + r + 1).min(ww),
-            (lj + r + 1).min(wh),
-        ];
         if tight {
             // Per goal cell within reach: along each axis, from x away from g to
             // r past g (both ways when level).
@@ -173,7 +167,12 @@ pub fn approach_distances_after(
                 boxes.push([a0, b0, a1, b1]);
             }
         } else {
-            boxes.push(whole);
+            boxes.push([
+                li.saturating_sub(r),
+                lj.saturating_sub(r),
+                (li + r + 1).min(ww),
+                (lj + r + 1).min(wh),
+            ]);
         }
         for &[a0, b0, a1, b1] in &boxes {
             for j in b0..b1 {

@@ -103,10 +103,7 @@ impl FmmPlanner {
         // Without sight lines the distances depend on the goal cells, the radius
         // and the box alone: kept while those stay (a goal the agent cannot see
         // from anywhere reachable is re-planned step after step).
-        let key = &mut self.unsighted_key;
-        let same =
-            key.valid && key.radius == radius.to_bits() && key.bx == bx && key.goals == goals;
-        if !same {
+        if !self.unsighted_key.matches(goals, radius, bx) {
             nav_common::approach::approach_distances(
                 goals,
                 radius,
@@ -115,11 +112,7 @@ impl FmmPlanner {
                 &mut self.approach_unsighted,
                 &mut self.approach_scratch,
             );
-            key.valid = true;
-            key.radius = radius.to_bits();
-            key.bx = bx;
-            key.goals.clear();
-            key.goals.extend_from_slice(goals);
+            self.unsighted_key.set(goals, radius, bx);
         }
         // Its own buffer: the sighted distances stay what their key says.
         self.push_approach_seeds(bx, win, res, true);
@@ -154,24 +147,44 @@ fn approach_box(goals: &[[u32; 2]], radius: f32, win: [usize; 4]) -> [usize; 4] 
     ]
 }
 
+/// The goal cells, the radius and the box a goal's distances were computed for:
+/// all the fallback's distances depend on (`approach_unsighted`), and the sighted
+/// ones' key apart from the box's obstacles ([`ApproachKey`]).
+#[derive(Debug, Default)]
+pub(crate) struct GoalKey {
+    valid: bool,
+    goals: Vec<[u32; 2]>,
+    radius: u32,
+    bx: [usize; 4],
+}
+
+impl GoalKey {
+    /// Whether the key holds these inputs (the radius bit for bit).
+    pub(crate) fn matches(&self, goals: &[[u32; 2]], radius: f32, bx: [usize; 4]) -> bool {
+        self.valid && self.radius == radius.to_bits() && self.bx == bx && self.goals == goals
+    }
+
+    /// Rewrites the key to these inputs in place.
+    pub(crate) fn set(&mut self, goals: &[[u32; 2]], radius: f32, bx: [usize; 4]) {
+        self.valid = true;
+        self.goals.clear();
+        self.goals.extend_from_slice(goals);
+        self.radius = radius.to_bits();
+        self.bx = bx;
+    }
+
+    /// Forgets the inputs: the next [`GoalKey::matches`] is false.
+    pub(crate) fn forget(&mut self) {
+        self.valid = false;
+    }
+}
+
 /// What the approach distances of a goal depend on: the goal cells, the radius,
 /// the box and the obstacles in it.
 #[derive(Debug, Default)]
 pub(crate) struct ApproachKey {
-    pub(crate) valid: bool,
-    goals: Vec<[u32; 2]>,
-    radius: u32,
-    bx: [usize; 4],
+    pub(crate) goal: GoalKey,
     obstacles: Vec<bool>,
-}
-
-/// What the fallback's distances (`approach_unsighted`) were computed for.
-#[derive(Debug, Default)]
-pub(crate) struct UnsightedKey {
-    pub(crate) valid: bool,
-    goals: Vec<[u32; 2]>,
-    radius: u32,
-    bx: [usize; 4],
 }
 
 /// What [`ApproachKey::check`] found.
@@ -200,7 +213,7 @@ impl ApproachKey {
     ) -> KeyMatch {
         changed.clear();
         let cells = (bx[1]..bx[3]).flat_map(|j| (bx[0]..bx[2]).map(move |i| (i, j)));
-        if self.valid && self.radius == radius.to_bits() && self.bx == bx && self.goals == goals {
+        if self.goal.matches(goals, radius, bx) {
             for ((i, j), old) in cells.zip(self.obstacles.iter_mut()) {
                 let now = obstacle(j * w + i);
                 if now != *old {
@@ -216,11 +229,7 @@ impl ApproachKey {
                 KeyMatch::Edited
             };
         }
-        self.valid = true;
-        self.goals.clear();
-        self.goals.extend_from_slice(goals);
-        self.radius = radius.to_bits();
-        self.bx = bx;
+        self.goal.set(goals, radius, bx);
         self.obstacles.clear();
         self.obstacles
             .extend(cells.map(|(i, j)| obstacle(j * w + i)));

@@ -43,7 +43,7 @@ mod params;
 #[cfg(test)]
 mod tests;
 
-use approach::{approach_goal, ApproachKey, UnsightedKey};
+use approach::{approach_goal, ApproachKey, GoalKey};
 use body::{body_clear, disc_cells};
 use nav_common::approach::ApproachScratch;
 use nav_common::component::Flood;
@@ -86,7 +86,7 @@ pub struct FmmPlanner {
     /// The fallback's distances (no line of sight asked), apart from `approach`
     /// so that a fallback step leaves the sighted ones valid.
     approach_unsighted: Vec<f32>,
-    unsighted_key: UnsightedKey,
+    unsighted_key: GoalKey,
     approach_key: ApproachKey,
     agent_radius: f32,
     forward_step: f32,
@@ -134,7 +134,7 @@ impl Component for FmmPlanner {
             seeds: Vec::new(),
             approach: Vec::new(),
             approach_unsighted: Vec::new(),
-            unsighted_key: UnsightedKey::default(),
+            unsighted_key: GoalKey::default(),
             approach_changed: Vec::new(),
             approach_scratch: ApproachScratch::default(),
             approach_key: ApproachKey::default(),
@@ -166,8 +166,8 @@ impl Planner for FmmPlanner {
         self.fmm.forget();
         self.fmm_fallback.forget();
         self.cut_off = [false; 2];
-        self.approach_key.valid = false;
-        self.unsighted_key.valid = false;
+        self.approach_key.goal.forget();
+        self.unsighted_key.forget();
         self.stuck = 0;
         Ok(())
     }

@@ -186,6 +186,20 @@ fn a_gap_the_body_does_not_fit_is_marked_and_gone_round() {
     );
 }
 
+/// [`step_agent`] in the 100 × 100 `world` (0.05 m cells): a step that would end
+/// off the map or in an obstacle is a bump — no move, `collided` set.
+fn step_in(world: &dyn Fn(usize, usize) -> bool, a: &mut AgentState, action: Action) {
+    let before = a.pose;
+    step_agent(a, action);
+    let (i, j) = ((a.pose.x / 0.05) as usize, (a.pose.y / 0.05) as usize);
+    if a.pose.x < 0.0 || a.pose.y < 0.0 || i >= 100 || j >= 100 || world(i, j) {
+        a.pose = before;
+        a.collided = true;
+    } else {
+        a.collided = false;
+    }
+}
+
 /// Maps every wall cell of `world` within 1.5 m of the agent as an obstacle
 /// of the 100 × 100 map `o` (0.05 m cells): what comes into view as it drives.
 fn map_around(o: &mut [f32], world: &dyn Fn(usize, usize) -> bool, a: &AgentState) {
@@ -329,16 +343,7 @@ fn a_field_stopped_at_the_agent_plans_what_the_whole_field_plans() {
                     break;
                 }
                 moves += usize::from(want.action == Action::MoveForward);
-                let before = a.pose;
-                step_agent(&mut a, want.action);
-                // A step that would end in an obstacle is a bump: no move.
-                let (i, j) = ((a.pose.x / 0.05) as usize, (a.pose.y / 0.05) as usize);
-                if a.pose.x < 0.0 || a.pose.y < 0.0 || i >= 100 || j >= 100 || world(i, j) {
-                    a.pose = before;
-                    a.collided = true;
-                } else {
-                    a.collided = false;
-                }
+                step_in(&world, &mut a, want.action);
             }
         }
     }
@@ -525,15 +530,7 @@ fn a_field_cut_off_from_the_agent_plans_as_before_without_its_march() {
                     PlanStatus::Planning => planning += 1,
                     PlanStatus::Reached => break,
                 }
-                let before = a.pose;
-                step_agent(&mut a, want.action);
-                let (i, j) = ((a.pose.x / 0.05) as usize, (a.pose.y / 0.05) as usize);
-                if a.pose.x < 0.0 || a.pose.y < 0.0 || i >= 100 || j >= 100 || world(i, j) {
-                    a.pose = before;
-                    a.collided = true;
-                } else {
-                    a.collided = false;
-                }
+                step_in(&world, &mut a, want.action);
             }
         }
         assert!(
