@@ -45,6 +45,7 @@
 
 mod heap;
 mod repair;
+mod replay;
 use heap::CellHeap;
 pub use repair::RepairStats;
 use repair::{normalized_seeds, LastSolve};
@@ -108,6 +109,15 @@ pub struct Fmm {
     /// A repair's scratch: cells whose passability changed, cells next to kept ones.
     changed: Vec<u32>,
     front: Vec<u32>,
+    /// A repair's scratch: the seeds that changed (padded cells), the old keys
+    /// of the cells it replays, the cells it recomputed.
+    reseeded: Vec<u32>,
+    stream: Vec<u64>,
+    dirty: Vec<u32>,
+    /// Padded, the replay's mark of each cell (all clean between calls) and a
+    /// recomputed cell's old value.
+    mark: Vec<u8>,
+    old_value: Vec<f32>,
 }
 
 impl Fmm {

@@ -27,8 +27,17 @@
 //! of the upwind update computed at each kept neighbour's acceptance, in key order,
 //! from the cells accepted by then — what the fresh march computed, in the same
 //! order, from the same values. From there the march is the fresh one.
+//!
+//! Above the level most cells still come out with their old bits: a change's
+//! influence runs downstream from it, not through the whole field. So the march
+//! above the level is replayed (`replay`): the old accepted cells are taken in
+//! their old order at their old values, and only the cells whose updates read a
+//! changed cell go through the heap again. Where the replay ends (at the stop,
+//! or at the end of the old march) the heap is rebuilt as above, from the cells
+//! accepted by then, and the march goes on.
 
-use super::{key, stop_near, update_by, Fmm, FmmError, Order, BLOCKED, FAR, KNOWN, PAD, TRIAL};
+use super::replay::{Stencil, CLEAN};
+use super::{key, stop_near, Fmm, FmmError, Order, BLOCKED, FAR, KNOWN, PAD, TRIAL};
 
 /// What the last solve left in a workspace, for a repair to start from.
 #[derive(Debug, Clone, Default)]
@@ -55,6 +64,9 @@ pub struct RepairStats {
     pub level: f32,
     /// Cells kept from the last field.
     pub kept: usize,
+    /// Cells above the level that the replay accepted at their old values,
+    /// without the heap (their updates read no changed cell).
+    pub replayed: usize,
     /// Cells accepted by the march after the repair.
     pub marched: usize,
 }
@@ -121,6 +133,7 @@ impl Fmm {
                 fresh: true,
                 level: f32::NEG_INFINITY,
                 kept: 0,
+                replayed: 0,
                 marched,
             };
             return Ok((&self.out, stats));
@@ -180,8 +193,11 @@ impl Fmm {
         {
             let (old, new) = (&self.last.seeds, &new_seeds);
             let (mut a, mut b) = (0, 0);
-            let changed = |k: usize, v_new: f32, level: &mut f32| {
+            let reseeded = &mut self.reseeded;
+            reseeded.clear();
+            let mut changed = |k: usize, v_new: f32, level: &mut f32| {
                 *level = level.min(v_new).min(known(&self.state, &self.dist, pad(k)));
+                reseeded.push(pad(k) as u32);
             };
             while a < old.len() || b < new.len() {
                 match (old.get(a), new.get(b)) {
@@ -226,44 +242,97 @@ impl Fmm {
             let d = self.dist[pk as usize];
             d < level && d <= limit
         });
-        // The cells that can border a kept one afterwards, gathered before they
-        // are reset: at the end of any march a passable neighbour of an accepted
-        // cell is accepted or in the heap (its acceptance gave it a finite
-        // update), so a kept cell's neighbour that is not kept now was accepted
-        // later or was left in the heap. (Or was blocked and is passable now —
-        // but the level lies at or below the values of such a cell's accepted
-        // neighbours, so none of them is kept.) This costs what the march
-        // redoes, not the kept field.
+        // The cells accepted after the kept ones, by their old keys: the replay's
+        // stream (see the module documentation). Taken before any cell changes.
+        let mut stream = std::mem::take(&mut self.stream);
+        stream.clear();
+        stream.extend(
+            self.accepted[kept..]
+                .iter()
+                .map(|&pk| key(self.accepted_dist[pk as usize], pk as usize)),
+        );
+        self.accepted.truncate(kept);
+        // The cells the last march left in its heap: candidates for the heap
+        // the march goes on from.
         self.front.clear();
-        self.front.extend_from_slice(&self.accepted[kept..]);
         self.front
             .extend(self.heap.keys().iter().map(|&item| item as u32));
-        for &pk in &self.accepted[kept..] {
-            self.dist[pk as usize] = f32::INFINITY;
-            self.accepted_dist[pk as usize] = f32::INFINITY;
-            self.state[pk as usize] = FAR;
-        }
-        self.accepted.truncate(kept);
-        for &item in self.heap.keys() {
-            // Never accepted (a cell leaves the heap when it is).
-            let pk = (item & 0xffff_ffff) as usize;
-            self.dist[pk] = f32::INFINITY;
-            self.state[pk] = FAR;
-        }
         self.heap.clear();
         for &pk in &self.changed {
             let pk = pk as usize;
-            // Newly blocked cells lie above the level, newly passable ones were
-            // never accepted: neither is kept.
+            // Newly blocked cells keep their place in the stream (their old
+            // key), where the cells that read them are recomputed.
             self.state[pk] = if self.state[pk] == BLOCKED {
                 FAR
             } else {
                 BLOCKED
             };
             self.dist[pk] = f32::INFINITY;
+            self.accepted_dist[pk] = f32::INFINITY;
         }
+        let pn = self.state.len();
+        if self.mark.len() != pn {
+            self.mark.clear();
+            self.mark.resize(pn, CLEAN);
+        }
+        if self.old_value.len() < pn {
+            self.old_value.resize(pn, f32::INFINITY);
+        }
+        self.dirty.clear();
+        let ctx = Stencil {
+            pw,
+            width,
+            h,
+            second,
+        };
+        // Cells that became passable and seeds that changed are recomputed from
+        // the start; everything else follows from the stream.
+        let bound = self.accepted.last().map_or(0, |&c| {
+            let c = c as usize;
+            key(self.accepted_dist[c], c)
+        });
+        let changed = std::mem::take(&mut self.changed);
+        let reseeded = std::mem::take(&mut self.reseeded);
+        for &pk in changed.iter().chain(&reseeded) {
+            self.make_dirty(pk as usize, bound, &ctx, &new_seeds);
+        }
+        self.changed = changed;
+        self.reseeded = reseeded;
+
+        let mut stop = stop_near(target, margin, &mut limit);
+        let (si, replayed, redone) = self.replay(&stream, &ctx, &new_seeds, &mut stop);
+
+        // Hand over to the march: every cell not accepted now starts over, and
+        // the heap is rebuilt from the accepted cells' updates, as the fresh march
+        // holds it at this point.
+        let last = self.accepted.last().map(|&c| {
+            let c = c as usize;
+            key(self.accepted_dist[c], c)
+        });
+        self.front
+            .extend(stream[si..].iter().map(|&item| item as u32));
+        self.front.extend_from_slice(&self.dirty);
+        self.heap.clear();
+        for &x in &self.front {
+            let x = x as usize;
+            let accepted =
+                self.state[x] == KNOWN && last.is_some_and(|b| key(self.accepted_dist[x], x) <= b);
+            if self.state[x] != BLOCKED && !accepted {
+                self.state[x] = FAR;
+                self.dist[x] = f32::INFINITY;
+                self.accepted_dist[x] = f32::INFINITY;
+            }
+        }
+        for &x in &self.dirty {
+            self.mark[x as usize] = CLEAN;
+        }
+        self.stream = stream;
         // The heap the fresh march holds at this point: the seeds, and each cell
-        // next to a kept one with the updates of the kept neighbours' acceptances.
+        // next to an accepted one with the updates of its accepted neighbours'
+        // acceptances. (At the end of any march a passable neighbour of an
+        // accepted cell is accepted or in the heap, so the candidates above —
+        // the last heap, the old stream past the replay, the recomputed cells —
+        // hold every such cell.)
         for &(k, v) in &new_seeds {
             let pk = pad(k);
             if self.state[pk] != KNOWN && v < self.dist[pk] {
@@ -271,7 +340,7 @@ impl Fmm {
                 self.state[pk] = TRIAL;
             }
         }
-        // Of those, the ones next to a kept cell that are not blocked now.
+        // Of those, the ones next to an accepted cell that are not blocked now.
         let state = &self.state;
         self.front.retain(|&x| {
             let x = x as usize;
@@ -284,33 +353,9 @@ impl Fmm {
         });
         self.front.sort_unstable();
         self.front.dedup();
-        for &x in &self.front {
-            let x = x as usize;
-            let mut up = [0u64; 4];
-            let mut n = 0;
-            for m in [x - 1, x + 1, x - pw, x + pw] {
-                if self.state[m] == KNOWN {
-                    up[n] = key(self.dist[m], m);
-                    n += 1;
-                }
-            }
-            up[..n].sort_unstable();
-            let mut t = self.dist[x];
-            for &km in &up[..n] {
-                let (dist, state) = (&self.dist, &self.state);
-                // Accepted no later than neighbour `km`, as the fresh march had it.
-                let known = |i: usize| {
-                    if state[i] == KNOWN && key(dist[i], i) <= km {
-                        dist[i] as f64
-                    } else {
-                        f64::INFINITY
-                    }
-                };
-                let u = update_by(known, x, pw, h, second);
-                if u < t {
-                    t = u;
-                }
-            }
+        for i in 0..self.front.len() {
+            let x = self.front[i] as usize;
+            let t = self.tentative_at(x, u64::MAX, self.dist[x], &ctx);
             if t < f32::INFINITY {
                 self.dist[x] = t;
                 self.state[x] = TRIAL;
@@ -332,19 +377,14 @@ impl Fmm {
         self.last.seeds.extend_from_slice(&new_seeds);
         self.seed_scratch = new_seeds;
 
-        let marched = self.march(
-            width,
-            height,
-            h,
-            second,
-            &mut stop_near(target, margin, &mut limit),
-        );
+        let marched = redone + self.march(width, height, h, second, &mut stop);
         Ok((
             &self.out,
             RepairStats {
                 fresh: false,
                 level,
                 kept,
+                replayed,
                 marched,
             },
         ))
@@ -386,7 +426,7 @@ mod tests {
     }
 
     proptest! {
-        #![proptest_config(ProptestConfig::with_cases(300))]
+        #![proptest_config(ProptestConfig::with_cases(1000))]
         /// After any sequence of edits — cells blocked and freed, seeds added,
         /// moved and removed, the target moved — the repaired field equals a fresh
         /// `solve_near` of the current input in every cell, bit for bit.
@@ -450,6 +490,45 @@ mod tests {
                         s, k, k % w, k / w, f32::from_bits(got[k]), f32::from_bits(want[k]),
                         stats.level
                     );
+                }
+            }
+        }
+    }
+
+    /// An obstacle that appears next to the goal, away from the target, sets the
+    /// level near zero; the cells on the far side of the goal from it read
+    /// nothing it changed, and the replay takes them at their old values
+    /// instead of marching them through the heap. The field is the fresh one.
+    #[test]
+    fn a_repair_replays_the_cells_a_change_does_not_reach() {
+        let (w, h) = (80usize, 60usize);
+        let mut passable = vec![true; w * h];
+        let seeds = [(30 * w + 10, 0.0f32)];
+        let target = 30 * w + 70;
+        for order in [Order::First, Order::Second] {
+            let mut fmm = Fmm::with_order(order);
+            fmm.repair_near(&passable, w, h, 0.05, &seeds, target, 0.0)
+                .unwrap();
+            // A box 3 cells behind the goal.
+            for j in 27..34 {
+                for i in 4..7 {
+                    passable[j * w + i] = false;
+                }
+            }
+            let (field, s) = fmm
+                .repair_near(&passable, w, h, 0.05, &seeds, target, 0.0)
+                .unwrap();
+            let field = field.to_vec();
+            assert!(s.level <= 0.2, "{s:?}");
+            assert!(s.replayed > 4 * s.marched, "{order:?}: {s:?}");
+            let want = Fmm::with_order(order)
+                .solve_near(&passable, w, h, 0.05, &seeds, target, 0.0)
+                .unwrap()
+                .to_vec();
+            assert_eq!(bits(&field), bits(&want));
+            for j in 27..34 {
+                for i in 4..7 {
+                    passable[j * w + i] = true;
                 }
             }
         }
