@@ -190,6 +190,9 @@ impl Fmm {
                 }
             }
         }
+        // Seeds that stay as they were: with none, every cell's value changes
+        // and the replay would only send the whole stream through the heap.
+        let mut seeds_kept = 0usize;
         {
             let (old, new) = (&self.last.seeds, &new_seeds);
             let (mut a, mut b) = (0, 0);
@@ -204,6 +207,8 @@ impl Fmm {
                     (Some(&(ka, va)), Some(&(kb, vb))) if ka == kb => {
                         if va.to_bits() != vb.to_bits() {
                             changed(ka, vb.min(va), &mut level);
+                        } else {
+                            seeds_kept += 1;
                         }
                         a += 1;
                         b += 1;
@@ -293,14 +298,21 @@ impl Fmm {
         });
         let changed = std::mem::take(&mut self.changed);
         let reseeded = std::mem::take(&mut self.reseeded);
-        for &pk in changed.iter().chain(&reseeded) {
-            self.make_dirty(pk as usize, bound, &ctx, &new_seeds);
+        let replaying = seeds_kept > 0;
+        if replaying {
+            for &pk in changed.iter().chain(&reseeded) {
+                self.make_dirty(pk as usize, bound, &ctx, &new_seeds);
+            }
         }
         self.changed = changed;
         self.reseeded = reseeded;
 
         let mut stop = stop_near(target, margin, &mut limit);
-        let (si, replayed, redone) = self.replay(&stream, &ctx, &new_seeds, &mut stop);
+        let (si, replayed, redone) = if replaying {
+            self.replay(&stream, &ctx, &new_seeds, &mut stop)
+        } else {
+            (0, 0, 0)
+        };
 
         // Hand over to the march: every cell not accepted now starts over, and
         // the heap is rebuilt from the accepted cells' updates, as the fresh march

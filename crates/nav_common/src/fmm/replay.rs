@@ -115,6 +115,7 @@ impl Fmm {
     /// Makes cell `x` dirty at time `bound` (every cell of key `bound` or less
     /// accepted): unless it is blocked, already dirty or accepted by then, its
     /// old value is put aside and its tentative value recomputed.
+    #[inline]
     pub(super) fn make_dirty(
         &mut self,
         x: usize,
@@ -122,9 +123,17 @@ impl Fmm {
         ctx: &Stencil,
         seeds: &[(usize, f32)],
     ) {
+        // Most calls end here (a cell next to several changed ones is asked
+        // once for each): no call for them.
         if self.mark[x] != CLEAN || self.state[x] == BLOCKED {
             return;
         }
+        self.dirty_clean_cell(x, bound, ctx, seeds);
+    }
+
+    /// [`Fmm::make_dirty`] past its first check.
+    #[inline(never)]
+    fn dirty_clean_cell(&mut self, x: usize, bound: u64, ctx: &Stencil, seeds: &[(usize, f32)]) {
         let old = if self.state[x] == KNOWN {
             self.accepted_dist[x]
         } else {
