@@ -79,6 +79,8 @@ fn the_library_is_listed_and_passes_plugins_check() {
     let reg = Registry::discover(std::slice::from_ref(&dir));
     assert!(reg.failures.is_empty(), "{:?}", reg.failures);
     assert_eq!(reg.names(Role::Mapper), ["contextual_mapper"]);
+    // It reads the colour image (the network's RGB input): its episodes render it.
+    assert!(reg.mapper_reads_rgb("contextual_mapper").unwrap());
     let text = listing(&reg);
     assert!(
         text.contains("contextual_mapper") && text.contains("Load failures (0)"),

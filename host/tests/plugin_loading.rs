@@ -150,6 +150,18 @@ fn the_four_real_plugins_load_side_by_side_from_one_folder() {
     assert!(text.contains("Load failures (0)"), "{text}");
 }
 
+/// A mapper says whether it reads the colour image through the library (the
+/// root module's field added after the first interface): the semantic mapper
+/// does not, so its episodes render none; asking about a mapper that is not
+/// there is the registry's error.
+#[test]
+fn a_mapper_says_whether_it_reads_the_colour_image() {
+    let reg = registry_of(&REAL);
+    assert!(!reg.mapper_reads_rgb("semantic_mapper").unwrap());
+    let err = reg.mapper_reads_rgb("frontier").err().unwrap().to_string();
+    assert!(err.contains("frontier"), "{err}");
+}
+
 #[test]
 fn unknown_component_lists_the_known_names() {
     let reg = registry_of(&REAL);

@@ -72,6 +72,37 @@ mod determinism {
     }
 }
 
+mod colour {
+    use super::*;
+    use navlab::runtime::stages::StageTimes;
+
+    /// The semantic mapper reads no colour image, so its episodes render none;
+    /// rendering it anyway changes no record (the same episodes, the same
+    /// components told that their mapper reads colour).
+    #[test]
+    fn episodes_without_the_colour_image_are_the_episodes_with_it() {
+        let scenes = root().join("scenes");
+        let prep = prepare(&scenes, &fixture("small.rhai"), opts(1, 1, 80)).unwrap();
+        let mut stages = StageTimes::default();
+        let mut runs = 0;
+        for b in 0..prep.exp.baselines.len() {
+            let mut comps = None;
+            for e in &prep.episodes {
+                let without = prep.run_one_timed(b, e, &mut comps, &mut stages);
+                let c = comps.as_mut().expect("the components are built");
+                assert!(!c.reads_rgb, "the semantic mapper reads no colour");
+                c.reads_rgb = true;
+                let with = prep.run_one_timed(b, e, &mut comps, &mut stages);
+                comps.as_mut().unwrap().reads_rgb = false;
+                assert!(without.error.is_none(), "{without:?}");
+                assert_eq!(without, with);
+                runs += 1;
+            }
+        }
+        assert_eq!(runs, 4, "2 baselines x (1 big + 1 small)");
+    }
+}
+
 mod resume {
     use super::*;
 

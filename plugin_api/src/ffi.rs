@@ -16,7 +16,7 @@ use abi_stable::library::RootModule;
 use abi_stable::prefix_type::PrefixTypeTrait;
 use abi_stable::sabi_trait;
 use abi_stable::sabi_types::VersionStrings;
-use abi_stable::std_types::{RBox, RResult, RStr, RString, RVec};
+use abi_stable::std_types::{RBox, ROption, RResult, RStr, RString, RVec};
 use abi_stable::{declare_root_module_statics, package_version_strings, StableAbi};
 
 use crate::params::{default_values, parse_params, Params};
@@ -185,6 +185,9 @@ pub trait PluginDef: 'static {
     fn new_mapper(name: &str, params: &str) -> Option<Result<MapperBox, PluginError>>;
     fn new_exploration(name: &str, params: &str) -> Option<Result<ExplorationBox, PluginError>>;
     fn new_planner(name: &str, params: &str) -> Option<Result<PlannerBox, PluginError>>;
+    /// [`crate::Mapper::READS_RGB`] of the mapper called `name`, `None` when
+    /// there is none.
+    fn mapper_reads_rgb(name: &str) -> Option<bool>;
 }
 
 /// The root module of a plugin library.
@@ -200,6 +203,11 @@ pub struct PluginMod {
     /// interface keep loading.
     #[sabi(last_prefix_field)]
     pub new_planner: extern "C" fn(RStr<'_>, RStr<'_>) -> RResult<PlannerBox, PluginError>,
+    /// Whether the named mapper reads the colour image ([`crate::Mapper::READS_RGB`];
+    /// `RNone` when the library has no mapper of that name). Missing in
+    /// libraries built before it: the host then assumes it does.
+    #[sabi(missing_field(option))]
+    pub mapper_reads_rgb: extern "C" fn(RStr<'_>) -> ROption<bool>,
 }
 
 impl RootModule for PluginMod_Ref {
@@ -260,6 +268,10 @@ extern "C" fn new_exploration_impl<P: PluginDef>(
     })
 }
 
+extern "C" fn mapper_reads_rgb_impl<P: PluginDef>(name: RStr<'_>) -> ROption<bool> {
+    P::mapper_reads_rgb(name.as_str()).into()
+}
+
 extern "C" fn new_planner_impl<P: PluginDef>(
     name: RStr<'_>,
     params: RStr<'_>,
@@ -279,6 +291,7 @@ pub fn root_module<P: PluginDef>() -> PluginMod_Ref {
         new_mapper: new_mapper_impl::<P>,
         new_exploration: new_exploration_impl::<P>,
         new_planner: new_planner_impl::<P>,
+        mapper_reads_rgb: mapper_reads_rgb_impl::<P>,
     }
     .leak_into_prefix()
 }
@@ -334,6 +347,13 @@ macro_rules! export_plugin {
                 -> Option<Result<$crate::ExplorationBox, $crate::PluginError>> {
                 $( if name == <$e as $crate::Component>::NAME {
                     return Some($crate::ffi::make_exploration::<$e>(params));
+                } )*
+                None
+            }
+            #[allow(unused_variables)]
+            fn mapper_reads_rgb(name: &str) -> Option<bool> {
+                $( if name == <$m as $crate::Component>::NAME {
+                    return Some(<$m as $crate::Mapper>::READS_RGB);
                 } )*
                 None
             }

@@ -37,6 +37,12 @@ pub trait Component: Sized + Send + 'static {
 /// constant background; it lies within the map and only grows within an episode
 /// (see [`MapView`]).
 pub trait Mapper: Component {
+    /// Whether `update` reads [`Observation::rgb`]. A mapper that does not says
+    /// `false`: the host then renders no colour image for its episodes (most of
+    /// a frame's cost) and hands it an empty `rgb`; depth, labels and detections
+    /// are the same either way.
+    const READS_RGB: bool = true;
+
     fn reset(&mut self, episode: &EpisodeInfo) -> Result<(), PluginError>;
     fn update(&mut self, obs: &Observation<'_>) -> Result<(), PluginError>;
     fn map(&self) -> MapView<'_>;

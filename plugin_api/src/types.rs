@@ -90,6 +90,9 @@ pub struct Detection {
 /// * `labels` is the simulated detector's per-pixel class: class index + 1, 0 =
 ///   none (a detector, not ground truth: it misses, confuses and hallucinates at
 ///   the baseline's rates); `detections` are its boxes.
+/// * `rgb` is the colour image, 8 bits per channel, row-major, `3 * width *
+///   height` bytes — or empty for a mapper that declared it does not read it
+///   ([`crate::Mapper::READS_RGB`]).
 #[repr(C)]
 #[derive(StableAbi, Debug, Clone, Copy)]
 pub struct Observation<'a> {

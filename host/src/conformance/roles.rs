@@ -26,6 +26,9 @@ pub(super) fn check_mapper(
     let info = world.info(opts.seed);
     call(Stage::Reset, "reset", m.reset(&info))?;
     let mut ep = world.episode(opts.seed);
+    // As the runtime observes for it: without the colour image when the mapper
+    // says it reads none, so that a wrong declaration fails here.
+    ep.set_colour(lib.mapper_reads_rgb(name));
     let mut dets = Vec::new();
     let mut shape: Option<MapShape> = None;
     // Explored cells (≥ 0.5, as every reader counts them) after the first and the

@@ -124,6 +124,19 @@ pub struct LoadedLibrary {
     pub manifest: Manifest,
 }
 
+impl LoadedLibrary {
+    /// Whether this library's mapper `name` reads the colour image
+    /// (`Mapper::READS_RGB`). A library built before it could say so, or one
+    /// without that mapper, is taken to read it.
+    pub fn mapper_reads_rgb(&self, name: &str) -> bool {
+        self.module.mapper_reads_rgb().is_none_or(|f| {
+            f(abi_stable::std_types::RStr::from_str(name))
+                .into_option()
+                .unwrap_or(true)
+        })
+    }
+}
+
 impl std::fmt::Debug for LoadedLibrary {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         f.debug_struct("LoadedLibrary")

@@ -392,6 +392,13 @@ impl Registry {
         })
     }
 
+    /// Whether the named mapper reads the colour image (`Mapper::READS_RGB`); a
+    /// library built before it could say so is taken to read it.
+    pub fn mapper_reads_rgb(&self, name: &str) -> Result<bool, RegistryError> {
+        let entry = self.find(Role::Mapper, name)?;
+        Ok(self.libraries[entry.library].mapper_reads_rgb(name))
+    }
+
     pub fn exploration(&self, name: &str, params: &str) -> Result<ExplorationBox, RegistryError> {
         self.construct(Role::Exploration, name, |lib| {
             (lib.module.new_exploration())(RStr::from_str(name), RStr::from_str(params))

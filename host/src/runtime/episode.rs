@@ -53,6 +53,9 @@ pub struct Components {
     pub mapper: MapperBox,
     pub exploration: ExplorationBox,
     pub planner: PlannerBox,
+    /// The mapper reads the colour image (`Mapper::READS_RGB`): without it the
+    /// simulator renders depth and instances only.
+    pub reads_rgb: bool,
 }
 
 impl Components {
@@ -60,6 +63,7 @@ impl Components {
         let mapper = reg.mapper(&b.mapper.name, &b.mapper.params);
         let exploration = reg.exploration(&b.exploration.name, &b.exploration.params);
         let planner = reg.planner(&b.planner.name, &b.planner.params);
+        let reads_rgb = reg.mapper_reads_rgb(&b.mapper.name).unwrap_or(true);
         let mut errors = Vec::new();
         let (m, e, p) = (
             mapper.map_err(|e| errors.push(e.to_string())).ok(),
@@ -71,6 +75,7 @@ impl Components {
                 mapper,
                 exploration,
                 planner,
+                reads_rgb,
             }),
             _ => Err(format!("baseline `{}`: {}", b.name, errors.join("; "))),
         }
@@ -127,6 +132,10 @@ pub fn run(
     let mut stopped = None;
     let mut rejected_stops = 0;
     let mut goal_steps = None;
+    // A colour image only for a mapper that reads it, or for the trace's
+    // snapshots.
+    let snapshots = trace.as_ref().is_some_and(|t| t.snapshots.is_some());
+    sim.set_colour(snapshots || comps.as_ref().is_none_or(|c| c.reads_rgb));
     let mut error = match comps {
         None => Some(EpisodeError::new(
             ErrorKind::Plugin,

@@ -299,9 +299,26 @@ impl Renderer {
     /// size. A pose with a non-finite component or farther than 10⁶ m from the origin
     /// gives an empty frame: black, depth `max_depth`, instance 0.
     pub fn render(&self, pose: &Pose, frame: &mut Frame) {
+        self.render_into::<true>(pose, frame);
+    }
+
+    /// [`Renderer::render`] without the colour image: the same depth and instance
+    /// images, bit for bit, and `frame.rgb` left empty. The colour pass (texture
+    /// hashes and shading of every pixel) is most of a frame's cost, and a mapper
+    /// that reads depth and labels only has no use for it.
+    pub fn render_geometry(&self, pose: &Pose, frame: &mut Frame) {
+        self.render_into::<false>(pose, frame);
+    }
+
+    fn render_into<const RGB: bool>(&self, pose: &Pose, frame: &mut Frame) {
         let (w, h) = (self.camera.width, self.camera.height);
         if frame.width != w || frame.height != h || frame.depth.len() != w * h {
             frame.resize(w, h);
+        }
+        if !RGB {
+            frame.rgb.clear();
+        } else if frame.rgb.len() != 3 * w * h {
+            frame.rgb.resize(3 * w * h, 0);
         }
         let sc = &mut frame.scratch;
         sc.wall_t.resize(w, f32::INFINITY);
@@ -367,7 +384,7 @@ impl Renderer {
             [fwd[0] as f32, fwd[1] as f32],
             [right[0] as f32, right[1] as f32],
         );
-        let mut out = Out {
+        let mut out = Out::<RGB> {
             w,
             rgb: &mut frame.rgb,
             depth: &mut frame.depth,
@@ -382,7 +399,7 @@ impl Renderer {
             } else {
                 (self.first_floor_row, self.first_floor_row)
             };
-            let bg = |v: usize, out: &mut Out| {
+            let bg = |v: usize, out: &mut Out<RGB>| {
                 let t = self.bg_depth[v];
                 let (rgb, seed) = if v < self.first_floor_row {
                     (self.ceiling_rgb, CEILING_SEED)
@@ -448,9 +465,9 @@ impl Renderer {
     /// `face`, left at `t_out`), depth-tested.
     #[allow(clippy::too_many_arguments)]
     #[inline(always)]
-    fn draw_column(
+    fn draw_column<const RGB: bool>(
         &self,
-        out: &mut Out,
+        out: &mut Out<RGB>,
         u: usize,
         p: &Prism,
         act: &Active,
@@ -613,15 +630,18 @@ impl Prism {
     }
 }
 
-/// The frame's buffers, written column by column.
-struct Out<'a> {
+/// The frame's buffers, written column by column; without `RGB` the colour
+/// image is not written, and the colours handed to [`Out::put`] and
+/// [`Out::put_rgb`] are never computed (the texture hashes are pure, inlined
+/// and unused, so the compiler drops them).
+struct Out<'a, const RGB: bool> {
     w: usize,
     rgb: &'a mut [u8],
     depth: &'a mut [f32],
     instance: &'a mut [u32],
 }
 
-impl Out<'_> {
+impl<const RGB: bool> Out<'_, RGB> {
     #[inline(always)]
     fn depth_at(&self, u: usize, v: usize) -> f32 {
         self.depth[v * self.w + u]
@@ -639,7 +659,9 @@ impl Out<'_> {
         let i = v * self.w + u;
         self.depth[i] = t;
         self.instance[i] = id;
-        self.rgb[i * 3..i * 3 + 3].copy_from_slice(&px);
+        if RGB {
+            self.rgb[i * 3..i * 3 + 3].copy_from_slice(&px);
+        }
     }
 }
 

@@ -81,6 +81,8 @@ pub struct SimEpisode<'s> {
     frame: Frame,
     detections: Detections,
     sightings: Sightings,
+    /// Observations carry the colour image ([`SimEpisode::set_colour`]).
+    colour: bool,
 }
 
 impl<'s> SimEpisode<'s> {
@@ -119,7 +121,15 @@ impl<'s> SimEpisode<'s> {
             frame: renderer.new_frame(),
             detections: Detections::default(),
             sightings: Sightings::new(&scene.house, &scene.object_classes, goal, start),
+            colour: true,
         }
+    }
+
+    /// Whether observations carry the colour image (on by default). Off, each
+    /// frame is rendered without it (`Renderer::render_geometry`): the same
+    /// depth, instances and detections, an empty `rgb`.
+    pub fn set_colour(&mut self, on: bool) {
+        self.colour = on;
     }
 
     pub fn pose(&self) -> Pose {
@@ -167,7 +177,11 @@ impl<'s> SimEpisode<'s> {
 
     /// Renders and detects at the current pose.
     pub fn observe(&mut self) -> Observation<'_> {
-        self.renderer.render(&self.pose, &mut self.frame);
+        if self.colour {
+            self.renderer.render(&self.pose, &mut self.frame);
+        } else {
+            self.renderer.render_geometry(&self.pose, &mut self.frame);
+        }
         let s = step_seed(self.seed, self.step);
         self.detector.detect(
             self.frame.width,

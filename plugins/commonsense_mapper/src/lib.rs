@@ -208,6 +208,9 @@ impl CommonsenseMapper {
 }
 
 impl Mapper for CommonsenseMapper {
+    // Depth, labels and detections only: no colour image to render.
+    const READS_RGB: bool = false;
+
     fn reset(&mut self, ep: &EpisodeInfo) -> Result<(), PluginError> {
         let classes: Vec<&str> = ep.classes.iter().map(|c| c.as_str()).collect();
         self.prior

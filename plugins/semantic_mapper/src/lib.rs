@@ -55,6 +55,9 @@ impl Component for SemanticMapper {
 }
 
 impl Mapper for SemanticMapper {
+    // Depth, labels and detections only: no colour image to render.
+    const READS_RGB: bool = false;
+
     fn reset(&mut self, ep: &EpisodeInfo) -> Result<(), PluginError> {
         let cfg = self.params.detector.config(Camera::from(&ep.camera));
         DetectorMap::reset_or_new(&mut self.map, cfg, ep.classes.len());

@@ -421,3 +421,50 @@ fn frames_hold_the_recorded_pixels() {
     assert!(objects > 1000, "the views show furniture: {objects} pixels");
     assert_eq!(got, GOLDEN, "{got:x?}");
 }
+
+/// A frame without colour has the depth and instance images of the full frame,
+/// bit for bit, at poses all over the house (the table's top face, the mug, the
+/// chair, walls seen at every angle), and an empty colour image; the two kinds
+/// of frame can share one buffer in either order.
+#[test]
+fn a_frame_without_colour_has_the_full_frames_geometry() {
+    let (classes, _, solids) = two_rooms();
+    let r = Renderer::new(&solids, &classes, CameraConfig::default()).unwrap();
+    let bits = |f: &Frame| f.depth.iter().map(|d| d.to_bits()).collect::<Vec<_>>();
+    let mut shared = r.new_frame();
+    let mut seen_objects = 0;
+    for k in 0..60 {
+        let pose = Pose::new(
+            0.4 + (k % 10) as f64 * 0.75,
+            0.4 + (k / 10) as f64 * 0.55,
+            k as f64 * 0.61,
+        );
+        let full = render(&r, pose);
+        let mut geometry = Frame::default();
+        r.render_geometry(&pose, &mut geometry);
+        assert!(
+            geometry.rgb.is_empty(),
+            "pose {k}: a colour image was drawn"
+        );
+        assert_eq!(geometry.instance, full.instance, "pose {k}");
+        assert_eq!(bits(&geometry), bits(&full), "pose {k}");
+        seen_objects += usize::from(full.instance.iter().any(|&i| i > 0));
+        // One buffer, the two kinds in turn.
+        if k % 2 == 0 {
+            r.render_geometry(&pose, &mut shared);
+            assert!(shared.rgb.is_empty());
+            r.render(&pose, &mut shared);
+            assert_eq!(shared.rgb, full.rgb, "pose {k}");
+        } else {
+            r.render(&pose, &mut shared);
+            r.render_geometry(&pose, &mut shared);
+            assert!(shared.rgb.is_empty());
+        }
+        assert_eq!(shared.instance, full.instance, "pose {k}");
+        assert_eq!(bits(&shared), bits(&full), "pose {k}");
+    }
+    assert!(
+        seen_objects > 5,
+        "objects in view at {seen_objects} poses of 60"
+    );
+}

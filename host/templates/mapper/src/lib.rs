@@ -116,6 +116,10 @@ impl {{Name}} {
 }
 
 impl Mapper for {{Name}} {
+    // This mapper reads depth only: the host need not render colour for it
+    // (remove this line if `update` comes to read `obs.rgb`).
+    const READS_RGB: bool = false;
+
     fn reset(&mut self, episode: &EpisodeInfo) -> Result<(), PluginError> {
         let reach = HOUSE_REACH_M + episode.camera.max_depth;
         self.side = (2.0 * reach / self.params.resolution as f32).ceil() as u32;
