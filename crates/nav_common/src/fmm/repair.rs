@@ -344,7 +344,9 @@ impl Fmm {
         // acceptances. (At the end of any march a passable neighbour of an
         // accepted cell is accepted or in the heap, so the candidates above —
         // the last heap, the old stream past the replay, the recomputed cells —
-        // hold every such cell.)
+        // hold every such cell. A cell that became passable is among the
+        // recomputed ones when the replay ran; without it, its neighbours lie
+        // at or above the level, so none of them is accepted.)
         for &(k, v) in &new_seeds {
             let pk = pad(k);
             if self.state[pk] != KNOWN && v < self.dist[pk] {
