@@ -66,6 +66,22 @@ impl Stencil {
     }
 }
 
+/// The values an update reads once every cell of key `bound` or less is
+/// accepted: a cell's `accepted_dist` if its key is that low, infinity otherwise
+/// (the stream's clean cells not yet replayed hold their old values there, at
+/// keys above `bound`).
+#[inline]
+fn accepted_by(ad: &[f32], bound: u64) -> impl Fn(usize) -> f64 + '_ {
+    move |i| {
+        let v = ad[i];
+        if key(v, i) <= bound {
+            v as f64
+        } else {
+            f64::INFINITY
+        }
+    }
+}
+
 /// A seed's value at padded cell `pk`, infinity when it is not a seed.
 fn seed_value(seeds: &[(usize, f32)], ctx: &Stencil, pk: usize) -> f32 {
     let k = ctx.unpadded(pk);
@@ -96,15 +112,7 @@ impl Fmm {
         up[..n].sort_unstable();
         let mut t = start;
         for &km in &up[..n] {
-            let known = |i: usize| {
-                let v = ad[i];
-                if key(v, i) <= km {
-                    v as f64
-                } else {
-                    f64::INFINITY
-                }
-            };
-            let u = ctx.update(known, x);
+            let u = ctx.update(accepted_by(ad, km), x);
             if u < t {
                 t = u;
             }
@@ -222,16 +230,7 @@ impl Fmm {
                 if self.mark[m] != PENDING {
                     continue;
                 }
-                let ad = &self.accepted_dist;
-                let known = |i: usize| {
-                    let v = ad[i];
-                    if key(v, i) <= k {
-                        v as f64
-                    } else {
-                        f64::INFINITY
-                    }
-                };
-                let t = ctx.update(known, m);
+                let t = ctx.update(accepted_by(&self.accepted_dist, k), m);
                 if t < self.dist[m] {
                     self.dist[m] = t;
                     self.state[m] = TRIAL;
