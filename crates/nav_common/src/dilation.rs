@@ -20,6 +20,9 @@ pub struct IncrementalDilation {
     width: usize,
     height: usize,
     offsets: Vec<(i32, i32)>,
+    /// The disc as rows: `(dj, half)` for the offsets `(-half..=half, dj)`, in
+    /// the offsets' order.
+    runs: Vec<(i32, i32)>,
     /// The mask as of the last update, map-sized.
     raw: Vec<bool>,
     /// Per cell, the obstacle cells of `raw` whose disc covers it.
@@ -50,8 +53,11 @@ impl IncrementalDilation {
     /// A dilation by a disc of `radius` cells (`morph::disc_offsets`), empty until
     /// the first update.
     pub fn new(radius: u32) -> Self {
+        let offsets = disc_offsets(radius as i32);
+        let runs = disc_runs(&offsets);
         IncrementalDilation {
-            offsets: disc_offsets(radius as i32),
+            offsets,
+            runs,
             ..Default::default()
         }
     }
@@ -207,21 +213,29 @@ impl IncrementalDilation {
         } else {
             self.set -= 1;
         }
-        for &(di, dj) in &self.offsets {
-            let (ni, nj) = (i as i64 + di as i64, j as i64 + dj as i64);
-            if ni < 0 || nj < 0 || ni >= w as i64 || nj >= self.height as i64 {
+        // The disc row by row, each row clipped to the map once: a run of
+        // counts side by side instead of a bounds check per offset. The cells
+        // come in the offsets' order, so the flips are logged in it too.
+        for &(dj, half) in &self.runs {
+            let nj = j as i64 + dj as i64;
+            if nj < 0 || nj >= self.height as i64 {
                 continue;
             }
-            let k = nj as usize * w + ni as usize;
-            let c = &mut self.cover[k];
-            // At most one count per cell of the disc: no overflow, and a cell is
-            // only cleared after it was set, so no underflow.
-            *c = if on { *c + 1 } else { *c - 1 };
-            // 0 → 1 or 1 → 0: the cell's dilated state flipped.
-            if *c == on as u32 {
-                self.free[k] = !on;
-                if let Some(f) = &mut self.flips {
-                    f.push(k as u32);
+            let a = (i as i64 - half as i64).max(0) as usize;
+            let b = ((i as i64 + half as i64 + 1).min(w as i64)) as usize;
+            let row = nj as usize * w;
+            let cover = &mut self.cover[row + a..row + b];
+            let free = &mut self.free[row + a..row + b];
+            for (x, (c, f)) in cover.iter_mut().zip(free).enumerate() {
+                // At most one count per cell of the disc: no overflow, and a
+                // cell is only cleared after it was set, so no underflow.
+                *c = if on { *c + 1 } else { *c - 1 };
+                // 0 → 1 or 1 → 0: the cell's dilated state flipped.
+                if *c == on as u32 {
+                    *f = !on;
+                    if let Some(fl) = &mut self.flips {
+                        fl.push((row + a + x) as u32);
+                    }
                 }
             }
         }
@@ -288,6 +302,20 @@ impl IncrementalDilation {
             out.extend_from_slice(&self.free[row + i0..row + i1]);
         }
     }
+}
+
+/// A disc's offsets (`morph::disc_offsets`: row by row, each row a run
+/// symmetric about 0) as `(dj, half)` runs.
+fn disc_runs(offsets: &[(i32, i32)]) -> Vec<(i32, i32)> {
+    let mut runs: Vec<(i32, i32)> = Vec::new();
+    for &(di, dj) in offsets {
+        match runs.last_mut() {
+            Some((j, half)) if *j == dj => *half = (*half).max(di),
+            _ => runs.push((dj, di.abs())),
+        }
+    }
+    debug_assert!(runs.iter().map(|&(_, h)| 2 * h as usize + 1).sum::<usize>() == offsets.len());
+    runs
 }
 
 #[cfg(test)]
@@ -368,6 +396,20 @@ mod tests {
                 }
                 before = want;
             }
+        }
+    }
+
+    /// The rows a cell's disc is updated by are the disc's offsets, in their
+    /// order (the order the flips are logged in).
+    #[test]
+    fn the_discs_rows_are_its_offsets_in_order() {
+        for r in 0..=20 {
+            let offsets = disc_offsets(r);
+            let rows: Vec<(i32, i32)> = disc_runs(&offsets)
+                .into_iter()
+                .flat_map(|(dj, half)| (-half..=half).map(move |di| (di, dj)))
+                .collect();
+            assert_eq!(rows, offsets, "radius {r}");
         }
     }
 

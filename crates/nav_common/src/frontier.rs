@@ -154,6 +154,8 @@ pub struct FrontierSet {
     /// Scratch: one row, the cells to recompute, the grouping's marks and stack.
     row: Vec<bool>,
     dirty: Vec<u32>,
+    /// Map-sized, false between updates: whether a cell is in `dirty`.
+    queued: Vec<bool>,
     seen: Vec<bool>,
     stack: Vec<u32>,
 }
@@ -223,6 +225,16 @@ impl FrontierSet {
         }
         let mut dirty = std::mem::take(&mut self.dirty);
         dirty.clear();
+        // Each cell once: a newly explored cell and its neighbours are mostly
+        // the neighbours of other newly explored cells (a frame explores a
+        // wedge), so without this a cell was recomputed about three times.
+        let mut queued = std::mem::take(&mut self.queued);
+        if queued.len() != width * height {
+            // Taken by an update cut short by a panic (which the plugin guard
+            // survives), or a new map.
+            queued.clear();
+            queued.resize(width * height, false);
+        }
         let (i1, j1) = (window[2].min(width), window[3].min(height));
         if window[0] < i1 && window[1] < j1 {
             let [i0, j0, i1, j1] = union_window(self.span, [window[0], window[1], i1, j1]);
@@ -240,30 +252,41 @@ impl FrontierSet {
                     let k = k0 + i;
                     if now != self.known[k] {
                         self.known[k] = now;
-                        dirty.push(k as u32);
+                        let mut queue = |m: usize| {
+                            if !queued[m] {
+                                queued[m] = true;
+                                dirty.push(m as u32);
+                            }
+                        };
+                        queue(k);
                         if i > 0 {
-                            dirty.push(k as u32 - 1);
+                            queue(k - 1);
                         }
                         if i + 1 < width {
-                            dirty.push(k as u32 + 1);
+                            queue(k + 1);
                         }
                         if j > 0 {
-                            dirty.push((k - width) as u32);
+                            queue(k - width);
                         }
                         if j + 1 < height {
-                            dirty.push((k + width) as u32);
+                            queue(k + width);
                         }
                     }
                 }
             }
             self.row = row;
         }
-        dirty.extend(
-            blocked_changed
-                .iter()
-                .copied()
-                .filter(|&k| (k as usize) < width * height),
-        );
+        for &k in blocked_changed {
+            let k = k as usize;
+            if k < width * height && !queued[k] {
+                queued[k] = true;
+                dirty.push(k as u32);
+            }
+        }
+        for &k in &dirty {
+            queued[k as usize] = false;
+        }
+        self.queued = queued;
         let mut changed = 0;
         for &k in &dirty {
             let k = k as usize;
