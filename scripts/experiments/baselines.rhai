@@ -6,6 +6,10 @@ let nslam = #{
     exploration: "frontier",
     planner: "fmm_planner",
     goal_policy: "detected_or_frontier",
+    // detected_or_frontier reads only the nearest proposal: the frontier policy
+    // settles just that one (the same proposal, tie for tie; about a fifth of
+    // the march).
+    params: #{ frontier: #{ report: 1 } },
 };
 
 #{
@@ -18,6 +22,7 @@ let nslam = #{
             exploration: "frontier",
             planner: "random_walk",
             goal_policy: "detected_or_frontier",
+            params: #{ frontier: #{ report: 1 } },
         },
         nslam + #{ name: "Neural SLAM + FBE" },
     ],

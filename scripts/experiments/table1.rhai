@@ -32,6 +32,10 @@ let nslam = fbe + #{
     mapper: "semantic_mapper",
     goal_policy: "detected_or_frontier",
     goal_params: retry,
+    // detected_or_frontier reads only the nearest proposal: the frontier policy
+    // settles just that one (the same proposal, tie for tie; about a fifth of
+    // the march).
+    params: #{ frontier: #{ report: 1 } },
 };
 let model = |card| #{ contextual_mapper: #{
     model: `plugins/contextual_mapper/model/${card}`,

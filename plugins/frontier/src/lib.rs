@@ -9,6 +9,9 @@
 //! field is marched only as far as they are (cells are accepted in increasing
 //! distance), or as far as the last region it can still reach when fewer are
 //! reachable (`targets`), which is what keeps a proposal cheap on a large map.
+//! With `report` set, only the nearest few of those are reported, and the march
+//! stops as soon as they are settled (a goal policy that reads the nearest
+//! proposal alone needs about a fifth of the march).
 //! Regions the host gave up on (`reject`) are blacklisted for the episode: any
 //! later region whose target lies within `blacklist_radius` of a rejected one is
 //! not proposed again.
@@ -36,6 +39,10 @@ pub struct FrontierParams {
     pub blacklist_radius: f64,
     /// At most this many proposals, nearest first.
     pub max_proposals: u32,
+    /// Report only the nearest this many of them (0: all). They are the first
+    /// ones of the whole list, tie for tie, and the march stops once they are
+    /// settled: for goal policies that read only the first proposals.
+    pub report: u32,
     /// Frontiers closer than this (geodesic, metres) are not proposed: the agent is
     /// already there.
     pub min_distance: f64,
@@ -48,6 +55,7 @@ impl Default for FrontierParams {
             obstacle_dilation: 4,
             blacklist_radius: 0.5,
             max_proposals: 8,
+            report: 0,
             min_distance: 0.5,
         }
     }
@@ -74,6 +82,12 @@ impl Params for FrontierParams {
             "max_proposals",
             "integer",
             "at most this many proposals, nearest first",
+        ),
+        (
+            "report",
+            "integer",
+            "report only the nearest this many proposals, the first of the whole \
+             list (0: all); for goal policies that read only the first",
         ),
         (
             "min_distance",
@@ -280,6 +294,7 @@ impl ExplorationPolicy for FrontierExploration {
                 candidates: &self.candidates,
                 regions: regions.len(),
                 want: (self.params.max_proposals as usize).min(regions.len()),
+                report: self.params.report as usize,
                 min_distance: self.params.min_distance as f32,
             })
             .map_err(|e| PluginError::failed(e.to_string()))?;
@@ -305,6 +320,9 @@ impl ExplorationPolicy for FrontierExploration {
                 .total_cmp(&b.distance)
                 .then(a.target.cmp(&b.target))
         });
+        if self.params.report > 0 {
+            out.truncate(self.params.report as usize);
+        }
         Ok(out.into())
     }
 
@@ -433,5 +451,59 @@ mod tests {
             proposed += a.len();
         }
         assert!(proposed >= 12, "the drive should see frontiers: {proposed}");
+    }
+
+    /// Reporting fewer gives the first proposals of the whole list, on a policy
+    /// kept across the drive.
+    #[test]
+    fn reporting_fewer_gives_the_first_of_the_whole_list() {
+        let all = FrontierParams {
+            obstacle_dilation: 2,
+            min_size: 3,
+            ..FrontierParams::default()
+        };
+        let mut full = FrontierExploration::new(all.clone()).unwrap();
+        let mut fewer: Vec<FrontierExploration> = (1..=3)
+            .map(|report| {
+                FrontierExploration::new(FrontierParams {
+                    report,
+                    ..all.clone()
+                })
+                .unwrap()
+            })
+            .collect();
+        let mut cut = 0;
+        for (step, (o, e, b)) in maps().iter().enumerate() {
+            let map = view(o, e, *b);
+            let agent = AgentState {
+                pose: Pose2 {
+                    x: 0.05 * step as f32 - 0.3,
+                    y: 0.02 * step as f32,
+                    yaw: 0.0,
+                },
+                step: step as u32,
+                collided: false,
+                last_action: Action::MoveForward,
+            };
+            let want = full.propose(&map, &agent).unwrap();
+            for (n, policy) in fewer.iter_mut().enumerate() {
+                let got = policy.propose(&map, &agent).unwrap();
+                let first = &want[..want.len().min(n + 1)];
+                assert_eq!(got.len(), first.len(), "step {step}, report {}", n + 1);
+                for (x, y) in got.iter().zip(first) {
+                    assert_eq!(
+                        (x.target, x.size, x.distance, x.centroid),
+                        (y.target, y.size, y.distance, y.centroid),
+                        "step {step}, report {}",
+                        n + 1
+                    );
+                }
+                cut += want.len() - got.len();
+            }
+        }
+        assert!(
+            cut > 0,
+            "the drive should have more proposals than reported"
+        );
     }
 }

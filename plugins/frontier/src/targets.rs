@@ -12,6 +12,15 @@
 //! `min_distance`. Continuing past that point sets no target, so the targets are
 //! those of the march run to the end (`the_stop_rule_changes_no_target`).
 //!
+//! A search may also be asked to settle only the nearest `report` of those
+//! targets: it stops once that many have been found and the march has passed
+//! the last one's distance. Every region whose target lies at or below that
+//! distance has its target then, and every later one lies further away, so the
+//! `report` nearest targets are those of the whole search whatever the order
+//! ties are broken in (`settling_fewer_keeps_the_nearest_targets`); the others
+//! may be left without one. A policy that reads only the nearest proposal
+//! marches a fifth of the cells (BENCHMARKS.md).
+//!
 //! A search whose inputs equal the last one's returns the last targets without
 //! marching: an agent that stays put on an unchanged map (a stuck episode
 //! re-proposes every step) asks the same question again and again.
@@ -47,6 +56,9 @@ pub(crate) struct Query<'a> {
     pub regions: usize,
     /// At most this many regions get a target.
     pub want: usize,
+    /// Only the nearest this many of those must be settled (0, or `want` and
+    /// more: all of them).
+    pub report: usize,
     pub min_distance: f32,
 }
 
@@ -55,9 +67,9 @@ pub(crate) struct Query<'a> {
 struct Last {
     passable: Vec<bool>,
     candidates: Vec<Candidate>,
-    /// width, height, start, regions, want, and the bits of cell size and
-    /// minimum distance.
-    scalars: [usize; 7],
+    /// width, height, start, regions, want, report, and the bits of cell size
+    /// and minimum distance.
+    scalars: [usize; 8],
     targets: Vec<Target>,
 }
 
@@ -90,13 +102,14 @@ impl Default for TargetSearch {
 }
 
 impl Query<'_> {
-    fn scalars(&self) -> [usize; 7] {
+    fn scalars(&self) -> [usize; 8] {
         [
             self.width,
             self.height,
             self.start,
             self.regions,
             self.want,
+            self.report,
             self.cell_size.to_bits() as usize,
             self.min_distance.to_bits() as usize,
         ]
@@ -113,7 +126,8 @@ impl TargetSearch {
     }
 
     /// Each region's target (`None`: not among the `want` nearest, unreachable,
-    /// or no usable cell far enough).
+    /// or no usable cell far enough; or, when the `report` nearest were settled
+    /// first, further than they are).
     pub(crate) fn targets(&mut self, q: &Query<'_>) -> Result<Vec<Target>, FmmError> {
         if let Some(last) = &self.last {
             if last.scalars == q.scalars()
@@ -168,6 +182,10 @@ impl TargetSearch {
         // has one).
         let mut open = self.live.iter().filter(|&&l| l > 0).count();
         let mut reached = 0usize;
+        // The distance of the `report`-th target found (targets are found in
+        // increasing distance): past it, the nearest `report` are settled.
+        let report = q.report.min(q.want);
+        let mut settled_at = f32::INFINITY;
         let (marks, live, want, min_d) = (&self.marks, &mut self.live, q.want, q.min_distance);
         let marched = self.fmm.solve_until(
             q.passable,
@@ -176,7 +194,7 @@ impl TargetSearch {
             q.cell_size,
             &[(q.start, 0.0)],
             &mut |k, d| {
-                if reached >= want || reached >= open {
+                if reached >= want || reached >= open || d > settled_at {
                     return true;
                 }
                 let m = marks[k];
@@ -190,6 +208,9 @@ impl TargetSearch {
                 if d >= min_d {
                     target[r] = Some((k as u32, d));
                     reached += 1;
+                    if reached == report {
+                        settled_at = d;
+                    }
                 } else {
                     live[r] -= 1;
                     if live[r] == 0 {
@@ -319,8 +340,91 @@ mod tests {
                 candidates: &self.candidates,
                 regions: self.regions,
                 want: self.want.min(self.regions),
+                report: 0,
                 min_distance: 0.0,
             }
+        }
+    }
+
+    /// The `n` nearest targets of a search's result: by distance, ties by
+    /// descending cell, the opposite of the order the march meets them in (the
+    /// policy breaks ties by column first; the nearest few must not depend on
+    /// the order).
+    fn nearest(targets: &[Target], n: usize) -> Vec<(u32, f32)> {
+        let mut t: Vec<(u32, f32)> = targets.iter().flatten().copied().collect();
+        t.sort_by(|a, b| a.1.total_cmp(&b.1).then(b.0.cmp(&a.0)));
+        t.truncate(n);
+        t
+    }
+
+    #[test]
+    fn settling_fewer_keeps_the_nearest_targets() {
+        let mut search = TargetSearch::default();
+        let (mut shorter, mut ties) = (0, 0);
+        for seed in 0..3000u64 {
+            let parts = Parts::random(seed);
+            let full = Query {
+                min_distance: [0.0, 0.15, 0.5][seed as usize % 3],
+                ..parts.query()
+            };
+            let all = full_march(&full);
+            let mut d: Vec<f32> = all.iter().flatten().map(|t| t.1).collect();
+            d.sort_by(f32::total_cmp);
+            ties += d.windows(2).filter(|w| w[0] == w[1]).count();
+            for report in 1..=full.want {
+                let q = Query {
+                    report,
+                    ..full.clone()
+                };
+                let got = search.targets(&q).unwrap();
+                assert_eq!(
+                    nearest(&got, report),
+                    nearest(&all, report),
+                    "seed {seed}, report {report}"
+                );
+                if got.iter().flatten().count() < all.iter().flatten().count() {
+                    shorter += 1;
+                }
+            }
+        }
+        // The cases the rule is for, and the ties it must not break.
+        assert!(shorter > 1000, "only {shorter} searches stopped sooner");
+        assert!(ties > 50, "only {ties} tied distances");
+    }
+
+    /// Four one-cell regions at the same distance (the grid is symmetric about
+    /// the start): settling one, two or three of them finds all four.
+    #[test]
+    fn settling_fewer_keeps_every_target_tied_with_the_last() {
+        let (w, h) = (21usize, 21usize);
+        let passable = vec![true; w * h];
+        let c = 10 * w + 10;
+        let candidates: Vec<Candidate> = [c - 5, c + 5, c - 5 * w, c + 5 * w]
+            .iter()
+            .enumerate()
+            .map(|(r, &k)| (k as u32, r as u32, true))
+            .collect();
+        let full = Query {
+            passable: &passable,
+            width: w,
+            height: h,
+            cell_size: 0.05,
+            start: c,
+            candidates: &candidates,
+            regions: 4,
+            want: 4,
+            report: 0,
+            min_distance: 0.0,
+        };
+        let all = full_march(&full);
+        assert!(all.iter().all(|t| t.map(|t| t.1) == all[0].map(|t| t.1)));
+        for report in 1..=3 {
+            let q = Query {
+                report,
+                ..full.clone()
+            };
+            let got = TargetSearch::default().targets(&q).unwrap();
+            assert_eq!(got, all, "report {report}");
         }
     }
 
@@ -376,6 +480,10 @@ mod tests {
                 ..q.clone()
             },
             Query {
+                report: 1,
+                ..q.clone()
+            },
+            Query {
                 min_distance: 0.3,
                 ..q.clone()
             },
@@ -388,7 +496,12 @@ mod tests {
         for (i, v) in variants.iter().enumerate() {
             let fresh = TargetSearch::default().targets(v).unwrap();
             assert_eq!(search.targets(v).unwrap(), fresh, "variant {i}");
-            assert_eq!(fresh, full_march(v), "variant {i}");
+            if v.report == 0 {
+                assert_eq!(fresh, full_march(v), "variant {i}");
+            } else {
+                let all = full_march(v);
+                assert_eq!(nearest(&fresh, v.report), nearest(&all, v.report));
+            }
         }
     }
 
@@ -404,6 +517,7 @@ mod tests {
             candidates: &[],
             regions: 1,
             want: 1,
+            report: 0,
             min_distance: 0.0,
         };
         let err = TargetSearch::default().targets(&q).unwrap_err();
