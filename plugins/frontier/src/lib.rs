@@ -414,40 +414,51 @@ mod tests {
         }
     }
 
-    #[test]
-    fn a_policy_kept_across_a_drive_proposes_what_a_fresh_one_does() {
-        let params = FrontierParams {
+    /// The parameters the drive is proposed on: a small body and regions, for
+    /// the small map.
+    fn drive_params() -> FrontierParams {
+        FrontierParams {
             obstacle_dilation: 2,
             min_size: 3,
             ..FrontierParams::default()
-        };
+        }
+    }
+
+    fn agent_at(x: f32, y: f32, step: usize) -> AgentState {
+        AgentState {
+            pose: Pose2 { x, y, yaw: 0.0 },
+            step: step as u32,
+            collided: false,
+            last_action: Action::MoveForward,
+        }
+    }
+
+    /// The same proposals, field for field, in the same order.
+    fn assert_same(got: &[Frontier], want: &[Frontier], what: &str) {
+        assert_eq!(got.len(), want.len(), "{what}");
+        for (x, y) in got.iter().zip(want) {
+            assert_eq!(
+                (x.target, x.size, x.distance, x.centroid),
+                (y.target, y.size, y.distance, y.centroid),
+                "{what}"
+            );
+        }
+    }
+
+    #[test]
+    fn a_policy_kept_across_a_drive_proposes_what_a_fresh_one_does() {
+        let params = drive_params();
         let mut kept = FrontierExploration::new(params.clone()).unwrap();
         let mut proposed = 0;
         for (step, (o, e, b)) in maps().iter().enumerate() {
             let map = view(o, e, *b);
-            let agent = AgentState {
-                pose: Pose2 {
-                    x: 0.02 * step as f32,
-                    y: 0.0,
-                    yaw: 0.0,
-                },
-                step: step as u32,
-                collided: false,
-                last_action: Action::MoveForward,
-            };
+            let agent = agent_at(0.02 * step as f32, 0.0, step);
             let a = kept.propose(&map, &agent).unwrap();
             let fresh = FrontierExploration::new(params.clone())
                 .unwrap()
                 .propose(&map, &agent)
                 .unwrap();
-            assert_eq!(a.len(), fresh.len(), "step {step}");
-            for (x, y) in a.iter().zip(fresh.iter()) {
-                assert_eq!(
-                    (x.target, x.size, x.distance, x.centroid),
-                    (y.target, y.size, y.distance, y.centroid),
-                    "step {step}"
-                );
-            }
+            assert_same(&a, &fresh, &format!("step {step}"));
             proposed += a.len();
         }
         assert!(proposed >= 12, "the drive should see frontiers: {proposed}");
@@ -457,11 +468,7 @@ mod tests {
     /// kept across the drive.
     #[test]
     fn reporting_fewer_gives_the_first_of_the_whole_list() {
-        let all = FrontierParams {
-            obstacle_dilation: 2,
-            min_size: 3,
-            ..FrontierParams::default()
-        };
+        let all = drive_params();
         let mut full = FrontierExploration::new(all.clone()).unwrap();
         let mut fewer: Vec<FrontierExploration> = (1..=3)
             .map(|report| {
@@ -475,29 +482,12 @@ mod tests {
         let mut cut = 0;
         for (step, (o, e, b)) in maps().iter().enumerate() {
             let map = view(o, e, *b);
-            let agent = AgentState {
-                pose: Pose2 {
-                    x: 0.05 * step as f32 - 0.3,
-                    y: 0.02 * step as f32,
-                    yaw: 0.0,
-                },
-                step: step as u32,
-                collided: false,
-                last_action: Action::MoveForward,
-            };
+            let agent = agent_at(0.05 * step as f32 - 0.3, 0.02 * step as f32, step);
             let want = full.propose(&map, &agent).unwrap();
             for (n, policy) in fewer.iter_mut().enumerate() {
                 let got = policy.propose(&map, &agent).unwrap();
                 let first = &want[..want.len().min(n + 1)];
-                assert_eq!(got.len(), first.len(), "step {step}, report {}", n + 1);
-                for (x, y) in got.iter().zip(first) {
-                    assert_eq!(
-                        (x.target, x.size, x.distance, x.centroid),
-                        (y.target, y.size, y.distance, y.centroid),
-                        "step {step}, report {}",
-                        n + 1
-                    );
-                }
+                assert_same(&got, first, &format!("step {step}, report {}", n + 1));
                 cut += want.len() - got.len();
             }
         }

@@ -344,6 +344,14 @@ mod tests {
                 min_distance: 0.0,
             }
         }
+
+        /// [`Parts::query`] with a minimum distance of 0, 0.15 or 0.5 m by seed.
+        fn query_varied(&self, seed: u64) -> Query<'_> {
+            Query {
+                min_distance: [0.0, 0.15, 0.5][seed as usize % 3],
+                ..self.query()
+            }
+        }
     }
 
     /// The `n` nearest targets of a search's result: by distance, ties by
@@ -363,10 +371,7 @@ mod tests {
         let (mut shorter, mut ties) = (0, 0);
         for seed in 0..3000u64 {
             let parts = Parts::random(seed);
-            let full = Query {
-                min_distance: [0.0, 0.15, 0.5][seed as usize % 3],
-                ..parts.query()
-            };
+            let full = parts.query_varied(seed);
             let all = full_march(&full);
             let mut d: Vec<f32> = all.iter().flatten().map(|t| t.1).collect();
             d.sort_by(f32::total_cmp);
@@ -434,10 +439,7 @@ mod tests {
         let mut stopped_early = 0;
         for seed in 0..3000u64 {
             let parts = Parts::random(seed);
-            let q = Query {
-                min_distance: [0.0, 0.15, 0.5][seed as usize % 3],
-                ..parts.query()
-            };
+            let q = parts.query_varied(seed);
             let expected = full_march(&q);
             let got = search.targets(&q).unwrap();
             assert_eq!(got, expected, "seed {seed}");
